@@ -1,0 +1,92 @@
+"""The registry of per-item problem generators used by :func:`torchrl_grmpn.data.generate`.
+
+A generator makes **one** problem from a seeded :class:`numpy.random.Generator` and returns a
+:class:`GraphSample` of plain numpy arrays (no torch: generators run in worker processes, and each
+item's randomness comes only from its own ``rng`` so that results do not depend on the number of
+workers). The dataset writer turns samples into graph batches, labels them with the Dijkstra expert
+and marks the demonstration trajectories that start at ``demo_starts``.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Callable, Dict
+
+import numpy as np
+
+__all__ = ["GraphSample", "register_generator", "get_generator", "list_generators"]
+
+
+@dataclass
+class GraphSample:
+    """One generated planning problem.
+
+    Attributes:
+        edges: ``[E, 2]`` int64 directed edges ``(source, target)`` (give both directions for an
+            undirected graph).
+        cost: ``[E]`` float64 edge costs (>= 0).
+        pos: ``[N, D]`` float64 node coordinates or configurations.
+        goal: goal node.
+        demo_starts: ``[S]`` int64 start nodes of the demonstration trajectories (may be empty).
+        extra: per-graph arrays stored beside the graph (e.g. ``{"lattice_free": [H, W] bool}`` or
+            obstacle parameters); every sample of a dataset must give the same keys and shapes.
+    """
+
+    edges: np.ndarray
+    cost: np.ndarray
+    pos: np.ndarray
+    goal: int
+    demo_starts: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
+    extra: Dict[str, np.ndarray] = field(default_factory=dict)
+
+
+GeneratorFn = Callable[..., GraphSample]
+_GENERATORS: Dict[str, GeneratorFn] = {}
+
+
+def register_generator(name: str) -> Callable[[GeneratorFn], GeneratorFn]:
+    """Register ``fn(rng: np.random.Generator, **params) -> GraphSample`` under ``name``.
+
+    Examples:
+        >>> @register_generator("toy-path")
+        ... def toy(rng, n=3):
+        ...     e = np.array([[i, i + 1] for i in range(n - 1)])
+        ...     return GraphSample(e, np.ones(len(e)), np.zeros((n, 1)), goal=n - 1)
+        >>> get_generator("toy-path")(np.random.default_rng(0)).goal
+        2
+    """
+
+    def deco(fn: GeneratorFn) -> GeneratorFn:
+        _GENERATORS[name] = fn
+        return fn
+
+    return deco
+
+
+_BUILTIN = ("maze", "irregular", "prm2d", "baxter")
+
+
+def _load_builtin() -> None:
+    # importing a domain module registers its generators
+    import importlib
+
+    for name in _BUILTIN:
+        try:
+            importlib.import_module(f"torchrl_grmpn.domains.{name}")
+        except ModuleNotFoundError as err:
+            if err.name != f"torchrl_grmpn.domains.{name}":
+                raise
+
+
+def get_generator(name: str) -> GeneratorFn:
+    """Return the generator registered under ``name`` (ValueError listing the known names otherwise)."""
+    if name not in _GENERATORS:
+        _load_builtin()
+    if name not in _GENERATORS:
+        raise ValueError(f"unknown generator {name!r}; known: {sorted(_GENERATORS)}")
+    return _GENERATORS[name]
+
+
+def list_generators() -> list[str]:
+    """Names of the registered generators."""
+    _load_builtin()
+    return sorted(_GENERATORS)

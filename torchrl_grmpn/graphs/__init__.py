@@ -1,0 +1,23 @@
+"""Graph batches: the padded neighbour-list schema, conversions, and the Dijkstra expert."""
+from torchrl_grmpn.graphs import keys
+from torchrl_grmpn.graphs.batching import pad, stack, trim
+from torchrl_grmpn.graphs.build import from_edge_list, from_networkx, from_scipy, to_edge_list, to_networkx
+from torchrl_grmpn.graphs.expert import cost_to_go, optimal_slots, shortest_path, with_expert
+from torchrl_grmpn.graphs.validation import check_graph_batch
+
+__all__ = [
+    "keys",
+    "pad",
+    "stack",
+    "trim",
+    "from_edge_list",
+    "from_networkx",
+    "from_scipy",
+    "to_edge_list",
+    "to_networkx",
+    "cost_to_go",
+    "optimal_slots",
+    "shortest_path",
+    "with_expert",
+    "check_graph_batch",
+]

@@ -1,0 +1,312 @@
+"""Build graph batches from edge lists, networkx graphs and scipy sparse matrices, and back.
+
+Every builder funnels into :func:`from_edge_list`, which fixes the conventions once:
+
+* self-loops are dropped (a planner never needs to stay put: the goal is terminal);
+* duplicate edges ``(i, j)`` are merged into one edge with the **minimum** cost;
+* out-neighbours of a node are stored in increasing node order, so the same graph always gives
+  the same bytes;
+* padding slots point to the node itself with ``nbr_mask=False`` and cost 0.
+"""
+from __future__ import annotations
+
+from typing import Hashable, Sequence
+
+import networkx as nx
+import numpy as np
+import scipy.sparse as sp
+import torch
+from tensordict import TensorDict, TensorDictBase
+
+from torchrl_grmpn.graphs import keys as K
+from torchrl_grmpn.graphs.validation import check_graph_batch
+
+__all__ = ["from_edge_list", "from_networkx", "from_scipy", "to_networkx", "to_edge_list"]
+
+
+def _as_pos(pos, num_nodes: int | None) -> np.ndarray | None:
+    if pos is None:
+        return None
+    arr = np.asarray(pos, dtype=np.float64)
+    if arr.ndim == 1:
+        arr = arr[:, None]
+    if arr.ndim != 2:
+        raise ValueError(f"pos must have shape [N, D], got {list(arr.shape)}")
+    if num_nodes is not None and arr.shape[0] != num_nodes:
+        raise ValueError(f"pos has {arr.shape[0]} rows but num_nodes is {num_nodes}")
+    if not np.isfinite(arr).all():
+        raise ValueError("pos holds NaN or inf")
+    return arr
+
+
+def from_edge_list(
+    edges: Sequence[Sequence[int]] | np.ndarray | torch.Tensor,
+    num_nodes: int | None = None,
+    *,
+    goal: int = 0,
+    cost: Sequence[float] | np.ndarray | torch.Tensor | None = None,
+    pos: np.ndarray | torch.Tensor | None = None,
+    directed: bool = True,
+    max_degree: int | None = None,
+    dtype: torch.dtype = torch.float32,
+) -> TensorDictBase:
+    """Build a one-graph batch (``batch_size=[1]``) from an edge list.
+
+    Args:
+        edges: ``[E, 2]`` integer pairs ``(source, target)``.
+        num_nodes: number of nodes; default ``max(edges) + 1`` or ``len(pos)``.
+        goal: goal node index.
+        cost: ``[E]`` non-negative edge costs; default the Euclidean length ``||pos_j - pos_i||``.
+        pos: ``[N, D]`` node coordinates; required when ``cost`` is not given.
+        directed: when ``False`` every edge is also added in the reverse direction.
+        max_degree: number of neighbour slots ``K``; a node with more out-neighbours is an error.
+            Default: the largest out-degree (at least 1).
+        dtype: float dtype of positions and costs.
+
+    Shapes:
+        - **output**: ``("graph","pos")`` [1, N, D], ``("graph","nbr")`` [1, N, K], ...
+
+    Examples:
+        >>> g = from_edge_list([[0, 1], [1, 2], [1, 2]], cost=[1.0, 3.0, 2.0], goal=2)
+        >>> g["graph", "nbr"][0].tolist()
+        [[1], [2], [2]]
+        >>> g["graph", "edge_cost"][0, 1].tolist()   # duplicate merged with the minimum cost
+        [2.0]
+        >>> g["graph", "nbr_mask"][0, 2].tolist()    # node 2 has no out-edge: a padded slot
+        [False]
+    """
+    e = torch.as_tensor(edges).cpu().numpy() if isinstance(edges, torch.Tensor) else np.asarray(edges)
+    if e.size == 0:
+        e = e.reshape(0, 2)
+    if e.ndim != 2 or e.shape[1] != 2:
+        raise ValueError(f"edges must have shape [E, 2], got {list(e.shape)}")
+    if not np.issubdtype(e.dtype, np.integer):
+        if np.issubdtype(e.dtype, np.floating) and np.all(np.mod(e, 1) == 0):
+            e = e.astype(np.int64)
+        else:
+            raise TypeError(f"edges must hold integer node indices, got dtype {e.dtype}")
+    e = e.astype(np.int64)
+    p = _as_pos(pos.cpu().numpy() if isinstance(pos, torch.Tensor) else pos, num_nodes)
+    if num_nodes is None:
+        num_nodes = p.shape[0] if p is not None else (int(e.max()) + 1 if len(e) else 0)
+    if num_nodes <= 0:
+        raise ValueError("the graph has no nodes: give num_nodes > 0, pos, or a non-empty edge list")
+    if len(e) and (e.min() < 0 or e.max() >= num_nodes):
+        raise ValueError(f"edges hold a node index outside [0, {num_nodes})")
+    if not isinstance(goal, (int, np.integer)) or isinstance(goal, bool):
+        raise TypeError(f"goal must be an int node index, got {type(goal).__name__}")
+    if not 0 <= int(goal) < num_nodes:
+        raise ValueError(f"goal={goal} is outside [0, {num_nodes})")
+    if cost is None:
+        if p is None:
+            raise ValueError("cost is required when pos is None (costs default to Euclidean edge lengths)")
+        c = np.linalg.norm(p[e[:, 1]] - p[e[:, 0]], axis=-1)
+    else:
+        c = np.asarray(cost.cpu() if isinstance(cost, torch.Tensor) else cost, dtype=np.float64).reshape(-1)
+        if c.shape[0] != e.shape[0]:
+            raise ValueError(f"cost must have one entry per edge ({e.shape[0]}), got {c.shape[0]}")
+        if not np.isfinite(c).all():
+            raise ValueError("cost holds NaN or inf")
+        if (c < 0).any():
+            raise ValueError("cost holds a negative value; edge costs must be >= 0")
+    if not directed:
+        e = np.concatenate([e, e[:, ::-1]], 0)
+        c = np.concatenate([c, c], 0)
+    keep = e[:, 0] != e[:, 1]
+    e, c = e[keep], c[keep]
+    # merge duplicates with the minimum cost; sort by (source, target, cost)
+    order = np.lexsort((c, e[:, 1], e[:, 0]))
+    e, c = e[order], c[order]
+    first = np.ones(len(e), dtype=bool)
+    first[1:] = (e[1:, 0] != e[:-1, 0]) | (e[1:, 1] != e[:-1, 1])
+    e, c = e[first], c[first]
+    deg = np.bincount(e[:, 0], minlength=num_nodes)
+    kmax = max(int(deg.max()) if len(e) else 0, 1)
+    if max_degree is not None:
+        if max_degree < kmax:
+            raise ValueError(
+                f"max_degree={max_degree} but node {int(deg.argmax())} has {int(deg.max())} out-neighbours"
+            )
+        kmax = int(max_degree)
+    start = np.concatenate([[0], np.cumsum(deg)[:-1]])
+    slot = np.arange(len(e)) - start[e[:, 0]]
+    nbr = np.tile(np.arange(num_nodes)[:, None], (1, kmax))
+    nbr_mask = np.zeros((num_nodes, kmax), dtype=bool)
+    edge_cost = np.zeros((num_nodes, kmax), dtype=np.float64)
+    nbr[e[:, 0], slot] = e[:, 1]
+    nbr_mask[e[:, 0], slot] = True
+    edge_cost[e[:, 0], slot] = c
+    if p is None:
+        p = np.zeros((num_nodes, 0))
+    td = TensorDict(
+        {
+            K.GRAPH: {
+                "pos": torch.as_tensor(p, dtype=dtype)[None],
+                "node_mask": torch.ones(1, num_nodes, dtype=torch.bool),
+                "nbr": torch.as_tensor(nbr, dtype=torch.long)[None],
+                "nbr_mask": torch.as_tensor(nbr_mask)[None],
+                "edge_cost": torch.as_tensor(edge_cost, dtype=dtype)[None],
+            },
+            K.GOAL: torch.tensor([int(goal)], dtype=torch.long),
+        },
+        batch_size=[1],
+    )
+    return td
+
+
+def from_networkx(
+    G: nx.Graph,
+    goal: Hashable,
+    *,
+    pos: str | dict | None = "pos",
+    weight: str | None = "weight",
+    max_degree: int | None = None,
+    dtype: torch.dtype = torch.float32,
+) -> TensorDictBase:
+    """Build a one-graph batch from a networkx graph.
+
+    Nodes are numbered in ``G.nodes`` order. An undirected graph gives edges in both directions.
+
+    Args:
+        G: a ``networkx`` graph (``Graph``, ``DiGraph``; multigraph edges are merged with the minimum
+            cost).
+        goal: the goal, a node of ``G``.
+        pos: name of the node attribute holding coordinates, or a ``{node: coords}`` mapping, or
+            ``None`` for a graph without positions (then every edge needs ``weight``).
+        weight: name of the edge attribute holding the cost; an edge without it costs the Euclidean
+            length between its endpoints. ``None`` always uses Euclidean lengths.
+
+    Examples:
+        >>> import networkx as nx
+        >>> G = nx.path_graph(3)
+        >>> nx.set_node_attributes(G, {0: (0.0, 0.0), 1: (1.0, 0.0), 2: (1.0, 2.0)}, "pos")
+        >>> g = from_networkx(G, goal=2)
+        >>> g["graph", "edge_cost"][0].tolist()
+        [[1.0, 0.0], [1.0, 2.0], [2.0, 0.0]]
+    """
+    if not isinstance(G, nx.Graph):
+        raise TypeError(f"G must be a networkx graph, got {type(G).__name__}")
+    nodes = list(G.nodes)
+    if not nodes:
+        raise ValueError("G has no nodes")
+    index = {n: i for i, n in enumerate(nodes)}
+    if goal not in index:
+        raise ValueError(f"goal={goal!r} is not a node of G")
+    coords = None
+    if pos is not None:
+        mapping = pos if isinstance(pos, dict) else nx.get_node_attributes(G, pos)
+        if mapping:
+            missing = [n for n in nodes if n not in mapping]
+            if missing:
+                raise ValueError(f"pos is missing for nodes {missing[:5]}")
+            coords = np.asarray([np.asarray(mapping[n], dtype=np.float64).reshape(-1) for n in nodes])
+    src, dst, cost = [], [], []
+    for u, v, data in G.edges(data=True):
+        w = data.get(weight) if weight is not None else None
+        if w is None:
+            if coords is None:
+                raise ValueError(
+                    f"edge ({u!r}, {v!r}) has no {weight!r} attribute and G has no positions for a Euclidean cost"
+                )
+            w = float(np.linalg.norm(coords[index[v]] - coords[index[u]]))
+        src.append(index[u])
+        dst.append(index[v])
+        cost.append(float(w))
+    edges = np.stack([np.asarray(src, dtype=np.int64), np.asarray(dst, dtype=np.int64)], -1)
+    return from_edge_list(
+        edges,
+        len(nodes),
+        goal=index[goal],
+        cost=np.asarray(cost, dtype=np.float64),
+        pos=coords,
+        directed=G.is_directed(),
+        max_degree=max_degree,
+        dtype=dtype,
+    )
+
+
+def from_scipy(
+    adjacency: sp.spmatrix | sp.sparray,
+    *,
+    goal: int = 0,
+    pos: np.ndarray | torch.Tensor | None = None,
+    use_weights: bool = True,
+    max_degree: int | None = None,
+    dtype: torch.dtype = torch.float32,
+) -> TensorDictBase:
+    """Build a one-graph batch from a sparse adjacency matrix ``A[i, j] = cost(i -> j)``.
+
+    Every stored entry is an edge, explicit zeros included (a zero-cost edge).
+    With ``use_weights=False`` the costs are the Euclidean lengths of ``pos``.
+
+    Examples:
+        >>> import scipy.sparse as sp
+        >>> A = sp.csr_matrix(([1.0, 2.0], ([0, 1], [1, 2])), shape=(3, 3))
+        >>> from_scipy(A, goal=2)["graph", "nbr"][0].tolist()
+        [[1], [2], [2]]
+    """
+    if not sp.issparse(adjacency):
+        raise TypeError(f"adjacency must be a scipy sparse matrix, got {type(adjacency).__name__}")
+    if adjacency.shape[0] != adjacency.shape[1]:
+        raise ValueError(f"adjacency must be square, got shape {adjacency.shape}")
+    coo = sp.coo_matrix(adjacency)
+    edges = np.stack([coo.row, coo.col], -1).astype(np.int64)
+    return from_edge_list(
+        edges,
+        adjacency.shape[0],
+        goal=goal,
+        cost=coo.data.astype(np.float64) if use_weights else None,
+        pos=pos,
+        directed=True,
+        max_degree=max_degree,
+        dtype=dtype,
+    )
+
+
+def _single(td: TensorDictBase, name: str) -> TensorDictBase:
+    if not isinstance(td, TensorDictBase):
+        raise TypeError(f"{name} must be a TensorDict graph batch, got {type(td).__name__}")
+    if td.batch_dims == 0:
+        td = td.unsqueeze(0)
+    if td.batch_size[0] != 1:
+        raise ValueError(f"{name} must hold one graph (batch_size [] or [1]), got batch_size {list(td.batch_size)}")
+    return check_graph_batch(td, name)
+
+
+def to_edge_list(td: TensorDictBase) -> tuple[np.ndarray, np.ndarray, np.ndarray, int]:
+    """Return ``(edges [E, 2], cost [E], pos [N, D], goal)`` of a one-graph batch, padding removed.
+
+    Examples:
+        >>> g = from_edge_list([[0, 1], [1, 2]], cost=[1.0, 2.0], goal=2)
+        >>> to_edge_list(g)[0].tolist()
+        [[0, 1], [1, 2]]
+    """
+    td = _single(td, "td")
+    node_mask = td.get(K.NODE_MASK)[0].numpy()
+    nbr, mask = td.get(K.NBR)[0].numpy(), td.get(K.NBR_MASK)[0].numpy()
+    cost = td.get(K.EDGE_COST)[0].double().numpy()
+    src = np.nonzero(mask)[0]
+    edges = np.stack([src, nbr[mask]], -1)
+    # renumber if padded nodes sit between real ones
+    new = np.cumsum(node_mask) - 1
+    return new[edges], cost[mask], td.get(K.POS)[0].double().numpy()[node_mask], int(new[int(td.get(K.GOAL)[0])])
+
+
+def to_networkx(td: TensorDictBase) -> nx.DiGraph:
+    """Return the graph of a one-graph batch as a ``networkx.DiGraph``.
+
+    Nodes are ``0..N-1`` (real nodes only) with a ``pos`` attribute, edges carry ``weight``, and
+    ``G.graph["goal"]`` is the goal.
+
+    Examples:
+        >>> g = from_edge_list([[0, 1], [1, 2]], cost=[1.0, 2.0], goal=2, directed=False)
+        >>> G = to_networkx(g)
+        >>> sorted(G.edges(data="weight"))
+        [(0, 1, 1.0), (1, 0, 1.0), (1, 2, 2.0), (2, 1, 2.0)]
+    """
+    edges, cost, pos, goal = to_edge_list(td)
+    G = nx.DiGraph(goal=goal)
+    for i in range(pos.shape[0]):
+        G.add_node(i, pos=tuple(pos[i].tolist()))
+    G.add_weighted_edges_from((int(u), int(v), float(w)) for (u, v), w in zip(edges, cost))
+    return G

@@ -1,0 +1,127 @@
+r"""The Dijkstra expert: cost-to-go, optimal slots and shortest paths for a whole batch.
+
+For goal :math:`g` the cost-to-go is :math:`d(i) = \min_{\text{paths } i \to g} \sum c`, computed by a
+single-source Dijkstra from :math:`g` over the reversed edges (``scipy.sparse.csgraph``). All graphs of
+the batch form one block-diagonal matrix and one call with every goal as a source and
+``min_only=True`` labels the whole batch: blocks are disconnected, so each node's nearest source is its
+own graph's goal.
+
+A slot :math:`k` of node :math:`i` with neighbour :math:`j` is optimal when
+
+.. math::
+    c_{ij} + d(j) \le d(i) + 10^{-9} \max(d(i), 1).
+"""
+from __future__ import annotations
+
+import numpy as np
+import scipy.sparse as sp
+import torch
+from scipy.sparse.csgraph import dijkstra
+from tensordict import TensorDictBase
+
+from torchrl_grmpn.graphs import keys as K
+from torchrl_grmpn.graphs.validation import check_graph_batch
+
+__all__ = ["cost_to_go", "optimal_slots", "with_expert", "shortest_path", "TIE_RTOL"]
+
+#: relative tolerance under which two path costs count as tied
+TIE_RTOL = 1e-9
+
+
+def cost_to_go(td: TensorDictBase) -> torch.Tensor:
+    """Cost-to-go to each graph's goal, ``[B, N]`` float64, ``inf`` where unreachable or padded.
+
+    Examples:
+        >>> import torchrl_grmpn as tg
+        >>> g = tg.graphs.from_edge_list([[0, 1], [1, 2], [0, 2]], cost=[1.0, 1.0, 5.0], goal=2)
+        >>> cost_to_go(g).tolist()
+        [[2.0, 1.0, 0.0]]
+    """
+    td = check_graph_batch(td, "td")
+    nbr, mask = td.get(K.NBR), td.get(K.NBR_MASK)
+    B, N, _ = nbr.shape
+    b, i, k = mask.nonzero(as_tuple=True)
+    src = (b * N + i).numpy()
+    dst = (b * N + nbr[b, i, k]).numpy()
+    w = td.get(K.EDGE_COST)[b, i, k].double().numpy()
+    # reversed graph: an edge i -> j becomes j -> i; duplicates keep the minimum cost
+    order = np.lexsort((w, src, dst))
+    dst, src, w = dst[order], src[order], w[order]
+    first = np.ones(len(w), dtype=bool)
+    first[1:] = (dst[1:] != dst[:-1]) | (src[1:] != src[:-1])
+    rev = sp.csr_matrix((w[first], (dst[first], src[first])), shape=(B * N, B * N))
+    goals = (torch.arange(B) * N + td.get(K.GOAL)).numpy()
+    dist = dijkstra(rev, directed=True, indices=goals, min_only=True)
+    dist = torch.from_numpy(dist).view(B, N)
+    return dist.masked_fill(~td.get(K.NODE_MASK), float("inf"))
+
+
+def optimal_slots(td: TensorDictBase, dist: torch.Tensor) -> torch.Tensor:
+    """Every optimal slot ``[B, N, K]`` (bool) given the cost-to-go ``dist`` ``[B, N]``.
+
+    The goal and unreachable nodes have no optimal slot.
+    """
+    nbr, mask = td.get(K.NBR), td.get(K.NBR_MASK)
+    dist = dist.double()
+    q = td.get(K.EDGE_COST).double() + torch.gather(dist, 1, nbr.flatten(1)).view_as(nbr)
+    d = dist.unsqueeze(-1)
+    tol = TIE_RTOL * torch.clamp(d.abs(), min=1.0)
+    optimal = mask & torch.isfinite(q) & torch.isfinite(d) & (q <= d + tol)
+    at_goal = torch.zeros_like(dist, dtype=torch.bool)
+    at_goal.scatter_(1, td.get(K.GOAL).unsqueeze(1), True)
+    return optimal & ~at_goal.unsqueeze(-1)
+
+
+def with_expert(td: TensorDictBase) -> TensorDictBase:
+    """Write the expert labels ``("expert", "dist" | "action" | "optimal")`` into ``td`` (in place).
+
+    ``action`` is the lowest optimal slot (-1 at the goal and at unreachable nodes); ``dist`` is
+    stored as float32.
+
+    Examples:
+        >>> import torchrl_grmpn as tg
+        >>> g = tg.graphs.from_edge_list([[0, 1], [1, 2], [0, 2]], cost=[1.0, 1.0, 2.0], goal=2)
+        >>> g = with_expert(g)
+        >>> g["expert", "action"].tolist(), g["expert", "optimal"][0, 0].tolist()
+        ([[0, 0, -1]], [True, True])
+    """
+    dist = cost_to_go(td)
+    optimal = optimal_slots(td, dist)
+    has = optimal.any(-1)
+    action = torch.where(has, optimal.to(torch.uint8).argmax(-1), torch.full_like(has, -1, dtype=torch.long))
+    td.set(K.EXPERT_DIST, dist.to(td.get(K.EDGE_COST).dtype))
+    td.set(K.EXPERT_ACTION, action)
+    td.set(K.EXPERT_OPTIMAL, optimal)
+    return td
+
+
+def shortest_path(td: TensorDictBase, start: int, index: int = 0) -> list[int] | None:
+    """An optimal node sequence from ``start`` to the goal of graph ``index``, or ``None`` if unreachable.
+
+    Uses the labels of :func:`with_expert` (computed on the fly when absent).
+
+    Examples:
+        >>> import torchrl_grmpn as tg
+        >>> g = tg.graphs.from_edge_list([[0, 1], [1, 2], [0, 2]], cost=[1.0, 1.0, 5.0], goal=2)
+        >>> shortest_path(g, 0)
+        [0, 1, 2]
+    """
+    if K.EXPERT_ACTION not in td.keys(include_nested=True):
+        td = with_expert(td.clone())
+    B, N, _ = td.get(K.NBR).shape
+    if not 0 <= index < B:
+        raise ValueError(f"index={index} is outside [0, {B})")
+    if not 0 <= start < N or not bool(td.get(K.NODE_MASK)[index, start]):
+        raise ValueError(f"start={start} is not a real node of graph {index}")
+    goal = int(td.get(K.GOAL)[index])
+    if not torch.isfinite(td.get(K.EXPERT_DIST)[index, start]):
+        return None
+    action = td.get(K.EXPERT_ACTION)[index].tolist()
+    nbr = td.get(K.NBR)[index].tolist()
+    path, node = [start], start
+    while node != goal:
+        node = nbr[node][action[node]]
+        path.append(node)
+        if len(path) > N:
+            raise RuntimeError("expert labels form a cycle; were they computed on this graph?")
+    return path

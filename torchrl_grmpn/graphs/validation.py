@@ -1,0 +1,83 @@
+"""Checks of a graph batch at the public boundary, with errors that name the argument."""
+from __future__ import annotations
+
+import torch
+from tensordict import TensorDictBase
+
+from torchrl_grmpn.graphs import keys as K
+
+
+def check_graph_batch(td: object, name: str = "graphs") -> TensorDictBase:
+    """Validate a graph batch and return it.
+
+    Raises:
+        TypeError: when ``td`` is not a TensorDict or an entry has the wrong dtype.
+        ValueError: when a key is missing, shapes disagree, an index is out of range, or a
+            position or cost is NaN, infinite or negative.
+
+    Examples:
+        >>> import torchrl_grmpn as tg
+        >>> g = tg.graphs.from_edge_list([[0, 1], [1, 2]], cost=[1.0, 2.0], goal=2)
+        >>> check_graph_batch(g) is g
+        True
+    """
+    if not isinstance(td, TensorDictBase):
+        raise TypeError(f"{name} must be a TensorDict graph batch, got {type(td).__name__}")
+    if td.batch_dims != 1:
+        raise ValueError(
+            f"{name} must have batch_size [B] (one batch dimension), got batch_size {list(td.batch_size)}"
+        )
+    missing = [k for k in K.REQUIRED_KEYS if k not in td.keys(include_nested=True)]
+    if missing:
+        raise ValueError(f"{name} is missing the keys {missing}; expected {list(K.REQUIRED_KEYS)}")
+    pos, node_mask, nbr = td.get(K.POS), td.get(K.NODE_MASK), td.get(K.NBR)
+    nbr_mask, cost, goal = td.get(K.NBR_MASK), td.get(K.EDGE_COST), td.get(K.GOAL)
+    B = td.batch_size[0]
+    if pos.dim() != 3:
+        raise ValueError(f"{name}[('graph','pos')] must have shape [B, N, D], got {list(pos.shape)}")
+    N = pos.shape[1]
+    if N == 0:
+        raise ValueError(f"{name} has no nodes (N == 0)")
+    if not pos.is_floating_point():
+        raise TypeError(f"{name}[('graph','pos')] must be a float tensor, got {pos.dtype}")
+    if node_mask.dtype != torch.bool or node_mask.shape != (B, N):
+        raise ValueError(
+            f"{name}[('graph','node_mask')] must be a bool tensor of shape {[B, N]}, "
+            f"got {node_mask.dtype} {list(node_mask.shape)}"
+        )
+    if nbr.dim() != 3 or nbr.shape[:2] != (B, N):
+        raise ValueError(f"{name}[('graph','nbr')] must have shape [B, N, K] = [{B}, {N}, K], got {list(nbr.shape)}")
+    if nbr.dtype != torch.long:
+        raise TypeError(f"{name}[('graph','nbr')] must be a long tensor, got {nbr.dtype}")
+    slots = nbr.shape
+    if nbr_mask.dtype != torch.bool or nbr_mask.shape != slots:
+        raise ValueError(
+            f"{name}[('graph','nbr_mask')] must be a bool tensor of shape {list(slots)}, "
+            f"got {nbr_mask.dtype} {list(nbr_mask.shape)}"
+        )
+    if not cost.is_floating_point() or cost.shape != slots:
+        raise ValueError(
+            f"{name}[('graph','edge_cost')] must be a float tensor of shape {list(slots)}, "
+            f"got {cost.dtype} {list(cost.shape)}"
+        )
+    if goal.shape != (B,) or goal.dtype != torch.long:
+        raise ValueError(f"{name}['goal'] must be a long tensor of shape [{B}], got {goal.dtype} {list(goal.shape)}")
+    if not torch.isfinite(pos[node_mask]).all():
+        raise ValueError(f"{name}[('graph','pos')] holds NaN or inf at a real node")
+    if ((nbr < 0) | (nbr >= N)).any():
+        raise ValueError(f"{name}[('graph','nbr')] holds a node index outside [0, {N})")
+    real_cost = cost[nbr_mask]
+    if not torch.isfinite(real_cost).all():
+        raise ValueError(f"{name}[('graph','edge_cost')] holds NaN or inf on a real edge")
+    if (real_cost < 0).any():
+        raise ValueError(f"{name}[('graph','edge_cost')] holds a negative cost; costs must be >= 0")
+    if (nbr_mask & ~node_mask.unsqueeze(-1)).any():
+        raise ValueError(f"{name}[('graph','nbr_mask')] marks an edge leaving a padded node")
+    dst_real = torch.gather(node_mask, 1, nbr.flatten(1)).view_as(nbr)
+    if (nbr_mask & ~dst_real).any():
+        raise ValueError(f"{name}[('graph','nbr_mask')] marks an edge into a padded node")
+    if ((goal < 0) | (goal >= N)).any():
+        raise ValueError(f"{name}['goal'] holds a node index outside [0, {N})")
+    if not node_mask.gather(1, goal.unsqueeze(1)).all():
+        raise ValueError(f"{name}['goal'] points to a padded node")
+    return td
