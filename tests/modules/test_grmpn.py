@@ -1,0 +1,152 @@
+"""GrMPN (GN and GAT) and GVIN on graph batches: shapes, masking, padding, equivariance, gradients, k."""
+from __future__ import annotations
+
+import pytest
+import torch
+
+import torchrl_grmpn as tg
+from torchrl_grmpn.graphs import keys as K
+
+GRAPH_MODELS = {
+    "grmpn-gat": lambda: tg.modules.GrMPN(variant="gat", hidden=16, steps=6, heads=3),
+    "grmpn-gat-mean-learned-gamma": lambda: tg.modules.GrMPN(
+        variant="gat", steps=6, heads=2, head_reduce="mean", learn_gamma=True, gamma=0.9
+    ),
+    "grmpn-gn": lambda: tg.modules.GrMPN(variant="gn", hidden=16, steps=6),
+    "grmpn-gn-parity": lambda: tg.modules.GrMPN(variant="gn", steps=6, edge_parity=True, node_inputs="goal"),
+    "gvin": lambda: tg.modules.GVIN(steps=6),
+}
+
+
+def _net(name):
+    torch.manual_seed(0)
+    return GRAPH_MODELS[name]()
+
+
+def permute(gb, seed: int = 0):
+    """Permute nodes (sigma) and, per node, slots (tau); return the batch and the permutations."""
+    g = torch.Generator().manual_seed(seed)
+    B, N, Kk = gb.get(K.NBR).shape
+    sigma = torch.randperm(N, generator=g)
+    inv = torch.argsort(sigma)
+    tau = torch.stack([torch.randperm(Kk, generator=g) for _ in range(N)])  # [N, K]
+    out = gb.clone()
+    tb = tau.expand(B, N, Kk)
+    for key in (K.NBR, K.NBR_MASK, K.EDGE_COST):
+        out.set(key, gb.get(key)[:, sigma].gather(2, tb))
+    out.set(K.NBR, inv[out.get(K.NBR)])
+    for key in (K.POS, K.NODE_MASK):
+        out.set(key, gb.get(key)[:, sigma])
+    out.set(K.GOAL, inv[gb.get(K.GOAL)])
+    return out, sigma, tau
+
+
+@pytest.mark.parametrize("name", list(GRAPH_MODELS))
+def test_shapes_and_masking(name, graphs):
+    net = _net(name)
+    out = net(graphs.clone())
+    B, N, Kk = graphs.get(K.NBR).shape
+    assert out["value"].shape == (B, N)
+    assert out["values"].shape == (B, 6, N)
+    assert out["logits"].shape == (B, N, Kk)
+    assert out["step_logits"].shape == (B, 6, N, Kk)
+    mask = graphs.get(K.NBR_MASK)
+    assert torch.isneginf(out["logits"][~mask]).all()
+    assert torch.isfinite(out["logits"][mask]).all()
+    assert torch.equal(out["value"], out["values"][:, -1])
+    assert torch.allclose(out["logits"], out["step_logits"][:, -1])
+
+
+@pytest.mark.parametrize("name", ["grmpn-gat", "grmpn-gn"])
+def test_logits_are_neighbour_values(name, graphs):
+    out = _net(name)(graphs.clone())
+    nbr, mask = graphs.get(K.NBR), graphs.get(K.NBR_MASK)
+    b, i, k = mask.nonzero(as_tuple=True)
+    assert torch.equal(out["logits"][b, i, k], out["value"][b, nbr[b, i, k]])
+
+
+@pytest.mark.parametrize("name", list(GRAPH_MODELS))
+def test_extra_padding_changes_nothing(name, graphs):
+    net = _net(name)
+    B, N, Kk = graphs.get(K.NBR).shape
+    ref = net(graphs.clone())
+    out = net(tg.graphs.pad(graphs.clone(), N + 5, Kk + 3))
+    torch.testing.assert_close(out["values"][:, :, :N], ref["values"], atol=1e-5, rtol=1e-5)
+    torch.testing.assert_close(out["step_logits"][..., :N, :Kk], ref["step_logits"], atol=1e-5, rtol=1e-5)
+    assert torch.isneginf(out["logits"][:, :, Kk:]).all()
+    assert torch.isneginf(out["logits"][:, N:]).all()
+
+
+@pytest.mark.parametrize("name", list(GRAPH_MODELS))
+def test_permutation_equivariance(name, graphs):
+    net = _net(name)
+    ref = net(graphs.clone())
+    perm, sigma, tau = permute(graphs, seed=1)
+    out = net(perm)
+    torch.testing.assert_close(out["values"], ref["values"][:, :, sigma], atol=1e-5, rtol=1e-5)
+    B, N, Kk = graphs.get(K.NBR).shape
+    expect = ref["step_logits"][:, :, sigma].gather(3, tau.expand(B, 6, N, Kk))
+    torch.testing.assert_close(out["step_logits"], expect, atol=1e-5, rtol=1e-5)
+
+
+@pytest.mark.parametrize("name", list(GRAPH_MODELS))
+def test_gradients_reach_every_parameter(name, graphs):
+    net = _net(name)
+    out = net(graphs.clone())
+    finite = torch.isfinite(out["step_logits"])
+    loss = (out["step_logits"][finite] * torch.linspace(-1, 1, int(finite.sum()))).sum() + out["values"].square().sum()
+    loss.backward()
+    for pname, p in net.named_parameters():
+        assert p.grad is not None, pname
+        assert torch.isfinite(p.grad).all(), pname
+        assert p.grad.abs().sum() > 0, pname
+
+
+@pytest.mark.parametrize("name", ["grmpn-gat", "grmpn-gn", "gvin"])
+def test_steps_at_call_time_and_attribute(name, graphs):
+    net = _net(name)
+    assert net(graphs.clone(), steps=11)["values"].shape[1] == 11
+    assert net.steps == 6
+    short = net(graphs.clone(), steps=3)
+    # the first steps do not depend on how many follow
+    torch.testing.assert_close(short["values"], net(graphs.clone())["values"][:, :3])
+    net.steps = 9
+    assert net(graphs.clone())["step_logits"].shape[1] == 9
+    with pytest.raises(ValueError, match="steps"):
+        net(graphs.clone(), steps=0)
+
+
+def test_extra_batch_dims_and_single_graph(graphs):
+    net = _net("grmpn-gat")
+    ref = net(graphs.clone())
+    two = net(graphs.clone().reshape(2, 2))
+    assert two["values"].shape[:2] == (2, 2)
+    torch.testing.assert_close(two["value"].reshape(4, -1), ref["value"])
+    one = net(graphs[0].clone())
+    torch.testing.assert_close(one["value"], ref["value"][0], atol=1e-6, rtol=1e-6)
+
+
+def test_edge_costs_matter_unless_parity(graphs):
+    torch.manual_seed(0)
+    net = tg.modules.GrMPN(variant="gn", steps=4)
+    scaled = graphs.clone()
+    scaled.set(K.EDGE_COST, graphs.get(K.EDGE_COST) * 3.0)
+    assert not torch.allclose(net(graphs.clone())["value"], net(scaled)["value"])
+    torch.manual_seed(0)
+    parity = tg.modules.GrMPN(variant="gn", steps=4, edge_parity=True, edge_inputs="cost")
+    torch.testing.assert_close(parity(graphs.clone())["value"], parity(scaled)["value"])
+
+
+def test_bad_arguments(graphs):
+    with pytest.raises(ValueError, match="variant"):
+        tg.modules.GrMPN(variant="gcn")
+    with pytest.raises(ValueError, match="node_inputs"):
+        tg.modules.GrMPN(node_inputs="xyz")
+    with pytest.raises(ValueError, match="head_reduce"):
+        tg.modules.GrMPN(head_reduce="max")
+    with pytest.raises(ValueError, match="pos_dim"):
+        tg.modules.GrMPN(pos_dim=3)(graphs.clone())
+    with pytest.raises(TypeError, match="steps"):
+        tg.modules.GrMPN(steps=2.5)
+    with pytest.raises(ValueError, match="gamma"):
+        tg.modules.GrMPN(gamma=1.5)

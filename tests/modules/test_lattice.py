@@ -1,0 +1,82 @@
+"""Lattice graph <-> image conversion and the image planners (VIN, GPPN) on graph batches."""
+from __future__ import annotations
+
+import pytest
+import torch
+
+import torchrl_grmpn as tg
+from torchrl_grmpn.graphs import keys as K
+from torchrl_grmpn.modules import lattice
+
+
+def test_slot_actions_point_at_the_neighbour(lattices):
+    pos, nbr, mask = lattices.get(K.POS), lattices.get(K.NBR), lattices.get(K.NBR_MASK)
+    act = lattice.slot_actions(pos, nbr, mask)
+    assert ((act >= 0) == mask).all()
+    b, i, k = mask.nonzero(as_tuple=True)
+    moves = torch.tensor(lattice.MOORE, dtype=pos.dtype)[act[b, i, k]]
+    torch.testing.assert_close(pos[b, i] + moves, pos[b, nbr[b, i, k]])
+
+
+def test_image_and_q_readout(lattices):
+    img = lattice.to_image(lattices)
+    B, _, H, W = img.shape
+    assert torch.equal(img[:, 0].bool(), lattices.get(K.LATTICE_FREE))
+    assert (img[:, 1].flatten(1).sum(1) == 1).all()
+    goal_rc = lattices.get(K.POS)[torch.arange(B), lattices.get(K.GOAL)].long()
+    assert (img[torch.arange(B), 1, goal_rc[:, 0], goal_rc[:, 1]] == 1).all()
+    # q_a(r, c) = 100 a + 10 r + c: the readout must give each slot its move and its own cell
+    a = torch.arange(8).view(1, 8, 1, 1)
+    r = torch.arange(H).view(1, 1, H, 1)
+    c = torch.arange(W).view(1, 1, 1, W)
+    q = (100 * a + 10 * r + c).float().expand(B, 8, H, W)
+    pos, nm = lattices.get(K.POS), lattices.get(K.NODE_MASK)
+    cell = lattice.cell_index(pos, nm, W)
+    act = lattice.slot_actions(pos, lattices.get(K.NBR), lattices.get(K.NBR_MASK))
+    logits = lattice.slot_logits_from_q(q, cell, act)
+    m = act >= 0
+    expect = 100 * act + 10 * pos[..., 0:1].long() + pos[..., 1:2].long()
+    assert torch.equal(logits[m], expect[m].float())
+    assert torch.isneginf(logits[~m]).all()
+
+
+def test_to_image_needs_a_lattice(graphs):
+    with pytest.raises(KeyError, match="lattice"):
+        lattice.to_image(graphs)
+
+
+IMAGE_MODELS = {
+    "vin": lambda: tg.modules.VIN(steps=5, l_h=12, l_q=6),
+    "gppn": lambda: tg.modules.GPPN(steps=4, l_h=12, kernel=3),
+}
+
+
+@pytest.mark.parametrize("name", list(IMAGE_MODELS))
+def test_image_planner_outputs(name, lattices):
+    torch.manual_seed(0)
+    net = IMAGE_MODELS[name]()
+    out = net(lattices.clone())
+    B, N, Kk = lattices.get(K.NBR).shape
+    k = net.steps
+    assert out["values"].shape == (B, k, N) and out["step_logits"].shape == (B, k, N, Kk)
+    mask = lattices.get(K.NBR_MASK)
+    assert torch.isneginf(out["logits"][~mask]).all() and torch.isfinite(out["logits"][mask]).all()
+    assert net(lattices.clone(), steps=k + 2)["values"].shape[1] == k + 2
+    # padding nodes and slots of the graph changes nothing on the real ones
+    pad = net(tg.graphs.pad(lattices.clone(), N + 4, Kk + 2))
+    torch.testing.assert_close(pad["step_logits"][..., :N, :Kk], out["step_logits"])
+    # gradients reach every parameter
+    (out["step_logits"][torch.isfinite(out["step_logits"])].sum() + out["values"].sum()).backward()
+    for pname, p in net.named_parameters():
+        assert p.grad is not None and p.grad.abs().sum() > 0, pname
+
+
+def test_lattice_models_share_labels_with_graph_models(lattices):
+    """One lattice batch drives VIN, GPPN, GVIN and GrMPN; logits align with the expert's slots."""
+    act = lattices.get(K.EXPERT_ACTION)
+    valid = act >= 0
+    for net in (tg.modules.VIN(steps=3, l_h=8), tg.modules.GPPN(steps=2, l_h=8, kernel=3),
+                tg.modules.GVIN(steps=3), tg.modules.GrMPN(steps=3)):
+        logits = net(lattices.clone())["logits"]
+        chosen = logits.gather(-1, act.clamp(min=0).unsqueeze(-1)).squeeze(-1)
+        assert torch.isfinite(chosen[valid]).all()

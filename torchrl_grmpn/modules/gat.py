@@ -1,0 +1,108 @@
+r"""GrMPN-GAT processing step: attention over out-neighbours with the heads as action channels.
+
+For node :math:`i`, out-neighbour :math:`j` (slot :math:`k`) and head :math:`a = 1..A`:
+
+.. math::
+    b_j &= r_j + \gamma\, v^{(t-1)}_j, \qquad
+    q^a_{ij} = W^a b_j + W^a_e \hat e_{ij} \\
+    s^a_{ij} &= \mathrm{LeakyReLU}\big(\beta^{a\top}_{s} W^a b_i + \beta^{a\top}_{d} W^a b_j
+                + \beta^{a\top}_{e} W^a_e \hat e_{ij}\big), \qquad
+    \alpha^a_{ij} = \frac{\exp s^a_{ij}}{\sum_{j' \in \mathcal N(i)} \exp s^a_{ij'}} \\
+    m_i &= \textstyle\bigoplus_a \sum_{j \in \mathcal N(i)} \alpha^a_{ij}\, q^a_{ij}, \qquad
+    v^{(t)}_i = g^v\big([\,m_i,\; h_i\,]\big)
+
+:math:`\bigoplus_a` is the sum over heads (the paper, :math:`V_i = \sum_a \ldots`) or the mean
+(``head_reduce="mean"``, as the original code averaged separate cores). The softmax runs over the
+``K`` padded slots with padding masked out. Edge terms :math:`W^a_e \hat e_{ij}` do not depend on the
+step and are computed once per forward (:meth:`GATStep.prepare_edges`).
+"""
+from __future__ import annotations
+
+import torch
+from torch import nn
+
+from torchrl_grmpn.modules.mlp import MLP
+from torchrl_grmpn.modules.ops import gather_nodes, masked_softmax
+
+__all__ = ["GATStep"]
+
+
+class GATStep(nn.Module):
+    """One shared-weight GrMPN-GAT step.
+
+    Args:
+        hidden: latent width ``H`` (also the width of every head).
+        heads: number of heads ``A`` (action channels).
+        layers: layers of the node update MLP :math:`g^v`.
+        activation: activation of the MLP.
+        head_reduce: ``"sum"`` (paper) or ``"mean"`` (original code).
+        negative_slope: slope of the attention LeakyReLU.
+
+    Shapes:
+        - **r**, **h**, **v**: ``[B, N, H]``; **edges**: the output of :meth:`prepare_edges`;
+          **index**: ``[B * N * K]``; **mask**: ``[B, N, K]``; **gamma**: ``[]``
+        - **output**: ``(v [B, N, H], e)`` (``e`` passed through)
+
+    Examples:
+        >>> from torchrl_grmpn.modules.ops import flat_index
+        >>> step = GATStep(8, heads=2)
+        >>> nbr = torch.tensor([[[1, 2], [0, 1], [2, 2]]])
+        >>> mask = torch.tensor([[[True, True], [True, False], [False, False]]])
+        >>> x = torch.randn(1, 3, 8)
+        >>> edges = step.prepare_edges(torch.randn(1, 3, 2, 8))
+        >>> v, _ = step(x, x, x, None, edges, flat_index(nbr), mask, torch.tensor(0.9))
+        >>> v.shape
+        torch.Size([1, 3, 8])
+    """
+
+    def __init__(
+        self,
+        hidden: int = 16,
+        heads: int = 4,
+        layers: int = 2,
+        activation: str = "relu",
+        head_reduce: str = "sum",
+        negative_slope: float = 0.2,
+    ) -> None:
+        super().__init__()
+        if heads < 1:
+            raise ValueError(f"heads must be >= 1, got {heads}")
+        if head_reduce not in ("sum", "mean"):
+            raise ValueError(f"head_reduce must be 'sum' or 'mean', got {head_reduce!r}")
+        self.hidden, self.heads, self.head_reduce = hidden, heads, head_reduce
+        self.negative_slope = negative_slope
+        self.lin = nn.Linear(hidden, heads * hidden)
+        self.lin_edge = nn.Linear(hidden, heads * hidden, bias=False)
+        self.att_src = nn.Parameter(torch.empty(heads, hidden))
+        self.att_dst = nn.Parameter(torch.empty(heads, hidden))
+        self.att_edge = nn.Parameter(torch.empty(heads, hidden))
+        self.node_update = MLP(2 * hidden, hidden, hidden, layers, activation)
+        self.reset_parameters()
+
+    def reset_parameters(self) -> None:
+        """Glorot-initialise the attention vectors."""
+        for p in (self.att_src, self.att_dst, self.att_edge):
+            nn.init.xavier_uniform_(p)
+
+    def prepare_edges(self, e_hat: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        """Step-independent edge terms: ``(W_e e_hat [B, N, K, A, H], beta_e . W_e e_hat [B, N, K, A])``."""
+        xe = self.lin_edge(e_hat).unflatten(-1, (self.heads, self.hidden))
+        return xe, (xe * self.att_edge).sum(-1)
+
+    def forward(self, r, h, v, e, edges, index, mask, gamma):
+        xe, se = edges
+        B, N, Kk = mask.shape
+        A, H = self.heads, self.hidden
+        xb = self.lin(r + gamma * v).view(B, N, A, H)
+        s_src = (xb * self.att_src).sum(-1)  # [B, N, A]
+        s_dst = (xb * self.att_dst).sum(-1)
+        # one gather for the messages and their attention terms
+        nb = gather_nodes(torch.cat([xb.reshape(B, N, A * H), s_dst], -1), index, mask.shape)
+        q = nb[..., : A * H].view(B, N, Kk, A, H) + xe
+        s = nn.functional.leaky_relu(s_src.unsqueeze(2) + nb[..., A * H :] + se, self.negative_slope)
+        alpha = masked_softmax(s, mask.unsqueeze(-1), dim=2)  # [B, N, K, A]
+        m = torch.einsum("bnka,bnkah->bnh", alpha, q)
+        if self.head_reduce == "mean":
+            m = m / A
+        v = self.node_update(torch.cat([m, h], -1))
+        return v, e

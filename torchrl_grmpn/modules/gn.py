@@ -1,0 +1,65 @@
+r"""GrMPN-GN processing step: the paper's Algorithm 1 on padded neighbour lists.
+
+For every edge :math:`i \to j` (slot :math:`k` of node :math:`i`) and every node :math:`i`:
+
+.. math::
+    e^{(t)}_{ij} &= g^e\big(\,[\,r_j + \gamma\, v^{(t-1)}_j,\; e^{(t-1)}_{ij},\; \hat e_{ij}\,]\big) \\
+    m_i &= \sum_{j \in \mathcal N(i)} e^{(t)}_{ij} \\
+    v^{(t)}_i &= g^v\big([\,m_i,\; h_i\,]\big)
+
+:math:`r` is the reward embedding, :math:`h` the node encoding and :math:`\hat e` the edge encoding,
+re-injected at every step (encode-process-decode). The edge state carries the Q-like message of
+moving from :math:`i` to :math:`j`: the Bellman backup :math:`r_j + \gamma v_j` of the paper's
+:math:`g^e(r_j + \gamma e_{ij})`, together with its previous value. :math:`\mathcal N(i)` are the
+out-neighbours of :math:`i`: values flow from :math:`j` back to :math:`i`.
+"""
+from __future__ import annotations
+
+import torch
+from torch import nn
+
+from torchrl_grmpn.modules.mlp import MLP
+from torchrl_grmpn.modules.ops import gather_nodes
+
+__all__ = ["GNStep"]
+
+
+class GNStep(nn.Module):
+    """One shared-weight GrMPN-GN step.
+
+    Args:
+        hidden: latent width ``H``.
+        layers: layers of the update MLPs :math:`g^e`, :math:`g^v`.
+        activation: activation of the MLPs.
+
+    Shapes:
+        - **r**, **h**, **v**: ``[B, N, H]``; **e**, **e_hat**: ``[B, N, K, H]``;
+          **index**: ``[B * N * K]`` (:func:`~torchrl_grmpn.modules.ops.flat_index`); **mask**: ``[B, N, K]``;
+          **gamma**: ``[]``
+        - **output**: ``(v [B, N, H], e [B, N, K, H])``
+
+    Examples:
+        >>> from torchrl_grmpn.modules.ops import flat_index
+        >>> step = GNStep(8)
+        >>> nbr = torch.tensor([[[1], [0], [2]]]); mask = torch.tensor([[[True], [True], [False]]])
+        >>> x = torch.randn(1, 3, 8); e = torch.zeros(1, 3, 1, 8)
+        >>> v, e = step(x, x, x, e, e, flat_index(nbr), mask, torch.tensor(0.9))
+        >>> v.shape, e.shape
+        (torch.Size([1, 3, 8]), torch.Size([1, 3, 1, 8]))
+    """
+
+    def __init__(self, hidden: int = 16, layers: int = 2, activation: str = "relu") -> None:
+        super().__init__()
+        self.edge_update = MLP(3 * hidden, hidden, hidden, layers, activation)
+        self.node_update = MLP(2 * hidden, hidden, hidden, layers, activation)
+
+    def prepare_edges(self, e_hat: torch.Tensor) -> torch.Tensor:
+        """Step-independent edge terms (identity here; kept for a common interface with GAT)."""
+        return e_hat
+
+    def forward(self, r, h, v, e, e_hat, index, mask, gamma):
+        backup = gather_nodes(r + gamma * v, index, mask.shape)
+        e = self.edge_update(torch.cat([backup, e, e_hat], -1)) * mask.unsqueeze(-1).to(v.dtype)
+        m = e.sum(2)
+        v = self.node_update(torch.cat([m, h], -1))
+        return v, e

@@ -1,0 +1,179 @@
+r"""GrMPN: encode, ``k`` shared-weight message-passing steps, decode a value per node at every step.
+
+.. math::
+    h_i &= f_h(u_i), \qquad r_i = f_R([h_i, \mathbb 1_g(i)]), \qquad \hat e_{ij} = f_e(w_{ij}) \\
+    (v^{(t)}, e^{(t)}) &= \mathrm{Step}\big(r, h, v^{(t-1)}, e^{(t-1)}, \hat e\big), \quad t = 1..k,
+        \qquad v^{(0)} = 0,\; e^{(0)} = \hat e \\
+    V^{(t)}_i &= f_{\mathrm{dec}}(v^{(t)}_i), \qquad
+    \ell^{(t)}_{ik} = V^{(t)}_{\mathrm{nbr}(i,k)} \;(-\infty \text{ on padded or missing slots})
+
+:math:`u` are the node inputs (:mod:`~torchrl_grmpn.modules.inputs`; with a node encoder
+:math:`f_v`, the configuration of the node and of the goal are embedded first), :math:`w` the edge
+inputs, and Step is :class:`~torchrl_grmpn.modules.gn.GNStep` (Algorithm 1) or
+:class:`~torchrl_grmpn.modules.gat.GATStep`. The action at node :math:`i` is the softmax over the
+logits :math:`\ell_{i\cdot}`, i.e. over :math:`i`'s out-neighbours' values.
+"""
+from __future__ import annotations
+
+import torch
+from torch import nn
+
+from torchrl_grmpn.modules.base import PlannerCore, PlannerModule
+from torchrl_grmpn.modules.discount import Discount
+from torchrl_grmpn.modules.encoders import make_chain_encoder
+from torchrl_grmpn.modules.gat import GATStep
+from torchrl_grmpn.modules.gn import GNStep
+from torchrl_grmpn.modules.inputs import edge_input_dim, edge_inputs, node_input_dim, node_inputs
+from torchrl_grmpn.modules.mlp import MLP
+from torchrl_grmpn.modules.ops import flat_index, gather_goal, goal_flag, slot_logits
+
+__all__ = ["GrMPNCore", "GrMPN"]
+
+
+class GrMPNCore(PlannerCore):
+    """The GrMPN network on graph tensors (see :class:`GrMPN` for the arguments).
+
+    Shapes:
+        - **pos** ``[B, N, D]``, **node_mask** ``[B, N]``, **nbr**, **nbr_mask**, **edge_cost**
+          ``[B, N, K]``, **goal** ``[B]`` (any extra leading batch dimensions are flattened)
+        - **output**: ``value [B, N]``, ``values [B, k, N]``, ``logits [B, N, K]``,
+          ``step_logits [B, k, N, K]``
+    """
+
+    def __init__(
+        self,
+        variant: str = "gat",
+        hidden: int = 16,
+        steps: int = 20,
+        heads: int = 4,
+        layers: int = 2,
+        activation: str = "relu",
+        pos_dim: int = 2,
+        node_inputs: str = "relative",
+        edge_inputs: str = "cost_rel",
+        edge_parity: bool = False,
+        node_encoder: str | nn.Module | None = None,
+        gamma: float = 0.99,
+        learn_gamma: bool = False,
+        head_reduce: str = "sum",
+    ) -> None:
+        super().__init__(steps)
+        if variant not in ("gat", "gn"):
+            raise ValueError(f"variant must be 'gat' or 'gn', got {variant!r}")
+        if isinstance(hidden, bool) or not isinstance(hidden, int) or hidden < 1:
+            raise ValueError(f"hidden must be a positive int, got {hidden!r}")
+        if isinstance(pos_dim, bool) or not isinstance(pos_dim, int) or pos_dim < 0:
+            raise ValueError(f"pos_dim must be a non-negative int, got {pos_dim!r}")
+        self.variant, self.pos_dim = variant, pos_dim
+        self.node_mode = node_inputs
+        self.edge_mode = "ones" if edge_parity else edge_inputs
+        node_dim = node_input_dim(node_inputs, pos_dim)
+        if node_encoder is not None:
+            if node_inputs != "config":
+                raise ValueError("node_encoder needs node_inputs='config' (it embeds raw configurations)")
+            if isinstance(node_encoder, str):
+                node_encoder = make_chain_encoder(node_encoder, pos_dim, hidden, layers, activation)
+            elif not isinstance(node_encoder, nn.Module):
+                raise TypeError(f"node_encoder must be None, 'mlp', 'gcn', 'gn' or an nn.Module, got {type(node_encoder).__name__}")
+            node_dim = 1 + 2 * hidden
+        self.node_encoder = node_encoder
+        self.encode_node = MLP(node_dim, hidden, hidden, layers, activation)
+        self.encode_edge = MLP(edge_input_dim(self.edge_mode, pos_dim), hidden, hidden, layers, activation)
+        self.reward = MLP(hidden + 1, hidden, hidden, layers, activation)
+        if variant == "gn":
+            self.step = GNStep(hidden, layers, activation)
+        else:
+            self.step = GATStep(hidden, heads, layers, activation, head_reduce)
+        self.gamma = Discount(gamma, learn_gamma)
+        self.decode = MLP(hidden, 1, hidden, layers, activation)
+
+    def _node_features(self, pos: torch.Tensor, goal: torch.Tensor) -> torch.Tensor:
+        if self.node_encoder is None:
+            return node_inputs(self.node_mode, pos, goal)
+        flag = goal_flag(goal, pos.shape[1], pos.dtype).unsqueeze(-1)
+        z = self.node_encoder(pos)
+        return torch.cat([flag, z, gather_goal(z, goal).expand_as(z)], -1)
+
+    def _plan(self, pos, node_mask, nbr, nbr_mask, edge_cost, goal, *, steps: int):
+        if pos.shape[-1] != self.pos_dim:
+            raise ValueError(f"('graph', 'pos') has {pos.shape[-1]} coordinates but the model was built with pos_dim={self.pos_dim}")
+        B, N, _ = nbr.shape
+        pos = pos.float() if not pos.is_floating_point() else pos
+        index = flat_index(nbr)
+        h = self.encode_node(self._node_features(pos, goal))
+        flag = goal_flag(goal, N, h.dtype).unsqueeze(-1)
+        r = self.reward(torch.cat([h, flag], -1))
+        e_hat = self.encode_edge(edge_inputs(self.edge_mode, pos, edge_cost, index))
+        edges = self.step.prepare_edges(e_hat)
+        gamma = self.gamma()
+        v = torch.zeros_like(h)
+        e = e_hat
+        node = node_mask.to(h.dtype)
+        values = []
+        for _ in range(steps):
+            v, e = self.step(r, h, v, e, edges, index, nbr_mask, gamma)
+            values.append(self.decode(v).squeeze(-1) * node)
+        values = torch.stack(values, 1)
+        return values[:, -1], values, slot_logits(values[:, -1], nbr, nbr_mask), slot_logits(values, nbr, nbr_mask)
+
+
+class GrMPN(PlannerModule):
+    """Graph-based Motion Planning Network as a :class:`~tensordict.nn.TensorDictModule`.
+
+    Reads the graph keys of a graph batch and writes ``"value"`` ``[B, N]``, ``"values"`` ``[B, k, N]``,
+    ``"logits"`` ``[B, N, K]`` and ``"step_logits"`` ``[B, k, N, K]``.
+
+    Args:
+        variant: ``"gat"`` (GrMPN-GAT) or ``"gn"`` (GrMPN-GN, Algorithm 1).
+        hidden: latent width (paper: 16; 32 for 20x20 mazes and Baxter).
+        steps: default number of processing steps ``k`` (paper: 10/15/20 on 12/16/20 mazes, 20 on
+            irregular graphs, 40 on 500-node roadmaps); ``net(gb, steps=30)`` or ``net.steps = 30``
+            override it.
+        heads: GAT heads (action channels).
+        layers: layers of every MLP (paper: 2).
+        activation: MLP activation (paper: ReLU).
+        pos_dim: width ``D`` of ``("graph", "pos")`` (2 for mazes and the plane, 7 for Baxter).
+        node_inputs: ``"relative"`` (goal flag and goal-minus-position), ``"goal"`` (flag only) or
+            ``"config"`` (flag, configuration and goal configuration).
+        edge_inputs: ``"cost_rel"`` (cost and relative position), ``"cost"``, ``"rel"`` or ``"ones"``.
+        edge_parity: replace every edge input by ones, as the original code did (ablation).
+        node_encoder: ``None`` or the Baxter node encoder :math:`f_v`: ``"mlp"``, ``"gcn"``, ``"gn"``
+            over the joint chain (:mod:`~torchrl_grmpn.modules.encoders`), or any module mapping
+            ``[..., D]`` to ``[..., hidden]``; needs ``node_inputs="config"``.
+        gamma: discount of the processing steps; ``learn_gamma=True`` learns it.
+        head_reduce: GAT heads ``"sum"`` (paper) or ``"mean"`` (original code).
+
+    Examples:
+        >>> import torchrl_grmpn as tg
+        >>> g = tg.graphs.from_edge_list([[0, 1], [1, 2], [0, 2]], pos=[[0, 0], [1, 0], [1, 1]], goal=2,
+        ...                              directed=False)
+        >>> net = GrMPN(variant="gat", hidden=16, steps=5)
+        >>> out = net(g)
+        >>> out["value"].shape, out["values"].shape, out["logits"].shape, out["step_logits"].shape
+        (torch.Size([1, 3]), torch.Size([1, 5, 3]), torch.Size([1, 3, 2]), torch.Size([1, 5, 3, 2]))
+        >>> net(g, steps=8)["values"].shape
+        torch.Size([1, 8, 3])
+    """
+
+    def __init__(
+        self,
+        variant: str = "gat",
+        hidden: int = 16,
+        steps: int = 20,
+        heads: int = 4,
+        layers: int = 2,
+        activation: str = "relu",
+        pos_dim: int = 2,
+        node_inputs: str = "relative",
+        edge_inputs: str = "cost_rel",
+        edge_parity: bool = False,
+        node_encoder: str | nn.Module | None = None,
+        gamma: float = 0.99,
+        learn_gamma: bool = False,
+        head_reduce: str = "sum",
+    ) -> None:
+        core = GrMPNCore(
+            variant, hidden, steps, heads, layers, activation, pos_dim, node_inputs, edge_inputs, edge_parity,
+            node_encoder, gamma, learn_gamma, head_reduce,
+        )
+        super().__init__(core)

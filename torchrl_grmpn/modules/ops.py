@@ -1,0 +1,110 @@
+r"""Tensor operations on padded neighbour lists shared by every planner.
+
+A graph batch stores, for every node :math:`i`, ``K`` out-neighbour slots ``nbr[b, i, k] = j`` (an edge
+:math:`i \to j`, the action "move to :math:`j`") and ``nbr_mask[b, i, k]`` (a real edge). Values flow
+from :math:`j` back to :math:`i`, so each node aggregates over its out-neighbours' features:
+
+.. math::
+    x^{\mathrm{nbr}}_{b,i,k} = x_{b,\,\mathrm{nbr}[b,i,k]}, \qquad
+    \mathrm{softmax}_K(s)_{b,i,k} = \frac{m_{b,i,k}\, e^{s_{b,i,k}}}{\sum_{k'} m_{b,i,k'}\, e^{s_{b,i,k'}}}
+
+Everything here is one gather or one reduction over the slot dimension: no ``.item()``, no shape that
+depends on the data, so ``torch.compile`` traces it once per ``(B, N, K)``.
+"""
+from __future__ import annotations
+
+import torch
+
+__all__ = ["flat_index", "gather_nodes", "masked_softmax", "slot_logits", "goal_flag", "gather_goal"]
+
+
+def flat_index(nbr: torch.Tensor) -> torch.Tensor:
+    """Row indices into a ``[B * N, F]`` view for every slot: ``b * N + nbr[b, i, k]``, shape ``[B * N * K]``.
+
+    Examples:
+        >>> flat_index(torch.tensor([[[1], [0]], [[1], [1]]])).tolist()
+        [1, 0, 3, 3]
+    """
+    B, N, _ = nbr.shape
+    offset = torch.arange(B, device=nbr.device).view(B, 1, 1) * N
+    return (nbr + offset).reshape(-1)
+
+
+def gather_nodes(x: torch.Tensor, index: torch.Tensor, nbr_shape: torch.Size) -> torch.Tensor:
+    """The features of every slot's neighbour.
+
+    Shapes:
+        - **x**: ``[B, N, *F]``; **index**: ``[B * N * K]`` from :func:`flat_index`
+        - **output**: ``[B, N, K, *F]``
+
+    Examples:
+        >>> nbr = torch.tensor([[[1, 0], [0, 1]]])
+        >>> x = torch.tensor([[10.0, 20.0]])
+        >>> gather_nodes(x, flat_index(nbr), nbr.shape).tolist()
+        [[[20.0, 10.0], [10.0, 20.0]]]
+    """
+    B, N, K = nbr_shape
+    feat = x.shape[2:]
+    return x.reshape(B * N, *feat).index_select(0, index).view(B, N, K, *feat)
+
+
+def masked_softmax(scores: torch.Tensor, mask: torch.Tensor, dim: int = 2) -> torch.Tensor:
+    """Softmax over ``dim`` restricted to ``mask``; rows without a real entry give all zeros (not NaN).
+
+    Shapes:
+        - **scores**: ``[B, N, K, ...]``; **mask**: broadcastable to ``scores``
+        - **output**: like ``scores``
+
+    Examples:
+        >>> s = torch.tensor([[[0.0, 0.0, 5.0], [1.0, 2.0, 3.0]]])
+        >>> m = torch.tensor([[[True, True, False], [False, False, False]]])
+        >>> masked_softmax(s, m).tolist()
+        [[[0.5, 0.5, 0.0], [0.0, 0.0, 0.0]]]
+    """
+    low = torch.finfo(scores.dtype).min
+    p = torch.softmax(scores.masked_fill(~mask, low), dim=dim)
+    return p * mask.to(p.dtype)
+
+
+def slot_logits(values: torch.Tensor, nbr: torch.Tensor, nbr_mask: torch.Tensor) -> torch.Tensor:
+    """Each slot's logit is its neighbour's value; ``-inf`` on padded and missing slots.
+
+    Works on one value map ``[B, N]`` or a stack of them ``[B, k, N]``.
+
+    Shapes:
+        - **values**: ``[B, N]`` or ``[B, k, N]``; **nbr**, **nbr_mask**: ``[B, N, K]``
+        - **output**: ``[B, N, K]`` or ``[B, k, N, K]``
+
+    Examples:
+        >>> nbr = torch.tensor([[[1, 0], [1, 1]]])
+        >>> mask = torch.tensor([[[True, False], [False, False]]])
+        >>> slot_logits(torch.tensor([[1.0, 2.0]]), nbr, mask).tolist()
+        [[[2.0, -inf], [-inf, -inf]]]
+    """
+    B, N, K = nbr.shape
+    if values.dim() == 2:
+        out = values.gather(1, nbr.reshape(B, N * K)).view(B, N, K)
+        return out.masked_fill(~nbr_mask, float("-inf"))
+    steps = values.shape[1]
+    out = values.gather(2, nbr.reshape(B, 1, N * K).expand(B, steps, N * K)).view(B, steps, N, K)
+    return out.masked_fill(~nbr_mask.unsqueeze(1), float("-inf"))
+
+
+def goal_flag(goal: torch.Tensor, num_nodes: int, dtype: torch.dtype = torch.float32) -> torch.Tensor:
+    """One-hot goal indicator ``[B, N]``.
+
+    Examples:
+        >>> goal_flag(torch.tensor([2]), 3).tolist()
+        [[0.0, 0.0, 1.0]]
+    """
+    return torch.nn.functional.one_hot(goal, num_nodes).to(dtype)
+
+
+def gather_goal(x: torch.Tensor, goal: torch.Tensor) -> torch.Tensor:
+    """The goal's row of ``x`` ``[B, N, F]`` as ``[B, 1, F]``.
+
+    Examples:
+        >>> gather_goal(torch.arange(6.0).view(1, 3, 2), torch.tensor([1])).tolist()
+        [[[2.0, 3.0]]]
+    """
+    return x.gather(1, goal.view(-1, 1, 1).expand(-1, 1, x.shape[-1]))

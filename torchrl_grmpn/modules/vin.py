@@ -1,0 +1,74 @@
+r"""Value Iteration Network (Tamar et al., 2016) on lattice images, writing neighbour-slot logits.
+
+.. math::
+    \bar R &= f_R([\text{free}, \text{goal}]) \quad(\text{conv}_{3\times3} \to \text{conv}_{1\times1}) \\
+    Q^{(t)}_a &= W^R_a * \bar R + W^P_a * V^{(t-1)}, \qquad V^{(t)} = \max_a Q^{(t)}_a, \qquad V^{(0)} = 0 \\
+    \pi^{(t)}_{b}(s) &= W^{\pi}_{b}\, Q^{(t)}(s) \quad (b = 1..8 \text{ Moore moves})
+
+The ``l_q`` channels :math:`a` are the latent actions; a 1x1 layer maps them to the 8 moves, which
+:mod:`~torchrl_grmpn.modules.lattice` reads out per neighbour slot.
+"""
+from __future__ import annotations
+
+import torch
+from torch import nn
+
+from torchrl_grmpn.modules.base import PlannerModule
+from torchrl_grmpn.modules.image_base import LATTICE_IN_KEYS, ImagePlannerCore
+
+__all__ = ["VINCore", "VIN"]
+
+
+class VINCore(ImagePlannerCore):
+    """VIN on ``[B, 2, H, W]`` images (see :class:`VIN`)."""
+
+    def __init__(self, steps: int = 40, l_h: int = 150, l_q: int = 10, kernel: int = 3) -> None:
+        super().__init__(steps)
+        if kernel % 2 != 1:
+            raise ValueError(f"kernel must be odd, got {kernel}")
+        self.h = nn.Conv2d(2, l_h, 3, padding=1)
+        self.r = nn.Conv2d(l_h, 1, 1, bias=False)
+        self.q_r = nn.Conv2d(1, l_q, kernel, padding=kernel // 2, bias=False)
+        self.q_v = nn.Conv2d(1, l_q, kernel, padding=kernel // 2, bias=False)
+        self.policy = nn.Conv2d(l_q, 8, 1, bias=False)
+
+    def _image_plan(self, x: torch.Tensor, steps: int):
+        r = self.r(self.h(x))
+        qr = self.q_r(r)
+        v = torch.zeros_like(r)
+        qs, vs = [], []
+        for _ in range(steps):
+            q = qr + self.q_v(v)
+            v = q.amax(1, keepdim=True)
+            qs.append(self.policy(q))
+            vs.append(v[:, 0])
+        return torch.stack(qs, 1), torch.stack(vs, 1)
+
+
+class VIN(PlannerModule):
+    """VIN as a graph-batch :class:`~tensordict.nn.TensorDictModule` (lattice domains).
+
+    Reads the graph keys and ``("lattice", "free")``; writes ``"value"``, ``"values"``, ``"logits"``
+    (the move towards each slot's neighbour) and ``"step_logits"``.
+
+    Args:
+        steps: VI iterations ``k`` (VIN used 40 on mazes); overridable per call.
+        l_h: channels of the reward feature layer (VIN: 150).
+        l_q: latent action channels (VIN: 10).
+        kernel: size of the VI convolution.
+
+    Shapes:
+        - **input**: graph batch with ``("lattice", "free")`` ``[B, H, W]``, ``pos`` = (row, col)
+        - **output**: ``value [B, N]``, ``values [B, k, N]``, ``logits [B, N, K]``, ``step_logits [B, k, N, K]``
+
+    Examples:
+        >>> import torch, torchrl_grmpn as tg
+        >>> g = tg.graphs.from_edge_list([[0, 1]], pos=[[0.0, 0.0], [0.0, 1.0]], goal=1, directed=False)
+        >>> g["lattice", "free"] = torch.ones(1, 1, 2, dtype=torch.bool)
+        >>> out = VIN(steps=4, l_h=8)(g)
+        >>> out["logits"].shape, out["values"].shape
+        (torch.Size([1, 2, 1]), torch.Size([1, 4, 2]))
+    """
+
+    def __init__(self, steps: int = 40, l_h: int = 150, l_q: int = 10, kernel: int = 3) -> None:
+        super().__init__(VINCore(steps, l_h, l_q, kernel), in_keys=LATTICE_IN_KEYS)
