@@ -2,7 +2,9 @@
 from torchrl_grmpn.graphs import keys
 from torchrl_grmpn.graphs.batching import pad, stack, trim
 from torchrl_grmpn.graphs.build import from_edge_list, from_networkx, from_scipy, to_edge_list, to_networkx
+from torchrl_grmpn.graphs.flat import from_flat, to_flat
 from torchrl_grmpn.graphs.expert import cost_to_go, optimal_slots, shortest_path, with_expert
+from torchrl_grmpn.graphs.pyg import HAS_PYG, from_pyg, to_pyg
 from torchrl_grmpn.graphs.validation import check_graph_batch
 
 __all__ = [
@@ -20,4 +22,9 @@ __all__ = [
     "shortest_path",
     "with_expert",
     "check_graph_batch",
+    "to_flat",
+    "from_flat",
+    "to_pyg",
+    "from_pyg",
+    "HAS_PYG",
 ]

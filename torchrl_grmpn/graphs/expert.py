@@ -28,16 +28,8 @@ __all__ = ["cost_to_go", "optimal_slots", "with_expert", "shortest_path", "TIE_R
 TIE_RTOL = 1e-9
 
 
-def cost_to_go(td: TensorDictBase) -> torch.Tensor:
-    """Cost-to-go to each graph's goal, ``[B, N]`` float64, ``inf`` where unreachable or padded.
-
-    Examples:
-        >>> import torchrl_grmpn as tg
-        >>> g = tg.graphs.from_edge_list([[0, 1], [1, 2], [0, 2]], cost=[1.0, 1.0, 5.0], goal=2)
-        >>> cost_to_go(g).tolist()
-        [[2.0, 1.0, 0.0]]
-    """
-    td = check_graph_batch(td, "td")
+def _reversed(td: TensorDictBase):
+    """The block-diagonal reversed adjacency (CSR, float64) and the global goal indices."""
     nbr, mask = td.get(K.NBR), td.get(K.NBR_MASK)
     B, N, _ = nbr.shape
     b, i, k = mask.nonzero(as_tuple=True)
@@ -51,9 +43,57 @@ def cost_to_go(td: TensorDictBase) -> torch.Tensor:
     first[1:] = (dst[1:] != dst[:-1]) | (src[1:] != src[:-1])
     rev = sp.csr_matrix((w[first], (dst[first], src[first])), shape=(B * N, B * N))
     goals = (torch.arange(B) * N + td.get(K.GOAL)).numpy()
+    return rev, goals
+
+
+def cost_to_go(td: TensorDictBase) -> torch.Tensor:
+    """Cost-to-go to each graph's goal, ``[B, N]`` float64, ``inf`` where unreachable or padded.
+
+    Examples:
+        >>> import torchrl_grmpn as tg
+        >>> g = tg.graphs.from_edge_list([[0, 1], [1, 2], [0, 2]], cost=[1.0, 1.0, 5.0], goal=2)
+        >>> cost_to_go(g).tolist()
+        [[2.0, 1.0, 0.0]]
+    """
+    td = check_graph_batch(td, "td")
+    B, N, _ = td.get(K.NBR).shape
+    rev, goals = _reversed(td)
     dist = dijkstra(rev, directed=True, indices=goals, min_only=True)
     dist = torch.from_numpy(dist).view(B, N)
     return dist.masked_fill(~td.get(K.NODE_MASK), float("inf"))
+
+
+def _tree_slots(td: TensorDictBase) -> torch.Tensor:
+    """The slot of each node's next node on Dijkstra's shortest-path tree (-1 where none), [B, N]."""
+    nbr, mask = td.get(K.NBR), td.get(K.NBR_MASK)
+    B, N, _ = nbr.shape
+    rev, goals = _reversed(td)
+    _, pred, _ = dijkstra(rev, directed=True, indices=goals, min_only=True, return_predecessors=True)
+    pred = torch.from_numpy(pred).long().view(B, N)
+    nxt = pred - (torch.arange(B) * N).unsqueeze(1)
+    hit = mask & (nbr == nxt.unsqueeze(-1)) & (pred >= 0).unsqueeze(-1)
+    return torch.where(hit.any(-1), hit.to(torch.uint8).argmax(-1), torch.full_like(pred, -1))
+
+
+def _acyclic(td: TensorDictBase, action: torch.Tensor, has: torch.Tensor) -> torch.Tensor:
+    """Replace the actions of nodes whose action chain never reaches the goal by tree actions.
+
+    With zero-cost (or tied within tolerance) edges, the lowest optimal slots can form a cycle
+    (``a -> b -> a`` at cost 0). Chains are followed for ``N`` steps at once by pointer doubling;
+    the nodes that do not reach the goal take their Dijkstra-tree slot, which always terminates.
+    """
+    nbr = td.get(K.NBR)
+    B, N, _ = nbr.shape
+    node = torch.arange(N).expand(B, N)
+    nxt = torch.where(has, torch.gather(nbr, -1, action.clamp(min=0).unsqueeze(-1)).squeeze(-1), node)
+    hop, reach = nxt, 1
+    while reach < N:
+        hop = torch.gather(hop, 1, hop)
+        reach *= 2
+    stuck = has & (hop != td.get(K.GOAL).unsqueeze(1))
+    if not bool(stuck.any()):
+        return action
+    return torch.where(stuck, _tree_slots(td), action)
 
 
 def optimal_slots(td: TensorDictBase, dist: torch.Tensor) -> torch.Tensor:
@@ -75,8 +115,10 @@ def optimal_slots(td: TensorDictBase, dist: torch.Tensor) -> torch.Tensor:
 def with_expert(td: TensorDictBase) -> TensorDictBase:
     """Write the expert labels ``("expert", "dist" | "action" | "optimal")`` into ``td`` (in place).
 
-    ``action`` is the lowest optimal slot (-1 at the goal and at unreachable nodes); ``dist`` is
-    stored as float32.
+    ``action`` is the lowest optimal slot (-1 at the goal and at unreachable nodes), except where
+    zero-cost ties would make those slots loop (``a -> b -> a`` at cost 0): such nodes take the slot
+    of Dijkstra's shortest-path tree instead, so following ``action`` always reaches the goal.
+    ``dist`` is stored in the dtype of the edge costs.
 
     Examples:
         >>> import torchrl_grmpn as tg
@@ -89,6 +131,7 @@ def with_expert(td: TensorDictBase) -> TensorDictBase:
     optimal = optimal_slots(td, dist)
     has = optimal.any(-1)
     action = torch.where(has, optimal.to(torch.uint8).argmax(-1), torch.full_like(has, -1, dtype=torch.long))
+    action = _acyclic(td, action, has)
     td.set(K.EXPERT_DIST, dist.to(td.get(K.EDGE_COST).dtype))
     td.set(K.EXPERT_ACTION, action)
     td.set(K.EXPERT_OPTIMAL, optimal)

@@ -62,6 +62,12 @@ def check_graph_batch(td: object, name: str = "graphs") -> TensorDictBase:
         )
     if goal.shape != (B,) or goal.dtype != torch.long:
         raise ValueError(f"{name}['goal'] must be a long tensor of shape [{B}], got {goal.dtype} {list(goal.shape)}")
+    if cost.dtype != pos.dtype:
+        raise TypeError(
+            f"{name}[('graph','edge_cost')] has dtype {cost.dtype} but ('graph','pos') has {pos.dtype}; "
+            "expected the same float dtype"
+        )
+    _check_labels(td, name, B, N, slots)
     if not torch.isfinite(pos[node_mask]).all():
         raise ValueError(f"{name}[('graph','pos')] holds NaN or inf at a real node")
     if ((nbr < 0) | (nbr >= N)).any():
@@ -81,3 +87,27 @@ def check_graph_batch(td: object, name: str = "graphs") -> TensorDictBase:
     if not node_mask.gather(1, goal.unsqueeze(1)).all():
         raise ValueError(f"{name}['goal'] points to a padded node")
     return td
+
+
+_LABEL_SPECS = {
+    K.EXPERT_DIST: ("node", None),
+    K.EXPERT_ACTION: ("node", torch.long),
+    K.EXPERT_OPTIMAL: ("slot", torch.bool),
+    K.DEMO_MASK: ("node", torch.bool),
+}
+
+
+def _check_labels(td: TensorDictBase, name: str, B: int, N: int, slots: torch.Size) -> None:
+    """Shapes and dtypes of the optional expert / demonstration entries, when present."""
+    present = td.keys(include_nested=True)
+    for key, (kind, dtype) in _LABEL_SPECS.items():
+        if key not in present:
+            continue
+        value = td.get(key)
+        shape = [B, N] if kind == "node" else list(slots)
+        if list(value.shape) != shape:
+            raise ValueError(f"{name}[{key!r}] must have shape {shape}, got {list(value.shape)}")
+        if dtype is None and not value.is_floating_point():
+            raise TypeError(f"{name}[{key!r}] must be a float tensor, got {value.dtype}")
+        if dtype is not None and value.dtype != dtype:
+            raise TypeError(f"{name}[{key!r}] must have dtype {dtype}, got {value.dtype}")

@@ -1,0 +1,298 @@
+r"""Planning metrics on a model's neighbour-slot logits: Acc, Succ, Diff (two conventions), %Opt.
+
+Notation. For a graph with goal :math:`g`, :math:`d(i)` is the optimal cost-to-go (Dijkstra) and
+:math:`\pi(i) = \arg\max_k \ell_{ik}` the greedy slot of node :math:`i` under the slot logits
+:math:`\ell` (``-inf`` on padded or missing slots). Every metric is **pooled over all nodes of all
+graphs** of the batch (never a mean of per-graph or per-batch means).
+
+*Acc* — over the evaluated nodes :math:`\mathcal{A}` (by default every real non-goal node with
+:math:`d(i) < \infty`; with ``nodes="demo"`` the nodes of ``("demo","mask")`` among them):
+
+.. math::
+    \mathrm{Acc} = \frac{1}{|\mathcal{A}|} \sum_{i \in \mathcal{A}}
+        \mathbb{1}\big[\pi(i) \in \mathcal{O}(i)\big],
+
+where :math:`\mathcal{O}(i)` is the set of every optimal slot (ties within a relative
+:data:`~torchrl_grmpn.graphs.expert.TIE_RTOL` count).
+
+*Greedy rollouts* start at every real non-goal node :math:`s` with :math:`d(s) < \infty` (the set
+:math:`\mathcal{S}`), all of them at once, and follow :math:`\pi` for at most ``max_steps`` steps
+(default ``N``). A rollout stops when it reaches the goal, picks a padded slot (stuck) or runs out of
+steps. :math:`C_s` is the cost walked until the goal is first reached and
+:math:`e_s = C_s - d(s)` its excess. Success:
+
+.. math::
+    \mathrm{succ}(s) = \mathbb{1}[\text{goal reached}] \cdot \mathbb{1}[e_s \le \tau],
+    \qquad \mathrm{Succ} = \frac{1}{|\mathcal{S}|} \sum_{s \in \mathcal{S}} \mathrm{succ}(s),
+
+with threshold :math:`\tau` (3.0 on lattices, 0.1 on irregular graphs in the original evaluation).
+A failed start contributes :math:`f_s`, the excess when its rollout was abandoned: the walked cost
+minus :math:`d(s)` at the first step where it exceeded :math:`\tau` (so :math:`f_s > \tau`), or, for a
+rollout that never exceeded it (stuck or out of steps), :math:`\max(C^{\text{end}}_s - d(s), 0)`.
+With :math:`n = \sum_s \mathrm{succ}(s)`:
+
+.. math::
+    \mathrm{Diff}_{\text{grmpn}} = \frac{\sum_{s:\,\mathrm{succ}} e_s + \sum_{s:\,\neg\mathrm{succ}} f_s}{n},
+    \qquad
+    \mathrm{Diff}_{\text{gvin}} = \frac{1}{n} \sum_{s:\,\mathrm{succ}} e_s .
+
+The GrMPN code divides the total excess over **all** starts by the number of successes; GVIN
+averages over successful starts only. Both are ``nan`` when :math:`n = 0`.
+
+GPPN's metrics (lattices, no threshold): ``gppn_succ`` is the share of starts whose greedy path
+reaches the goal within ``max_steps``; ``opt`` (%Opt) the share that reach it at optimal cost,
+:math:`e_s \le 10^{-6} \max(d(s), 1)`.
+"""
+from __future__ import annotations
+
+import logging
+import math
+from typing import Any, Callable
+
+import torch
+from tensordict import TensorDictBase
+
+from torchrl_grmpn.graphs import keys as K
+from torchrl_grmpn.graphs.expert import cost_to_go, optimal_slots
+from torchrl_grmpn.graphs.validation import check_graph_batch
+
+__all__ = ["evaluate", "values_to_logits", "greedy_rollout", "accuracy", "THRESHOLDS", "OPT_RTOL"]
+
+logger = logging.getLogger(__name__)
+
+#: the Succ thresholds of the original evaluation
+THRESHOLDS = {"lattice": 3.0, "irregular": 0.1}
+#: relative tolerance under which a rollout's cost counts as optimal (%Opt)
+OPT_RTOL = 1e-6
+
+_CONVENTIONS = ("grmpn", "gvin")
+
+
+def values_to_logits(values: torch.Tensor, gb: TensorDictBase) -> torch.Tensor:
+    r"""Turn node values ``[B, N]`` into slot logits ``[B, N, K]``: each slot scores its neighbour.
+
+    .. math::
+        \ell_{ik} = V(\mathrm{nbr}_{ik}) \text{ on real slots}, \quad -\infty \text{ elsewhere.}
+
+    Shapes:
+        - **values**: [B, N]; **output**: [B, N, K].
+
+    Examples:
+        >>> import torch, torchrl_grmpn as tg
+        >>> g = tg.graphs.from_edge_list([[0, 1], [0, 2]], cost=[1.0, 1.0], goal=2)
+        >>> values_to_logits(torch.tensor([[0.0, -1.0, 5.0]]), g)[0].tolist()
+        [[-1.0, 5.0], [-inf, -inf], [-inf, -inf]]
+    """
+    gb = check_graph_batch(gb, "gb")
+    nbr, mask = gb.get(K.NBR), gb.get(K.NBR_MASK)
+    if not isinstance(values, torch.Tensor) or values.shape != nbr.shape[:2]:
+        raise ValueError(f"values must be a tensor of shape {list(nbr.shape[:2])}, got {getattr(values, 'shape', values)}")
+    logits = torch.gather(values, 1, nbr.flatten(1)).view_as(nbr)
+    return logits.masked_fill(~mask, float("-inf"))
+
+
+def _masked(logits: torch.Tensor, gb: TensorDictBase) -> torch.Tensor:
+    nbr = gb.get(K.NBR)
+    if logits.shape != nbr.shape:
+        raise ValueError(f"logits must have shape [B, N, K] = {list(nbr.shape)}, got {list(logits.shape)}")
+    return logits.detach().float().masked_fill(~gb.get(K.NBR_MASK), float("-inf"))
+
+
+def _logits_of(policy_or_logits: Any, gb: TensorDictBase, call_kwargs: dict) -> torch.Tensor:
+    if isinstance(policy_or_logits, torch.Tensor):
+        t = policy_or_logits
+        if t.dim() == 2:
+            return values_to_logits(t.detach().float(), gb)
+        return _masked(t, gb)
+    if not callable(policy_or_logits):
+        raise TypeError(
+            "policy_or_logits must be a callable writing 'logits' (or 'value') into a TensorDict, "
+            f"or a logits [B, N, K] / values [B, N] tensor, got {type(policy_or_logits).__name__}"
+        )
+    td = gb.exclude(K.EXPERT, "demo")  # a policy never sees the labels
+    with torch.no_grad():
+        out = policy_or_logits(td, **call_kwargs)
+    out = out if isinstance(out, TensorDictBase) else td
+    keys = out.keys(include_nested=True)
+    if K.LOGITS in keys:
+        return _masked(out.get(K.LOGITS), gb)
+    if K.VALUE in keys:
+        return values_to_logits(out.get(K.VALUE).detach().float(), gb)
+    raise ValueError(f"the policy wrote neither {K.LOGITS!r} [B, N, K] nor {K.VALUE!r} [B, N] into the TensorDict")
+
+
+def _starts(gb: TensorDictBase, dist: torch.Tensor) -> torch.Tensor:
+    B, N = dist.shape
+    not_goal = torch.arange(N).unsqueeze(0) != gb.get(K.GOAL).unsqueeze(1)
+    return gb.get(K.NODE_MASK) & torch.isfinite(dist) & not_goal
+
+
+def accuracy(logits: torch.Tensor, optimal: torch.Tensor, mask: torch.Tensor) -> tuple[int, int]:
+    """Number of nodes of ``mask`` whose argmax slot is optimal, and the number of nodes of ``mask``.
+
+    A node whose logits are all ``-inf`` has no prediction and counts as wrong.
+
+    Shapes:
+        - **logits**, **optimal**: [B, N, K]; **mask**: [B, N].
+
+    Examples:
+        >>> import torch
+        >>> logits = torch.tensor([[[0.0, 1.0], [2.0, 1.0]]])
+        >>> optimal = torch.tensor([[[True, True], [False, True]]])
+        >>> accuracy(logits, optimal, torch.tensor([[True, True]]))
+        (1, 2)
+    """
+    pred = logits.argmax(-1, keepdim=True)
+    # a node whose slots are all -inf has no prediction: it counts as wrong
+    hit = torch.gather(optimal, -1, pred).squeeze(-1) & torch.isfinite(logits.max(-1).values)
+    return int((hit & mask).sum()), int(mask.sum())
+
+
+def greedy_rollout(
+    logits: torch.Tensor,
+    gb: TensorDictBase,
+    dist: torch.Tensor | None = None,
+    *,
+    threshold: float = math.inf,
+    max_steps: int | None = None,
+) -> dict[str, torch.Tensor]:
+    r"""Follow the argmax slot from every node of every graph at once.
+
+    All ``B * N`` rollouts advance together (one gather per step, no loop over nodes); the loop over
+    steps stops early once every rollout has stopped.
+
+    Returns a dict of ``[B, N]`` tensors: ``start`` (the rollout counts: real, reachable, not the
+    goal), ``reached`` (goal reached within ``max_steps``), ``cost`` (walked cost when the goal was
+    first reached, or at the end), ``excess`` (``cost - d``), ``abandon`` (the failure excess
+    :math:`f_s` of the module docstring) and ``steps``.
+
+    Shapes:
+        - **logits**: [B, N, K]; **dist**: [B, N]; every output: [B, N].
+
+    Examples:
+        >>> import torch, torchrl_grmpn as tg
+        >>> g = tg.graphs.from_edge_list([[0, 1], [1, 2], [0, 2]], cost=[1.0, 1.0, 3.0], goal=2)
+        >>> out = greedy_rollout(torch.tensor([[[0.0, 1.0], [1.0, 0.0], [0.0, 0.0]]]), g)
+        >>> out["reached"].tolist(), out["excess"].tolist()
+        ([[True, True, False]], [[1.0, 0.0, 0.0]])
+    """
+    gb = check_graph_batch(gb, "gb")
+    logits = _masked(logits, gb)
+    if dist is None:
+        dist = cost_to_go(gb)
+    dist = dist.double()
+    nbr, mask, cost = gb.get(K.NBR), gb.get(K.NBR_MASK), gb.get(K.EDGE_COST).double()
+    B, N, _ = nbr.shape
+    steps_cap = N if max_steps is None else int(max_steps)
+    if steps_cap < 0:
+        raise ValueError(f"max_steps must be >= 0, got {max_steps}")
+    pred = logits.argmax(-1, keepdim=True)
+    legal = torch.gather(mask, -1, pred).squeeze(-1) & torch.isfinite(logits.max(-1).values)
+    nxt = torch.gather(nbr, -1, pred).squeeze(-1)
+    step_cost = torch.gather(cost, -1, pred).squeeze(-1)
+    goal = gb.get(K.GOAL).unsqueeze(1)
+    start = _starts(gb, dist)
+    d0 = torch.where(start, dist, torch.zeros_like(dist))
+    cur = torch.arange(N).expand(B, N).clone()
+    walked = torch.zeros(B, N, dtype=torch.float64)
+    steps = torch.zeros(B, N, dtype=torch.long)
+    active = start.clone()
+    reached = torch.zeros_like(start)
+    crossed = torch.zeros_like(start)
+    abandon = torch.zeros(B, N, dtype=torch.float64)
+    tol = 1e-9 * torch.clamp(d0, min=1.0)
+    for _ in range(steps_cap):
+        if not bool(active.any()):
+            break
+        active = active & torch.gather(legal, 1, cur)
+        walked = walked + torch.where(active, torch.gather(step_cost, 1, cur), 0.0)
+        cur = torch.where(active, torch.gather(nxt, 1, cur), cur)
+        steps = steps + active.long()
+        over = active & ~crossed & (walked - d0 > threshold + tol)
+        abandon = torch.where(over, walked - d0, abandon)
+        crossed = crossed | over
+        at_goal = active & (cur == goal)
+        reached = reached | at_goal
+        active = active & ~at_goal
+    excess = torch.where(start, walked - d0, torch.zeros_like(walked))
+    abandon = torch.where(crossed, abandon, torch.clamp(excess, min=0.0))
+    return {"start": start, "reached": reached, "cost": walked, "excess": excess, "abandon": abandon, "steps": steps}
+
+
+def evaluate(
+    policy_or_logits: Callable[..., Any] | torch.Tensor,
+    gb: TensorDictBase,
+    convention: str = "grmpn",
+    threshold: float = 3.0,
+    nodes: str = "all",
+    *,
+    max_steps: int | None = None,
+    **call_kwargs: Any,
+) -> dict[str, float]:
+    """Acc, Succ, Diff (both conventions), %Opt of a planner on a graph batch, pooled over all nodes.
+
+    Args:
+        policy_or_logits: a callable (e.g. a ``TensorDictModule``) that writes ``"logits"``
+            [B, N, K] or ``"value"`` [B, N] into the TensorDict it gets (the batch without its
+            ``"expert"``/``"demo"`` entries), or a logits [B, N, K] or values [B, N] tensor.
+        gb: the graph batch (design §3 keys). The expert labels are recomputed from the graphs.
+        convention: which Diff ``"diff"`` reports: ``"grmpn"`` or ``"gvin"`` (both are returned as
+            ``"diff_grmpn"``/``"diff_gvin"``).
+        threshold: Succ threshold on the excess cost (3.0 lattices, 0.1 irregular graphs).
+        nodes: the nodes Acc is computed on: ``"all"`` reachable non-goal nodes, or ``"demo"``, the
+            nodes of ``("demo","mask")`` among them. Succ and Diff always roll out from every
+            reachable start.
+        max_steps: rollout step cap (default ``N``).
+        **call_kwargs: passed to the policy (e.g. ``steps=40``).
+
+    Returns:
+        ``{"acc", "succ", "diff", "diff_grmpn", "diff_gvin", "opt", "gppn_succ", "num_nodes",
+        "num_starts", "num_success"}``; rates are fractions in ``[0, 1]``.
+
+    Examples:
+        >>> import torch, torchrl_grmpn as tg
+        >>> g = tg.graphs.from_edge_list([[0, 1], [1, 2], [0, 2]], cost=[1.0, 1.0, 3.0], goal=2)
+        >>> m = evaluate(torch.tensor([[0.0, -1.0, 0.0]]), g)   # values: 0 -> 2 directly, 1 -> 2
+        >>> m["acc"], m["succ"], m["diff_grmpn"], m["opt"]
+        (0.5, 1.0, 0.5, 0.5)
+    """
+    gb = check_graph_batch(gb, "gb")
+    if convention not in _CONVENTIONS:
+        raise ValueError(f"convention must be one of {_CONVENTIONS}, got {convention!r}")
+    if nodes not in ("all", "demo"):
+        raise ValueError(f"nodes must be 'all' or 'demo', got {nodes!r}")
+    if not isinstance(threshold, (int, float)) or threshold < 0 or math.isnan(threshold):
+        raise ValueError(f"threshold must be a number >= 0, got {threshold!r}")
+    logits = _logits_of(policy_or_logits, gb, call_kwargs)
+    dist = cost_to_go(gb)
+    optimal = optimal_slots(gb, dist)
+    starts = _starts(gb, dist)
+    if nodes == "demo":
+        if K.DEMO_MASK not in gb.keys(include_nested=True):
+            raise ValueError(f"nodes='demo' needs the {K.DEMO_MASK!r} entry in gb")
+        acc_mask = starts & gb.get(K.DEMO_MASK)
+    else:
+        acc_mask = starts
+    hits, num_nodes = accuracy(logits, optimal, acc_mask)
+    roll = greedy_rollout(logits, gb, dist, threshold=float(threshold), max_steps=max_steps)
+    excess, start = roll["excess"], roll["start"]
+    success = start & roll["reached"] & (excess <= threshold + 1e-9 * torch.clamp(dist.abs(), min=1.0))
+    optimal_path = start & roll["reached"] & (excess <= OPT_RTOL * torch.clamp(dist.abs(), min=1.0))
+    n_start, n_succ = int(start.sum()), int(success.sum())
+    succ_excess = float(excess[success].sum())
+    fail_excess = float(roll["abandon"][start & ~success].sum())
+    nan = float("nan")
+    out = {
+        "acc": hits / num_nodes if num_nodes else nan,
+        "succ": n_succ / n_start if n_start else nan,
+        "diff_grmpn": (succ_excess + fail_excess) / n_succ if n_succ else nan,
+        "diff_gvin": succ_excess / n_succ if n_succ else nan,
+        "opt": int(optimal_path.sum()) / n_start if n_start else nan,
+        "gppn_succ": int((start & roll["reached"]).sum()) / n_start if n_start else nan,
+        "num_nodes": num_nodes,
+        "num_starts": n_start,
+        "num_success": n_succ,
+    }
+    out["diff"] = out[f"diff_{convention}"]
+    logger.debug("evaluate: %s", out)
+    return out
