@@ -6,7 +6,7 @@ from torchrl.envs.utils import check_env_specs
 
 import torchrl_grmpn as tg
 from torchrl_grmpn.graphs import keys as K
-from test_planning_env import bank
+from .test_planning_env import bank
 
 
 def _env(**kw):

@@ -7,7 +7,7 @@ import torch
 import torchrl_grmpn as tg
 from torchrl_grmpn.graphs import keys as K
 
-from conftest import random_batch
+from .conftest import random_batch
 
 
 def accuracy(logits, gb):

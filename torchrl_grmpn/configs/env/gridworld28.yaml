@@ -1,0 +1,7 @@
+name: gridworld28
+generator: gridworld
+params: {size: 28, cost: vin, num_demos: 7}
+splits: {train: 5000, val: 500, test: 1000}
+split_params: {}
+seed: 0
+root: data/gridworld28

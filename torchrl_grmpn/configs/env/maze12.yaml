@@ -1,0 +1,7 @@
+name: maze12
+generator: maze
+params: {size: 12, cost: gppn, num_demos: 7}
+splits: {train: 1000, val: 200, test: 1000}
+split_params: {}
+seed: 0
+root: data/maze12

@@ -1,0 +1,7 @@
+name: maze12_5000
+generator: maze
+params: {size: 12, cost: gppn, num_demos: 7}
+splits: {train: 5000, val: 200, test: 1000}
+split_params: {}
+seed: 0
+root: data/maze12_5000
