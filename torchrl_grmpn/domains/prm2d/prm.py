@@ -1,0 +1,163 @@
+r"""Batched PRM* roadmaps in torch: sample, reject in collision, connect the k nearest, check edges.
+
+For :math:`n` milestones in a :math:`d`-dimensional space each milestone is joined to its
+:math:`k` nearest neighbours, with the PRM* choice (Karaman & Frazzoli, 2011)
+
+.. math::
+    k(n) = \left\lceil e \left(1 + \tfrac{1}{d}\right) \ln n \right\rceil ,
+
+and a candidate edge is kept when the local planner (:func:`.collision.motions_in_collision`, fixed
+resolution by default) finds it free. The roadmap is undirected: an edge is kept when either end
+point has the other among its :math:`k` nearest, and is stored in both directions with its Euclidean
+length as cost. All scenes of a batch are processed together.
+
+Randomness comes only from a :class:`numpy.random.Generator` (configurations are drawn with numpy and
+then checked in torch), so the same generator state gives the same roadmaps bit for bit.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import torch
+
+from torchrl_grmpn.domains.prm2d.collision import as_obstacles, motions_in_collision, points_in_collision
+
+__all__ = ["Roadmap", "prm_star_k", "sample_free", "build_roadmaps"]
+
+
+@dataclass
+class Roadmap:
+    """One roadmap: ``pos [N, 2]`` float64, ``edges [E, 2]`` int64 (both directions), ``cost [E]`` float64."""
+
+    pos: np.ndarray
+    edges: np.ndarray
+    cost: np.ndarray
+
+
+def prm_star_k(n: int, d: int = 2) -> int:
+    """The PRM* neighbour count :math:`\\lceil e (1 + 1/d) \\ln n \\rceil`, at most ``n - 1``.
+
+    Examples:
+        >>> prm_star_k(200), prm_star_k(500), prm_star_k(2)
+        (22, 26, 1)
+    """
+    if n < 2 or d < 1:
+        raise ValueError(f"need n >= 2 and d >= 1, got n={n}, d={d}")
+    return max(1, min(n - 1, math.ceil(math.e * (1.0 + 1.0 / d) * math.log(n))))
+
+
+def sample_free(
+    params: torch.Tensor,
+    kind: torch.Tensor,
+    mask: torch.Tensor,
+    num_nodes: int,
+    rng: np.random.Generator,
+    robot_radius: float = 0.0,
+    max_rounds: int = 200,
+) -> torch.Tensor:
+    """Draw ``num_nodes`` collision-free configurations per scene by rejection, ``[B, N, 2]`` float64.
+
+    Configurations are uniform in :math:`[r, 1 - r]^2` (the robot stays inside the unit square).
+
+    Examples:
+        >>> from torchrl_grmpn.domains.prm2d.scene import random_scene
+        >>> s = random_scene(np.random.default_rng(0))
+        >>> p, k, m = as_obstacles(s.params, s.kind, s.mask)
+        >>> x = sample_free(p, k, m, 50, np.random.default_rng(0))
+        >>> x.shape, bool(points_in_collision(x, p, k, m).any())
+        (torch.Size([1, 50, 2]), False)
+    """
+    if not 0 <= robot_radius < 0.5:
+        raise ValueError(f"robot_radius must be in [0, 0.5), got {robot_radius}")
+    B = params.shape[0]
+    pos = torch.zeros(B, num_nodes, 2, dtype=params.dtype)
+    have = torch.zeros(B, dtype=torch.long)
+    for _ in range(max_rounds):
+        need = (have < num_nodes).nonzero().flatten()
+        if need.numel() == 0:
+            return pos
+        missing = int((num_nodes - have[need]).max())
+        cand = rng.uniform(robot_radius, 1.0 - robot_radius, size=(need.numel(), 2 * missing + 16, 2))
+        cand = torch.from_numpy(cand).to(params.dtype)
+        free = ~points_in_collision(cand, params[need], kind[need], mask[need], robot_radius)
+        rank = torch.cumsum(free, 1) - 1 + have[need].unsqueeze(1)
+        take = free & (rank < num_nodes)
+        bi, ci = take.nonzero(as_tuple=True)
+        pos[need[bi], rank[bi, ci]] = cand[bi, ci]
+        have[need] = torch.clamp(have[need] + free.sum(1), max=num_nodes)
+    raise ValueError(
+        f"could not sample {num_nodes} free configurations in {max_rounds} rounds: the free space is too small "
+        "(fewer or smaller obstacles, or a smaller robot_radius)"
+    )
+
+
+def build_roadmaps(
+    params,
+    kind,
+    mask,
+    num_nodes: int,
+    rng: np.random.Generator,
+    *,
+    robot_radius: float = 0.0,
+    resolution: float | None = 0.005,
+    k: int | None = None,
+) -> list[Roadmap]:
+    """PRM* roadmaps of ``num_nodes`` milestones for a batch of scenes.
+
+    Args:
+        params, kind, mask: obstacles ``[B, M, 5]``, ``[B, M]``, ``[B, M]`` (or one scene without the
+            batch dimension), see :mod:`.scene`.
+        num_nodes: milestones per roadmap (exact).
+        rng: the only random source.
+        robot_radius: disc robot radius (0: a point robot).
+        resolution: edge-check spacing; ``None`` checks edges exactly.
+        k: neighbours per milestone; default :func:`prm_star_k` ``(num_nodes, 2)``.
+
+    Shapes:
+        - **output**: ``B`` :class:`Roadmap` s, ``pos [num_nodes, 2]``, ``edges [E_b, 2]``, ``cost [E_b]``
+
+    Examples:
+        >>> from torchrl_grmpn.domains.prm2d.scene import random_scene
+        >>> rng = np.random.default_rng(0)
+        >>> scenes = [random_scene(rng) for _ in range(3)]
+        >>> maps = build_roadmaps(np.stack([s.params for s in scenes]), np.stack([s.kind for s in scenes]),
+        ...                       np.stack([s.mask for s in scenes]), 100, rng)
+        >>> len(maps), maps[0].pos.shape, maps[0].edges.shape[1]
+        (3, (100, 2), 2)
+        >>> e = maps[0].edges; bool((np.sort(e, 0) == np.sort(e[:, ::-1], 0)).all())   # both directions
+        True
+    """
+    if not isinstance(num_nodes, (int, np.integer)) or num_nodes < 2:
+        raise ValueError(f"num_nodes must be an int >= 2, got {num_nodes!r}")
+    if not isinstance(rng, np.random.Generator):
+        raise TypeError(f"rng must be a numpy.random.Generator, got {type(rng).__name__}")
+    k = prm_star_k(num_nodes, 2) if k is None else int(k)
+    if not 1 <= k < num_nodes:
+        raise ValueError(f"k must be in [1, num_nodes), got {k}")
+    P, Kd, M = as_obstacles(params, kind, mask)
+    B, n = P.shape[0], int(num_nodes)
+    pos = sample_free(P, Kd, M, n, rng, robot_radius)
+    d2 = ((pos.unsqueeze(2) - pos.unsqueeze(1)) ** 2).sum(-1)
+    d2.diagonal(dim1=1, dim2=2).fill_(math.inf)
+    nn = d2.topk(k, dim=-1, largest=False).indices  # [B, n, k]
+    i = torch.arange(n).view(1, n, 1).expand_as(nn)
+    lo, hi = torch.minimum(i, nn), torch.maximum(i, nn)
+    key = (torch.arange(B).view(B, 1, 1) * n + lo) * n + hi
+    key = torch.unique(key.flatten())  # sorted: deterministic edge order
+    b, lo, hi = key // (n * n), (key // n) % n, key % n
+    a_pt, b_pt = pos[b, lo], pos[b, hi]
+    hit = motions_in_collision(a_pt, b_pt, b, P, Kd, M, robot_radius, resolution)
+    keep = ~hit
+    b, lo, hi = b[keep], lo[keep], hi[keep]
+    length = (pos[b, hi] - pos[b, lo]).norm(dim=-1)
+    counts = torch.bincount(b, minlength=B).tolist()
+    out = []
+    pos_np = pos.numpy()
+    for bi, lo_b, hi_b, len_b in zip(range(B), lo.split(counts), hi.split(counts), length.split(counts)):
+        e = torch.stack((lo_b, hi_b), 1)
+        edges = torch.cat((e, e.flip(1)), 0).numpy().astype(np.int64)
+        cost = torch.cat((len_b, len_b), 0).numpy().astype(np.float64)
+        out.append(Roadmap(pos_np[bi].copy(), edges, cost))
+    return out
