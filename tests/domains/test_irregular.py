@@ -60,3 +60,24 @@ def test_bad_parameters():
         irregular(rng, num_nodes=1)
     with pytest.raises(ValueError, match="theta"):
         irregular(rng, theta=-1.0)
+
+
+@pytest.mark.parametrize("weights", ["constant", "exponential"])
+def test_numpy_threshold_rule_matches_networkx(weights):
+    from torchrl_grmpn.domains.irregular import threshold_pairs
+
+    rng = np.random.default_rng(3)
+    for n, theta in [(30, 20.5), (100, 97.0), (50, 200.0)]:
+        pos = rng.random((n, 2))
+        w = np.ones(n) if weights == "constant" else rng.exponential(1.0, n)
+        fast = threshold_pairs(pos, w, theta, backend="numpy")
+        ref = threshold_pairs(pos, w, theta, backend="networkx")
+        assert len(ref) > 0
+        np.testing.assert_array_equal(fast, ref)
+
+
+def test_backends_give_the_same_sample():
+    a = irregular(np.random.default_rng(5), num_nodes=40, kind="sparse", backend="numpy")
+    b = irregular(np.random.default_rng(5), num_nodes=40, kind="sparse", backend="networkx")
+    np.testing.assert_array_equal(a.edges, b.edges)
+    assert a.goal == b.goal

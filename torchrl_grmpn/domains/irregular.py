@@ -6,7 +6,9 @@ Node :math:`i` gets a uniform position :math:`x_i \in [0,1]^2` and a weight :mat
 .. math::
     (w_i + w_j)\, \lVert x_i - x_j \rVert^{-2} \ge \theta,
 
-and the edges of the Euclidean minimum spanning tree (``scipy.sparse.csgraph``) are added so that
+evaluated for all pairs at once with numpy (``backend="numpy"``, the default; the same rule as
+networkx's pure-Python loop over pairs, checked edge for edge in the tests) or by networkx itself
+(``backend="networkx"``). The edges of the Euclidean minimum spanning tree (``scipy.sparse.csgraph``) are added so that
 every graph is connected. Edge cost = Euclidean length, edges in both directions.
 
 Presets (``kind``) and their statistics (docs/datasets.md; Table 6 of the paper):
@@ -33,15 +35,45 @@ from scipy.spatial.distance import pdist, squareform
 
 from torchrl_grmpn.domains.registry import GraphSample, register_generator
 
-__all__ = ["PRESETS", "irregular", "irregular_graph", "graph_statistics"]
+__all__ = ["PRESETS", "irregular", "irregular_graph", "threshold_pairs", "graph_statistics"]
 
 #: kind -> (weight model, theta)
 PRESETS = {"dense": ("constant", 20.5), "sparse": ("exponential", 97.0), "tree": ("exponential", 200.0)}
 _WEIGHTS = ("constant", "exponential")
 
 
+_BACKENDS = ("numpy", "networkx")
+
+
+def threshold_pairs(pos: np.ndarray, weight: np.ndarray, theta: float, backend: str = "numpy") -> np.ndarray:
+    r"""Pairs ``[M, 2]`` (``i < j``, sorted) joined by the geographical threshold rule.
+
+    :math:`(w_i + w_j)\, \lVert x_i - x_j \rVert^{-2} \ge \theta`, as
+    :func:`networkx.geographical_threshold_graph` with its default ``p_dist``.
+
+    Examples:
+        >>> pos = np.array([[0.0, 0.0], [0.1, 0.0], [1.0, 1.0]])
+        >>> threshold_pairs(pos, np.ones(3), theta=10.0).tolist()
+        [[0, 1]]
+    """
+    if backend not in _BACKENDS:
+        raise ValueError(f"backend must be one of {_BACKENDS}, got {backend!r}")
+    n = len(pos)
+    if backend == "networkx":
+        G = nx.geographical_threshold_graph(
+            n, float(theta), pos={i: pos[i].tolist() for i in range(n)}, weight={i: float(weight[i]) for i in range(n)}
+        )
+        pairs = np.asarray([(min(u, v), max(u, v)) for u, v in G.edges()], dtype=np.int64).reshape(-1, 2)
+        return pairs[np.lexsort((pairs[:, 1], pairs[:, 0]))]
+    i, j = np.triu_indices(n, 1)
+    d = np.sqrt(((pos[i] - pos[j]) ** 2).sum(-1))
+    with np.errstate(divide="ignore"):
+        join = (weight[i] + weight[j]) * d**-2.0 >= theta
+    return np.stack([i[join], j[join]], -1).astype(np.int64)
+
+
 def irregular_graph(
-    rng: np.random.Generator, num_nodes: int, theta: float, weights: str = "exponential"
+    rng: np.random.Generator, num_nodes: int, theta: float, weights: str = "exponential", backend: str = "numpy"
 ) -> tuple[np.ndarray, np.ndarray]:
     """Positions ``[N, 2]`` and undirected edges ``[E, 2]`` (``i < j``, sorted) of one graph.
 
@@ -59,14 +91,10 @@ def irregular_graph(
     n = int(num_nodes)
     pos = rng.random((n, 2))
     w = np.ones(n) if weights == "constant" else rng.exponential(1.0, n)
-    G = nx.geographical_threshold_graph(
-        n, float(theta), pos={i: pos[i].tolist() for i in range(n)}, weight={i: float(w[i]) for i in range(n)}
-    )
-    dist = squareform(pdist(pos))
-    tree = minimum_spanning_tree(dist).tocoo()
-    pairs = [(min(u, v), max(u, v)) for u, v in G.edges()]
-    pairs += list(zip(np.minimum(tree.row, tree.col).tolist(), np.maximum(tree.row, tree.col).tolist()))
-    edges = np.unique(np.asarray(pairs, dtype=np.int64).reshape(-1, 2), axis=0)
+    tree = minimum_spanning_tree(squareform(pdist(pos))).tocoo()
+    mst = np.stack([np.minimum(tree.row, tree.col), np.maximum(tree.row, tree.col)], -1).astype(np.int64)
+    pairs = np.concatenate([threshold_pairs(pos, w, theta, backend), mst], 0)
+    edges = np.unique(pairs, axis=0)
     return pos, edges
 
 
@@ -78,10 +106,12 @@ def irregular(
     theta: float | None = None,
     weights: str | None = None,
     num_demos: int = 1,
+    backend: str = "numpy",
 ) -> GraphSample:
     """One irregular-graph problem: a ``kind`` preset graph, a uniform goal, ``num_demos`` other starts.
 
-    ``theta``/``weights`` override the preset's.
+    ``theta``/``weights`` override the preset's; ``backend`` picks who evaluates the threshold rule
+    (:func:`threshold_pairs`; both give the same graph).
 
     Shapes:
         - **output**: ``pos`` ``[N, 2]``; ``edges`` ``[2E, 2]`` (both directions, sorted); ``cost`` ``[2E]``
@@ -96,7 +126,7 @@ def irregular(
     if not isinstance(num_demos, (int, np.integer)) or num_demos < 0:
         raise ValueError(f"num_demos must be an int >= 0, got {num_demos!r}")
     w_model, th = PRESETS[kind]
-    pos, und = irregular_graph(rng, num_nodes, th if theta is None else float(theta), weights or w_model)
+    pos, und = irregular_graph(rng, num_nodes, th if theta is None else float(theta), weights or w_model, backend)
     both = np.concatenate([und, und[:, ::-1]], 0)
     edges = both[np.lexsort((both[:, 1], both[:, 0]))]
     cost = np.linalg.norm(pos[edges[:, 1]] - pos[edges[:, 0]], axis=1)

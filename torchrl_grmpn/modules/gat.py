@@ -13,8 +13,18 @@ For node :math:`i`, out-neighbour :math:`j` (slot :math:`k`) and head :math:`a =
 
 :math:`\bigoplus_a` is the sum over heads (the paper, :math:`V_i = \sum_a \ldots`) or the mean
 (``head_reduce="mean"``, as the original code averaged separate cores). The softmax runs over the
-``K`` padded slots with padding masked out. Edge terms :math:`W^a_e \hat e_{ij}` do not depend on the
-step and are computed once per forward (:meth:`GATStep.prepare_edges`).
+``K`` padded slots with padding masked out.
+
+The messages :math:`q^a_{ij}` are never materialised (``[B, N, K, A, H]`` would dominate time and
+memory): since :math:`W^a` is linear,
+
+.. math::
+    \sum_j \alpha^a_{ij} q^a_{ij} = W^a \Big(\sum_j \alpha^a_{ij} b_j\Big)
+        + W^a_e \Big(\sum_j \alpha^a_{ij} \hat e_{ij}\Big) + c^a \sum_j \alpha^a_{ij},
+
+so a step gathers only :math:`b_j` (width ``H``) and the attention terms fold
+:math:`\beta^{a\top} W^a` into one ``[H, A]`` projection. The edge attention terms do not depend on
+the step and are computed once per forward (:meth:`GATStep.prepare_edges`).
 """
 from __future__ import annotations
 
@@ -85,23 +95,34 @@ class GATStep(nn.Module):
             nn.init.xavier_uniform_(p)
 
     def prepare_edges(self, e_hat: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
-        """Step-independent edge terms: ``(W_e e_hat [B, N, K, A, H], beta_e . W_e e_hat [B, N, K, A])``."""
-        xe = self.lin_edge(e_hat).unflatten(-1, (self.heads, self.hidden))
-        return xe, (xe * self.att_edge).sum(-1)
+        """Step-independent edge terms: ``(e_hat [B, N, K, H], beta_e . W_e e_hat [B, N, K, A])``."""
+        A, H = self.heads, self.hidden
+        proj = torch.einsum("aoi,ao->ia", self.lin_edge.weight.view(A, H, H), self.att_edge)
+        return e_hat, e_hat @ proj
 
     def forward(self, r, h, v, e, edges, index, mask, gamma):
-        xe, se = edges
+        e_hat, se = edges
         B, N, Kk = mask.shape
         A, H = self.heads, self.hidden
-        xb = self.lin(r + gamma * v).view(B, N, A, H)
-        s_src = (xb * self.att_src).sum(-1)  # [B, N, A]
-        s_dst = (xb * self.att_dst).sum(-1)
-        # one gather for the messages and their attention terms
-        nb = gather_nodes(torch.cat([xb.reshape(B, N, A * H), s_dst], -1), index, mask.shape)
-        q = nb[..., : A * H].view(B, N, Kk, A, H) + xe
-        s = nn.functional.leaky_relu(s_src.unsqueeze(2) + nb[..., A * H :] + se, self.negative_slope)
+        W = self.lin.weight.view(A, H, H)  # [a, out, in]
+        c = self.lin.bias.view(A, H)
+        # attention terms beta^T (W^a b + c^a) folded into [H, A] projections
+        proj = torch.cat([torch.einsum("aoi,ao->ia", W, self.att_src), torch.einsum("aoi,ao->ia", W, self.att_dst)], 1)
+        bias = torch.cat([(c * self.att_src).sum(-1), (c * self.att_dst).sum(-1)])
+        xb = r + gamma * v  # [B, N, H]
+        sc = torch.addmm(bias, xb.reshape(B * N, H), proj).view(B, N, 2 * A)
+        # one gather for the neighbours' backups and their attention terms
+        nb = gather_nodes(torch.cat([xb, sc[..., A:]], -1), index, mask.shape)  # [B, N, K, H + A]
+        s = nn.functional.leaky_relu(sc[..., :A].unsqueeze(2) + nb[..., H:] + se, self.negative_slope)
         alpha = masked_softmax(s, mask.unsqueeze(-1), dim=2)  # [B, N, K, A]
-        m = torch.einsum("bnka,bnkah->bnh", alpha, q)
+        # per-head attention-weighted sums of the backups and edge encodings: [B*N, A, 2H]
+        # (a broadcast product summed over K beats a batched matmul of tiny [A, K] @ [K, 2H] blocks)
+        x = torch.cat([nb[..., :H], e_hat], -1)  # [B, N, K, 2H]
+        z = (alpha.unsqueeze(-1) * x.unsqueeze(3)).sum(2)  # [B, N, A, 2H]
+        W_all = torch.cat([W, self.lin_edge.weight.view(A, H, H)], 2)  # [a, out, 2*in]
+        m = z.reshape(B * N, A * 2 * H) @ W_all.permute(0, 2, 1).reshape(A * 2 * H, H)
+        m = m + alpha.sum(2).reshape(B * N, A) @ c  # bias c^a weighted by the attention mass
+        m = m.view(B, N, H)
         if self.head_reduce == "mean":
             m = m / A
         v = self.node_update(torch.cat([m, h], -1))
