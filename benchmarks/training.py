@@ -1,0 +1,44 @@
+"""Wall time to train GrMPN-GAT on 16x16 mazes (1000 training mazes) to validation Acc 95.7 (target <= 3 min, 2 cores).
+
+Usage: ``python benchmarks/training.py [--quick] [--threads 2]``. ``--quick`` uses 100 training mazes,
+2 epochs and no target, to check that the script runs. Dataset generation is not timed.
+"""
+import argparse
+import pathlib
+import tempfile
+import time
+
+if __name__ == "__main__":
+    p = argparse.ArgumentParser()
+    p.add_argument("--quick", action="store_true")
+    p.add_argument("--threads", type=int, default=2)
+    p.add_argument("--epochs", type=int, default=100)
+    p.add_argument("--target", type=float, default=0.957)
+    p.add_argument("--data", default=None, help="existing maze16 dataset (default: generate into a temp dir)")
+    a = p.parse_args()
+    import torch
+
+    import torchrl_grmpn as tg
+    from torchrl_grmpn.objectives import GrMPNImitationLoss
+    from torchrl_grmpn.trainers import ImitationTrainer
+
+    torch.set_num_threads(a.threads)
+    ntrain, epochs = (100, 2) if a.quick else (1000, a.epochs)
+    with tempfile.TemporaryDirectory() as d:
+        data = a.data or str(pathlib.Path(d) / "maze16")
+        if a.data is None:
+            tg.data.generate("maze", data, splits={"train": ntrain, "val": 100}, seed=0, workers=a.threads,
+                             size=16, cost="gppn", num_demos=7, progress=False)
+        ds = tg.data.load(data)
+        spec = {"_target_": "torchrl_grmpn.modules.GrMPN", "variant": "gat", "hidden": 16, "steps": 15}
+        net = tg.trainers.build_model(spec)
+        tr = ImitationTrainer(GrMPNImitationLoss(net, nodes="demo"), ds.split("train"), ds.split("val"),
+                              epochs=epochs, batch_size=32, lr=1e-3, logger="none", progress_bar=False,
+                              target=None if a.quick else a.target, seed=0)
+        t0 = time.perf_counter()
+        tr.train()
+        dt = time.perf_counter() - t0
+    best = tr.validation.best
+    print(f"training.py: maze16 GrMPN-GAT train={ntrain} epochs_run={tr.epoch} best_val_acc={best:.4f} "
+          f"target={'-' if a.quick else a.target} reached={best is not None and best >= a.target} "
+          f"wall={dt:.1f}s threads={a.threads} (target <= 180 s)")

@@ -1,0 +1,105 @@
+import pytest
+import torch
+from tensordict.nn import TensorDictModule
+
+import torchrl_grmpn as tg
+from torchrl_grmpn.graphs import keys as K
+from torchrl_grmpn.objectives import GrMPNImitationLoss
+
+from tests.objectives.obj_graphs import maze_batch
+
+
+class StepScores(torch.nn.Module):
+    """Per-step learned slot scores: logits [B,N,K] and step_logits [B,k,N,K]."""
+
+    def __init__(self, k=3, K_=8):
+        super().__init__()
+        self.w = torch.nn.Parameter(torch.randn(k, K_, generator=torch.Generator().manual_seed(0)))
+
+    def forward(self, nbr_mask):
+        steps = self.w[None, :, None, : nbr_mask.shape[-1]].expand(nbr_mask.shape[0], -1, nbr_mask.shape[1], -1)
+        steps = steps.masked_fill(~nbr_mask[:, None], float("-inf"))
+        return steps[:, -1], steps
+
+
+def _net(k=3):
+    return TensorDictModule(StepScores(k), in_keys=[K.NBR_MASK], out_keys=[K.LOGITS, K.STEP_LOGITS])
+
+
+def _manual(gb, mask, logits):
+    action = gb[K.EXPERT_ACTION]
+    logp = torch.log_softmax(logits.clamp_min(-1e9), -1)
+    nll = -logp.gather(-1, action.clamp_min(0)[..., None])[..., 0]
+    return nll[mask].mean()
+
+
+def test_matches_manual_cross_entropy_demo_and_all():
+    gb = maze_batch(4)
+    net = _net()
+    for nodes in ("demo", "all"):
+        loss = GrMPNImitationLoss(net, nodes=nodes, deep_supervision=False)
+        out = loss(gb)
+        mask = gb[K.NODE_MASK] & (gb[K.EXPERT_ACTION] >= 0)
+        if nodes == "demo":
+            mask = mask & gb[K.DEMO_MASK]
+        td = net(gb.copy())
+        assert torch.allclose(out["loss_imitation"], _manual(gb, mask, td[K.LOGITS]))
+        assert int(out["num_targets"]) == int(mask.sum())
+        assert torch.isfinite(out["loss_imitation"])
+
+
+def test_deep_supervision_averages_every_step_and_falls_back():
+    gb = maze_batch(3)
+    net = _net(k=4)
+    td = net(gb.copy())
+    mask = gb[K.NODE_MASK] & (gb[K.EXPERT_ACTION] >= 0)
+    want = torch.stack([_manual(gb, mask, td[K.STEP_LOGITS][:, t]) for t in range(4)]).mean()
+    got = GrMPNImitationLoss(net, nodes="all")(gb)["loss_imitation"]
+    assert torch.allclose(got, want, atol=1e-6)
+    # a planner without step_logits: the last logits are used
+    only_last = TensorDictModule(lambda m: StepScores(4)(m)[0], in_keys=[K.NBR_MASK], out_keys=[K.LOGITS])
+    out = GrMPNImitationLoss(only_last, nodes="all")(gb)
+    assert torch.isfinite(out["loss_imitation"])
+
+
+def test_accuracy_counts_ties_and_gradients_flow_and_are_finite():
+    gb = maze_batch(3)
+    net = _net()
+    loss = GrMPNImitationLoss(net, nodes="all")
+    out = loss(gb)
+    out["loss_imitation"].backward()
+    grads = [p.grad for p in loss.parameters()]
+    assert all(g is not None and torch.isfinite(g).all() for g in grads)
+    assert not out["accuracy"].requires_grad and 0 <= float(out["accuracy"]) <= 1
+    # perfect logits from the expert's optimal slots give accuracy 1
+    perfect = TensorDictModule(
+        lambda opt, m: torch.where(opt, 0.0, -5.0).masked_fill(~m, float("-inf")),
+        in_keys=[K.EXPERT_OPTIMAL, K.NBR_MASK], out_keys=[K.LOGITS],
+    )
+    assert float(GrMPNImitationLoss(perfect, nodes="all")(gb)["accuracy"]) == 1.0
+
+
+def test_trains_grmpn_and_set_keys():
+    gb = maze_batch(4)
+    net = tg.modules.GrMPN(variant="gn", hidden=8, steps=3)
+    loss = GrMPNImitationLoss(net, nodes="all")
+    opt = torch.optim.Adam(loss.parameters(), lr=1e-2)
+    first = None
+    for _ in range(15):
+        out = loss(gb)
+        first = first if first is not None else float(out["loss_imitation"].detach())
+        opt.zero_grad()
+        out["loss_imitation"].backward()
+        opt.step()
+    assert float(out["loss_imitation"]) < first
+    loss.set_keys(demo_mask=("demo", "other"))
+    assert ("demo", "other") not in loss.in_keys  # nodes="all" does not read the demo mask
+    assert K.EXPERT_ACTION in loss.in_keys
+
+
+def test_bad_arguments():
+    with pytest.raises(ValueError, match="nodes"):
+        GrMPNImitationLoss(_net(), nodes="some")
+    gb = maze_batch(2).exclude(K.DEMO_MASK)
+    with pytest.raises(KeyError, match="demo"):
+        GrMPNImitationLoss(_net(), nodes="demo")(gb)

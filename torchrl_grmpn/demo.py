@@ -1,0 +1,69 @@
+"""``grmpn demo`` / ``make demo``: 16x16 mazes -> GrMPN-GAT -> Acc/Succ/Diff table -> value-map figure.
+
+Generates a small 16x16 maze set (GPPN generator, 7 demonstrations per maze), trains GrMPN-GAT
+(16 hidden units, k = 15, RMSProp lr 1e-3 as in the paper) on the demonstration nodes, selects the
+best epoch on the validation split, evaluates it on the test split and writes the value maps of a
+test maze per processing step. A few minutes on 2 CPU cores.
+"""
+from __future__ import annotations
+
+import argparse
+import logging
+import pathlib
+import time
+from typing import Sequence
+
+__all__ = ["main", "run_demo"]
+
+log = logging.getLogger(__name__)
+
+
+def run_demo(out: str | pathlib.Path = "demo_out", *, train: int = 300, val: int = 50, test: int = 200,
+             epochs: int = 15, batch_size: int = 16, seed: int = 0, workers: int = 1) -> dict:
+    """Run the demo pipeline into ``out``; returns ``{"metrics", "figure", "checkpoint", "seconds"}``."""
+    import torch
+
+    from torchrl_grmpn import data
+    from torchrl_grmpn.objectives import GrMPNImitationLoss
+    from torchrl_grmpn.report.figures import value_maps
+    from torchrl_grmpn.trainers import ImitationTrainer, build_model, evaluate_planner, load_model
+
+    t0 = time.time()
+    out = pathlib.Path(out)
+    ds_path = out / "data" / "maze16"
+    if not ds_path.exists():
+        data.generate("maze", str(ds_path), splits={"train": train, "val": val, "test": test}, seed=seed,
+                      workers=workers, size=16, cost="gppn", num_demos=7)
+    ds = data.load(str(ds_path))
+    spec = {"_target_": "torchrl_grmpn.modules.GrMPN", "variant": "gat", "hidden": 16, "steps": 15}
+    torch.manual_seed(seed)
+    net = build_model(spec)
+    trainer = ImitationTrainer(
+        GrMPNImitationLoss(net, nodes="demo"), ds.split("train"), ds.split("val"), epochs=epochs,
+        batch_size=batch_size, lr=1e-3, logger="csv", log_dir=out / "logs", exp_name="demo",
+        checkpoint_dir=out / "checkpoints", model_spec=spec, seed=seed,
+    )
+    trainer.resume()
+    trainer.train()
+    best = load_model(out / "checkpoints" / "best.pt")
+    test_gb = ds.split("test")[0 : len(ds.split("test"))]
+    metrics = evaluate_planner(best, test_gb, threshold=3.0)
+    fig = value_maps(best, test_gb[:1], out / "value_maps.png", title="GrMPN-GAT, 16x16 maze")
+    return {"metrics": metrics, "figure": fig, "checkpoint": out / "checkpoints" / "best.pt",
+            "seconds": time.time() - t0}
+
+
+def main(argv: Sequence[str] = ()) -> int:
+    p = argparse.ArgumentParser(prog="grmpn demo", description=__doc__.splitlines()[0])
+    p.add_argument("--out", default="demo_out")
+    p.add_argument("--train", type=int, default=300)
+    p.add_argument("--epochs", type=int, default=15)
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--workers", type=int, default=1)
+    a = p.parse_args(list(argv))
+    from torchrl_grmpn.trainers.cli import format_metrics
+
+    r = run_demo(a.out, train=a.train, epochs=a.epochs, seed=a.seed, workers=a.workers)
+    print(format_metrics({"GrMPN-GAT (maze 16x16, test)": r["metrics"]}))
+    print(f"value maps: {r['figure']}\nbest model: {r['checkpoint']}\ntime: {r['seconds']:.0f} s")
+    return 0

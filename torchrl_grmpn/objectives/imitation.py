@@ -1,0 +1,225 @@
+"""Masked cross-entropy imitation of the Dijkstra expert, with deep supervision over processing steps."""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Literal
+
+import torch
+from tensordict import TensorDict, TensorDictBase, TensorDictParams
+from tensordict.nn import TensorDictModule, dispatch
+from tensordict.utils import NestedKey
+from torchrl.objectives.common import LossModule
+
+from torchrl_grmpn.graphs import keys as K
+
+__all__ = ["GrMPNImitationLoss", "masked_slot_nll"]
+
+_NEG = -1e9  # finite stand-in for -inf logits: keeps log-softmax and its gradient finite
+
+
+def masked_slot_nll(logits: torch.Tensor, target: torch.Tensor) -> torch.Tensor:
+    """Negative log-likelihood of ``target`` slots under masked slot logits.
+
+    ``-inf`` logits (padded or missing slots) are clamped to a large finite negative number, so a
+    node without any real slot gives a finite (uniform) distribution instead of NaN; such nodes
+    never carry a target and are masked out by the caller.
+
+    Shapes:
+        - **logits**: ``[..., N, K]``
+        - **target**: ``[..., N]`` slot indices (negative entries are ignored: their nll is 0)
+        - **output**: ``[..., N]``
+
+    Examples:
+        >>> logits = torch.tensor([[[0.0, float("-inf")], [1.0, 1.0]]])
+        >>> [round(v, 4) for v in masked_slot_nll(logits, torch.tensor([[0, 1]]))[0].abs().tolist()]
+        [0.0, 0.6931]
+    """
+    logp = torch.log_softmax(logits.clamp_min(_NEG), dim=-1)
+    idx = target.clamp_min(0).unsqueeze(-1)
+    nll = -logp.gather(-1, idx).squeeze(-1)
+    return torch.where(target >= 0, nll, torch.zeros_like(nll))
+
+
+class GrMPNImitationLoss(LossModule):
+    r"""Imitation loss of graph planners: cross-entropy of the expert's next-node slot.
+
+    For every supervised node :math:`s` (a node on a demonstration trajectory in the paper's
+    protocol, or every node that can reach the goal in the full-policy protocol) with expert slot
+    :math:`a^*_s`, and for every processing step :math:`t = 1..k` whose slot logits
+    :math:`\ell^{(t)}_{s,\cdot}` the planner writes,
+
+    .. math::
+        \mathcal{L} = \frac{1}{k} \sum_{t=1}^{k} \frac{1}{|S|} \sum_{s \in S}
+            -\log \operatorname{softmax}_{j \in \mathcal{N}(s)}\big(\ell^{(t)}_{s,j}\big)_{a^*_s}
+
+    where :math:`\mathcal{N}(s)` are the real out-neighbour slots (padded slots hold ``-inf``).
+    With ``deep_supervision=False``, or when the planner does not write ``"step_logits"``, only the
+    last step's ``"logits"`` are used (:math:`k = 1`). The supervised set :math:`S` is pooled over
+    the whole batch (not averaged per graph).
+
+    The returned ``"accuracy"`` is the detached fraction of supervised nodes whose arg-max slot of
+    the final logits is optimal (any slot of ``("expert", "optimal")`` when present, ties
+    included; otherwise the slot ``("expert", "action")``). ``"num_targets"`` is :math:`|S|`.
+
+    Args:
+        actor_network (TensorDictModule): a planner writing ``"logits"`` (and optionally
+            ``"step_logits"``) from a graph batch: GrMPN, VIN, GPPN, GVIN, ...
+
+    Keyword Args:
+        nodes (str): ``"demo"`` (supervise ``("demo", "mask")`` nodes, the paper's protocol) or
+            ``"all"`` (every real node with an expert action, the full-policy protocol).
+            Default ``"demo"``.
+        deep_supervision (bool): average over every step output (default ``True``).
+
+    Shapes:
+        - **logits**: ``[B, N, K]``; **step_logits**: ``[B, k, N, K]``
+        - **expert action**: ``[B, N]`` (``-1`` at the goal and at unreachable nodes)
+        - **output**: scalars ``loss_imitation``, ``accuracy``, ``num_targets``
+
+    Examples:
+        >>> import torch
+        >>> from torch import nn
+        >>> from tensordict.nn import TensorDictModule
+        >>> import torchrl_grmpn as tg
+        >>> g = tg.graphs.from_edge_list([[0, 1], [1, 2], [1, 0], [2, 1]], goal=2, cost=[1.0] * 4)
+        >>> gb = tg.graphs.with_expert(tg.graphs.stack([g, g]))
+        >>> class SlotScores(nn.Module):
+        ...     def __init__(self, k):
+        ...         super().__init__()
+        ...         self.w = nn.Parameter(torch.zeros(k))
+        ...     def forward(self, nbr_mask):
+        ...         logits = self.w.expand(nbr_mask.shape).masked_fill(~nbr_mask, float("-inf"))
+        ...         return logits
+        >>> net = TensorDictModule(SlotScores(2), in_keys=[("graph", "nbr_mask")], out_keys=["logits"])
+        >>> loss = GrMPNImitationLoss(net, nodes="all")
+        >>> out = loss(gb)
+        >>> sorted(out.keys())
+        ['accuracy', 'loss_imitation', 'num_targets']
+        >>> out["loss_imitation"].backward()
+        >>> int(out["num_targets"])   # nodes 0 and 1 of both graphs (2 is the goal)
+        4
+    """
+
+    @dataclass
+    class _AcceptedKeys:
+        """Configurable tensordict keys.
+
+        Attributes:
+            logits (NestedKey): last-step slot logits ``[B, N, K]``. Defaults to ``"logits"``.
+            step_logits (NestedKey): per-step slot logits ``[B, k, N, K]``. Defaults to
+                ``"step_logits"``.
+            expert_action (NestedKey): expert slot ``[B, N]``. Defaults to ``("expert", "action")``.
+            expert_optimal (NestedKey): every optimal slot ``[B, N, K]`` (for accuracy). Defaults to
+                ``("expert", "optimal")``.
+            demo_mask (NestedKey): demonstration nodes ``[B, N]``. Defaults to ``("demo", "mask")``.
+            node_mask (NestedKey): real nodes ``[B, N]``. Defaults to ``("graph", "node_mask")``.
+        """
+
+        logits: NestedKey = K.LOGITS
+        step_logits: NestedKey = K.STEP_LOGITS
+        expert_action: NestedKey = K.EXPERT_ACTION
+        expert_optimal: NestedKey = K.EXPERT_OPTIMAL
+        demo_mask: NestedKey = K.DEMO_MASK
+        node_mask: NestedKey = K.NODE_MASK
+
+    tensor_keys: _AcceptedKeys
+    default_keys = _AcceptedKeys
+    out_keys = ["loss_imitation", "accuracy", "num_targets"]
+
+    actor_network: TensorDictModule
+    actor_network_params: TensorDictParams
+    target_actor_network_params: TensorDictParams
+
+    def __init__(
+        self,
+        actor_network: TensorDictModule,
+        *,
+        nodes: Literal["demo", "all"] = "demo",
+        deep_supervision: bool = True,
+    ) -> None:
+        if not isinstance(actor_network, TensorDictModule) and not hasattr(actor_network, "in_keys"):
+            raise TypeError(
+                f"actor_network must be a TensorDictModule (with in_keys), got {type(actor_network).__name__}"
+            )
+        if nodes not in ("demo", "all"):
+            raise ValueError(f"nodes must be 'demo' or 'all', got {nodes!r}")
+        super().__init__()
+        self._in_keys = None
+        self.nodes = nodes
+        self.deep_supervision = bool(deep_supervision)
+        self.convert_to_functional(actor_network, "actor_network")
+
+    def _forward_value_estimator_keys(self, **kwargs) -> None:
+        pass
+
+    def _set_in_keys(self) -> None:
+        keys = [self.tensor_keys.expert_action, self.tensor_keys.node_mask, *self.actor_network.in_keys]
+        if self.nodes == "demo":
+            keys.append(self.tensor_keys.demo_mask)
+        self._in_keys = list(dict.fromkeys(keys))
+
+    def set_keys(self, **kwargs) -> None:
+        super().set_keys(**kwargs)
+        self._in_keys = None
+
+    @property
+    def in_keys(self):
+        if self._in_keys is None:
+            self._set_in_keys()
+        return self._in_keys
+
+    @in_keys.setter
+    def in_keys(self, values):
+        self._in_keys = values
+
+    def target_mask(self, tensordict: TensorDictBase) -> torch.Tensor:
+        """The supervised nodes ``[B, N]`` (bool) of a graph batch under this loss's protocol."""
+        action = tensordict.get(self.tensor_keys.expert_action)
+        mask = tensordict.get(self.tensor_keys.node_mask) & (action >= 0)
+        if self.nodes == "demo":
+            demo = tensordict.get(self.tensor_keys.demo_mask, default=None)
+            if demo is None:
+                raise KeyError(
+                    f"nodes='demo' needs {self.tensor_keys.demo_mask!r} in the batch; "
+                    "use nodes='all' for full-policy supervision"
+                )
+            mask = mask & demo
+        return mask
+
+    @dispatch
+    def forward(self, tensordict: TensorDictBase) -> TensorDictBase:
+        """Run the planner on a graph batch and compute the imitation loss.
+
+        Returns:
+            a TensorDict with ``loss_imitation`` (differentiable), ``accuracy`` and ``num_targets``
+            (detached).
+        """
+        tensordict = tensordict.copy()
+        action = tensordict.get(self.tensor_keys.expert_action)
+        mask = self.target_mask(tensordict)
+        with self.actor_network_params.to_module(self.actor_network, preserve_module_state=False):
+            tensordict = self.actor_network(tensordict)
+        logits = tensordict.get(self.tensor_keys.logits)
+        step_logits = tensordict.get(self.tensor_keys.step_logits, default=None) if self.deep_supervision else None
+        count = mask.sum()
+        denom = count.clamp_min(1).to(logits.dtype)
+        if step_logits is not None:
+            nll = masked_slot_nll(step_logits, action.unsqueeze(1).expand(step_logits.shape[:-1]))
+            loss = (nll * mask.unsqueeze(1)).sum() / (denom * step_logits.shape[1])
+        else:
+            nll = masked_slot_nll(logits, action)
+            loss = (nll * mask).sum() / denom
+        with torch.no_grad():
+            pred = logits.argmax(-1)
+            optimal = tensordict.get(self.tensor_keys.expert_optimal, default=None)
+            if optimal is not None:
+                hit = optimal.gather(-1, pred.unsqueeze(-1)).squeeze(-1)
+            else:
+                hit = pred == action
+            acc = (hit & mask).sum().to(logits.dtype) / denom
+        out = TensorDict(
+            {"loss_imitation": loss, "accuracy": acc.detach(), "num_targets": count.detach()},
+            batch_size=[],
+        )
+        self._clear_weakrefs(tensordict, out, "actor_network_params")
+        return out

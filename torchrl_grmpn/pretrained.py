@@ -1,0 +1,53 @@
+"""Shipped pretrained planners: ``tg.list_pretrained()`` and ``tg.load_pretrained(name)``.
+
+Each checkpoint is a small :func:`~torchrl_grmpn.trainers.checkpoints.save_model` file
+``torchrl_grmpn/pretrained/<name>.pt`` (weights + the model config), loaded with
+``torch.load(weights_only=True)``. ``grmpn reproduce`` writes the rows' best models; copying one
+into that directory ships it.
+"""
+from __future__ import annotations
+
+import pathlib
+import re
+
+from torch import nn
+
+__all__ = ["list_pretrained", "load_pretrained", "PRETRAINED_DIR"]
+
+#: where shipped checkpoints live (package data)
+PRETRAINED_DIR = pathlib.Path(__file__).resolve().parent / "pretrained"
+_NAME = re.compile(r"^[a-z0-9][a-z0-9._-]*$")
+
+
+def list_pretrained() -> list[str]:
+    """Names of the shipped checkpoints, sorted.
+
+    Examples:
+        >>> isinstance(list_pretrained(), list)
+        True
+    """
+    if not PRETRAINED_DIR.is_dir():
+        return []
+    return sorted(p.stem for p in PRETRAINED_DIR.glob("*.pt"))
+
+
+def load_pretrained(name: str) -> nn.Module:
+    """Build and load the shipped planner ``name`` (in eval mode).
+
+    Raises:
+        ValueError: ``name`` is not a shipped checkpoint (the message lists those that are).
+
+    Examples:
+        >>> load_pretrained("no-such-model")
+        Traceback (most recent call last):
+        ...
+        ValueError: unknown pretrained model 'no-such-model'; available: ...
+    """
+    if not isinstance(name, str) or not _NAME.match(name):
+        raise ValueError(f"name must be a checkpoint name like 'grmpn-gat-maze16', got {name!r}")
+    names = list_pretrained()
+    if name not in names:
+        raise ValueError(f"unknown pretrained model {name!r}; available: {names or 'none shipped'}")
+    from torchrl_grmpn.trainers.checkpoints import load_model
+
+    return load_model(PRETRAINED_DIR / f"{name}.pt")

@@ -1,0 +1,144 @@
+"""The rows of the paper's Tables 1, 2, 3 and 7: their settings and the paper's numbers.
+
+Each row becomes a trainer preset ``torchrl_grmpn/configs/trainer/<preset>.yaml`` (see
+:func:`write_presets`); ``grmpn reproduce`` trains them and writes ours beside the paper's.
+Rates are percentages as printed in the paper.
+"""
+from __future__ import annotations
+
+import pathlib
+from dataclasses import dataclass, field
+
+__all__ = ["Row", "TABLES", "rows", "write_presets", "preset_text"]
+
+
+@dataclass(frozen=True)
+class Row:
+    table: str
+    label: str
+    preset: str
+    env: str
+    model: str
+    steps: int
+    hidden: int
+    threshold: float
+    loss_nodes: str
+    paper: dict = field(default_factory=dict)  # {column: {"acc":..,"succ":..,"diff":..}}
+    test_splits: tuple = ("test",)
+
+
+_T1 = {  # label -> {maze: (acc, succ)}
+    "VIN": {200: [(81.0, 86.9), (74.5, 82.1), (66.3, 74.5)], 1000: [(85.0, 87.6), (78.1, 83.8), (79.0, 84.0)],
+            5000: [(93.8, 95.0), (90.9, 93.5), (90.2, 91.6)]},
+    "GPPN": {200: [(80.1, 87.6), (75.6, 83.4), (69.7, 85.0)], 1000: [(85.8, 90.1), (85.0, 89.5), (84.1, 90.9)],
+             5000: [(93.4, 95.7), (91.5, 94.5), (90.0, 94.4)]},
+    "GVIN": {200: [(73.6, 77.7), (68.2, 74.3), (77.0, 80.3)], 1000: [(89.8, 91.0), (87.3, 89.2), (88.7, 90.3)],
+             5000: [(92.8, 93.9), (93.7, 94.2), (90.1, 91.4)]},
+    "GrMPN-GAT": {200: [(94.90, 94.92), (95.72, 95.74), (95.67, 95.68)],
+                  1000: [(94.85, 94.88), (95.71, 95.72), (95.67, 95.68)],
+                  5000: [(94.96, 94.99), (95.73, 95.75), (95.67, 95.68)]},
+    "GrMPN-GN": {200: [(93.17, 93.50), (94.48, 94.77), (95.35, 95.42)],
+                 1000: [(95.78, 95.87), (95.88, 95.89), (96.07, 96.12)],
+                 5000: [(96.34, 96.46), (96.34, 96.39), (95.83, 95.84)]},
+}
+_MODEL = {"VIN": "vin", "GPPN": "gppn", "GVIN": "gvin", "GrMPN-GAT": "grmpn_gat", "GrMPN-GN": "grmpn_gn"}
+_T2 = {"GVIN": {10: [(58.3, 99.9, 0.046), (53.4, 99.8, 0.042)], 100: [(56.6, 97.3, 0.064), (52.9, 99.2, 0.059)]},
+       "GrMPN-GAT": {10: [(63.1, 99.2, 0.030), (58.4, 99.5, 0.028)], 100: [(62.7, 97.7, 0.032), (58.6, 98.8, 0.029)]},
+       "GrMPN-GN": {10: [(55.8, 95.0, 0.057), (50.4, 94.4, 0.062)], 100: [(61.5, 97.7, 0.038), (56.6, 98.4, 0.037)]}}
+_T3 = {"GVIN": {10: (57.9, 80.5, 0.053), 100: (60.3, 85.7, 0.053)},
+       "GrMPN-GAT": {10: (61.7, 91.2, 0.048), 100: (74.5, 98.1, 0.027)},
+       "GrMPN-GN": {10: (59.0, 85.1, 0.052), 100: (73.9, 98.3, 0.027)}}
+_T7 = {"GVIN": (66.5, 44.67, 1.6263), "GrMPN-GAT": (88.2, 98.25, 0.0270), "GrMPN-GN": (87.1, 94.8, 0.032)}
+
+
+def _slug(label: str) -> str:
+    return label.lower().replace("grmpn-", "grmpn_").replace("-", "_")
+
+
+def _build() -> dict[str, list[Row]]:
+    t1 = []
+    for label, by_n in _T1.items():
+        for n, cols in by_n.items():
+            for (acc, succ), size, k in zip(cols, (12, 16, 20), (10, 15, 20)):
+                baseline = not label.startswith("GrMPN")
+                t1.append(Row("table1", f"{label}-{n}", f"t1_{_slug(label)}_{n}_maze{size}", f"maze{size}_{n}",
+                              _MODEL[label], 40 if baseline else k, 32 if size == 20 else 16, 3.0,
+                              "all" if label == "GPPN" else "demo", {f"{size}x{size}": {"acc": acc, "succ": succ}}))
+    t2 = [Row("table2", f"{label}-{n}", f"t2_{_slug(label)}_dense{n}", f"dense{n}", _MODEL[label],
+              200 if label == "GVIN" else 20, 16, 0.1, "demo",
+              {"Dense (100 nodes)": dict(zip(("acc", "succ", "diff"), c[0])),
+               "Dense (150 nodes)": dict(zip(("acc", "succ", "diff"), c[1]))}, ("test", "test150"))
+          for label, by_n in _T2.items() for n, c in by_n.items()]
+    t3 = [Row("table3", f"{label}-{n}", f"t3_{_slug(label)}_sparse{n}", f"sparse{n}", _MODEL[label],
+              200 if label == "GVIN" else 20, 16, 0.1, "demo", {"Sparse (100 nodes)": dict(zip(("acc", "succ", "diff"), c))})
+          for label, by_n in _T3.items() for n, c in by_n.items()]
+    t7 = [Row("table7", label, f"t7_{_slug(label)}_treelike", "treelike50", _MODEL[label],
+              200 if label == "GVIN" else 20, 16, 0.1, "demo", {"Tree-like (150 nodes)": dict(zip(("acc", "succ", "diff"), c))})
+          for label, c in _T7.items()]
+    return {"table1": t1, "table2": t2, "table3": t3, "table7": t7}
+
+
+TABLES: dict[str, list[Row]] = _build()
+
+
+def rows(table: str) -> list[Row]:
+    """The rows of ``table`` (``"table1"``, ``"table2"``, ``"table3"``, ``"table7"``).
+
+    Examples:
+        >>> len(rows("table1")), len(rows("table2")), len(rows("table3")), len(rows("table7"))
+        (45, 6, 6, 3)
+        >>> r = rows("table1")[-1]; r.preset, r.steps, r.hidden
+        ('t1_grmpn_gn_5000_maze20', 20, 32)
+    """
+    if table not in TABLES:
+        raise ValueError(f"table must be one of {sorted(TABLES)}, got {table!r}")
+    return TABLES[table]
+
+
+def preset_text(row: Row) -> str:
+    """The YAML of a row's trainer preset (selects env and model; paper hyper-parameters)."""
+    paper = "\n".join(
+        f"    {col!r}: {{{', '.join(f'{k}: {v}' for k, v in m.items())}}}" for col, m in row.paper.items()
+    )
+    return (
+        "# @package _global_\n"
+        f"# {row.table}, row {row.label}: generated by torchrl_grmpn.report.paper_tables.write_presets\n"
+        "defaults:\n"
+        "  - /trainer/grmpn_imitation@trainer\n"
+        f"  - override /env: {row.env}\n"
+        f"  - override /model: {row.model}\n"
+        "  - _self_\n"
+        "model:\n"
+        f"  steps: {row.steps}\n"
+        + (f"  hidden: {row.hidden}\n" if row.model.startswith("grmpn") else "")
+        + "loss:\n"
+        f"  nodes: {row.loss_nodes}\n"
+        "trainer:\n"
+        "  optimizer: rmsprop\n"
+        "  lr: 0.001\n"
+        "  epochs: 100\n"
+        "  batch_size: 32\n"
+        "  patience: 20\n"
+        f"  threshold: {row.threshold}\n"
+        f"  exp_name: {row.preset}\n"
+        f"  log_dir: runs/{row.table}/{row.preset}/logs\n"
+        f"  checkpoint_dir: runs/{row.table}/{row.preset}\n"
+        "paper:\n"
+        f"  table: {row.table}\n"
+        f"  row: {row.label}\n"
+        f"  test_splits: [{', '.join(row.test_splits)}]\n"
+        "  numbers:\n" + paper + "\n"
+    )
+
+
+def write_presets(directory: str | pathlib.Path) -> list[pathlib.Path]:
+    """Write every row's preset into ``directory`` (the shipped ``configs/trainer``)."""
+    directory = pathlib.Path(directory)
+    directory.mkdir(parents=True, exist_ok=True)
+    out = []
+    for table in TABLES.values():
+        for row in table:
+            p = directory / f"{row.preset}.yaml"
+            p.write_text(preset_text(row))
+            out.append(p)
+    return out

@@ -1,0 +1,156 @@
+"""``grmpn train | eval | plan``."""
+from __future__ import annotations
+
+import argparse
+import json
+import logging
+import pathlib
+import sys
+from typing import Any, Mapping, Sequence
+
+__all__ = ["train_main", "eval_main", "plan_main", "format_metrics", "run_training"]
+
+log = logging.getLogger(__name__)
+
+_COLUMNS = (("acc", "Acc", 100), ("succ", "Succ", 100), ("diff_grmpn", "Diff (GrMPN)", 1),
+            ("diff_gvin", "Diff (GVIN)", 1), ("opt", "%Opt", 100), ("gppn_succ", "GPPN %Succ", 100))
+
+
+def format_metrics(rows: Mapping[str, Mapping[str, float]]) -> str:
+    """A markdown table of metric dicts (rates as percentages), one row per name.
+
+    Examples:
+        >>> print(format_metrics({"run": {"acc": 0.9, "succ": 1.0}}))
+        | model | Acc | Succ |
+        |---|---|---|
+        | run | 90.00 | 100.00 |
+    """
+    cols = [c for c in _COLUMNS if any(c[0] in r for r in rows.values())]
+    lines = ["| model | " + " | ".join(c[1] for c in cols) + " |", "|---" * (len(cols) + 1) + "|"]
+    for name, r in rows.items():
+        cells = []
+        for key, _, scale in cols:
+            v = r.get(key)
+            cells.append("-" if v is None else (f"{v * scale:.2f}" if scale != 1 else f"{v:.4f}"))
+        lines.append(f"| {name} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def run_training(cfg, *, evaluate_test: bool = True) -> dict[str, Any]:
+    """Train (resuming when ``trainer.resume``), then evaluate the best model on the test split.
+
+    Writes ``<checkpoint_dir>/final.pt``, ``best.pt`` and ``metrics.json``; returns the metrics.
+    """
+    from omegaconf import OmegaConf
+
+    from torchrl_grmpn.trainers.build import build_trainer, eval_kwargs, load_splits
+    from torchrl_grmpn.trainers.checkpoints import load_model
+    from torchrl_grmpn.trainers.evaluation import evaluate_planner
+
+    test_splits = list((cfg.get("paper") or {}).get("test_splits") or ["test"]) if evaluate_test else []
+    splits = load_splits(cfg.env, ("train", "val", *test_splits))
+    trainer = build_trainer(cfg, splits["train"], splits["val"])
+    if cfg.trainer.resume and trainer.checkpoint_dir is not None:
+        trainer.resume()
+    trainer.train()
+    result: dict[str, Any] = {"epochs_run": trainer.epoch, "config": OmegaConf.to_container(cfg, resolve=True)}
+    if trainer.validation is not None:
+        result["val_best"] = trainer.validation.best
+        result["best_epoch"] = trainer.validation.best_epoch
+    if trainer.checkpoint_dir is not None and trainer.is_main:
+        final = trainer.save_model(trainer.checkpoint_dir / "final.pt")
+        best = trainer.checkpoint_dir / "best.pt"
+        net = load_model(best if best.exists() else final)
+        if evaluate_test:
+            from torchrl_grmpn.trainers.imitation import as_graph_batch
+
+            kw = eval_kwargs(cfg.trainer)
+            for name in test_splits:  # each result holds diff_grmpn and diff_gvin
+                result[name] = evaluate_planner(net, as_graph_batch(splits[name], name), **kw)
+        tmp = trainer.checkpoint_dir / "metrics.json.tmp"
+        tmp.write_text(json.dumps(result, indent=2, default=float))
+        tmp.replace(trainer.checkpoint_dir / "metrics.json")
+    return result
+
+
+def train_main(argv: Sequence[str]) -> int:
+    """``grmpn train [overrides...]``: e.g. ``grmpn train env=maze16 model=grmpn_gat trainer.epochs=5``."""
+    if any(a in ("-h", "--help") for a in argv):
+        print("usage: grmpn train [--config-dir DIR] [HYDRA_OVERRIDE ...]\n"
+              "  e.g. grmpn train env=maze16 model=grmpn_gat trainer.epochs=20\n"
+              "       grmpn train trainer=t1_grmpn_gat_200_maze16\n"
+              "  TorchRL groups: +replay_buffer=tensordict +storage=lazy_tensor +logger=tensorboard")
+        return 0
+    argv = list(argv)
+    config_dir = None
+    if "--config-dir" in argv:
+        i = argv.index("--config-dir")
+        config_dir = argv[i + 1]
+        del argv[i : i + 2]
+    from torchrl_grmpn.trainers.config import compose
+
+    cfg = compose(argv, config_dir=config_dir)
+    result = run_training(cfg)
+    if "test" in result:
+        print(format_metrics({f"{cfg.env.name} / {cfg.model._target_.rsplit('.', 1)[-1]}": result["test"]}))
+    return 0
+
+
+def eval_main(argv: Sequence[str]) -> int:
+    """``grmpn eval --checkpoint model.pt --data data/maze16 [--split test]``: the metrics table."""
+    p = argparse.ArgumentParser(prog="grmpn eval", description="evaluate a model file on a dataset split")
+    p.add_argument("--checkpoint", required=True, help="a model file (best.pt / final.pt) or a pretrained name")
+    p.add_argument("--data", required=True, help="dataset directory (tg.data.load)")
+    p.add_argument("--split", default="test")
+    p.add_argument("--threshold", type=float, default=3.0, help="Succ threshold: 3.0 lattices, 0.1 irregular")
+    p.add_argument("--steps", type=int, default=None, help="processing steps at test time")
+    p.add_argument("--nodes", choices=("all", "demo"), default="all")
+    p.add_argument("--batch-size", type=int, default=64)
+    p.add_argument("--json", action="store_true", help="print JSON instead of a table")
+    a = p.parse_args(list(argv))
+    from torchrl_grmpn import data
+    from torchrl_grmpn.trainers.evaluation import evaluate_planner
+    from torchrl_grmpn.trainers.imitation import as_graph_batch
+
+    net = _load_net(a.checkpoint)
+    gb = as_graph_batch(data.load(a.data).split(a.split), a.split)
+    m = evaluate_planner(net, gb, batch_size=a.batch_size, steps=a.steps, threshold=a.threshold, nodes=a.nodes)
+    print(json.dumps(m, indent=2) if a.json else format_metrics({pathlib.Path(a.checkpoint).name: m}))
+    return 0
+
+
+def _load_net(name: str):
+    path = pathlib.Path(name)
+    if path.is_file():
+        from torchrl_grmpn.trainers.checkpoints import load_model
+
+        return load_model(path)
+    from torchrl_grmpn.pretrained import load_pretrained
+
+    return load_pretrained(name)
+
+
+def plan_main(argv: Sequence[str]) -> int:
+    """``grmpn plan --checkpoint m.pt --graph g.graphml --start 0 --goal 7``: path and cost beside Dijkstra's."""
+    p = argparse.ArgumentParser(prog="grmpn plan", description="plan on a graph file with a trained planner")
+    p.add_argument("--checkpoint", required=True, help="a model file or a pretrained name")
+    p.add_argument("--graph", required=True, help="GraphML, GML, NPZ or edge-list file")
+    p.add_argument("--start", required=True)
+    p.add_argument("--goal", required=True)
+    p.add_argument("--steps", type=int, default=None)
+    p.add_argument("--json", action="store_true")
+    a = p.parse_args(list(argv))
+    from torchrl_grmpn.trainers.planning import plan, read_graph_file
+
+    res = plan(_load_net(a.checkpoint), read_graph_file(a.graph), a.start, a.goal, steps=a.steps)
+    if a.json:
+        print(json.dumps(res, default=str))
+    else:
+        print(f"planner : {' -> '.join(map(str, res['path']))}  cost {res['cost']:.4f}"
+              f"{'' if res['reached'] else '  (goal not reached)'}")
+        print(f"dijkstra: {' -> '.join(map(str, res['optimal_path'] or []))}  cost {res['optimal_cost']:.4f}")
+    return 0 if res["reached"] else 1
+
+
+if __name__ == "__main__":
+    sys.exit(train_main(sys.argv[1:]))

@@ -1,0 +1,240 @@
+"""Config dataclasses of the project, registered in TorchRL's Hydra ConfigStore.
+
+Importing this module registers (next to TorchRL's own entries of
+:mod:`torchrl.trainers.algorithms.configs`, e.g. ``replay_buffer``, ``storage``, ``sampler``,
+``logger``):
+
+==========  ===================  ==========================================================
+group       name                 node
+==========  ===================  ==========================================================
+env         graph_dataset        :class:`GraphDatasetConfig` (a dataset / env preset)
+model       grmpn                :class:`GrMPNConfig` (``grmpn_gat``, ``grmpn_gn`` presets)
+model       vin, gppn, gvin      :class:`VINConfig`, :class:`GPPNConfig`, :class:`GVINConfig`
+loss        grmpn_imitation      :class:`ImitationLossConfig`
+trainer     grmpn_imitation      :class:`ImitationTrainerConfig`
+(primary)   grmpn_train          :class:`TrainConfig`: env + model + loss + trainer
+==========  ===================  ==========================================================
+
+The YAML presets of ``torchrl_grmpn/configs/{env,model,trainer}`` (one trainer preset per row of
+the paper's Tables 1, 2, 3 and 7) extend these nodes; :func:`compose` builds a config from them
+with Hydra's compose API.
+"""
+from __future__ import annotations
+
+import pathlib
+from dataclasses import dataclass, field
+from typing import Any, Optional, Sequence
+
+from hydra.core.config_store import ConfigStore
+from omegaconf import MISSING, DictConfig, OmegaConf
+from torchrl.trainers.algorithms.configs.trainers import TrainerConfig  # noqa: F401  (registers TorchRL's)
+
+__all__ = [
+    "GraphDatasetConfig",
+    "GrMPNConfig",
+    "VINConfig",
+    "GPPNConfig",
+    "GVINConfig",
+    "ImitationLossConfig",
+    "ImitationTrainerConfig",
+    "TrainConfig",
+    "CONFIG_DIR",
+    "register_configs",
+    "compose",
+]
+
+#: the shipped YAML presets (``env/``, ``model/``, ``trainer/``)
+CONFIG_DIR = pathlib.Path(__file__).resolve().parent.parent / "configs"
+
+
+@dataclass
+class GraphDatasetConfig:
+    """A dataset (and the env over it): what :func:`torchrl_grmpn.data.generate` needs to make it.
+
+    Attributes:
+        name: preset name (``maze16``, ``dense100``, ...).
+        generator: registered generator (``maze``, ``irregular``, ``prm2d``, ``baxter``).
+        params: generator keyword arguments.
+        splits: graphs per split, e.g. ``{train: 1000, val: 200, test: 1000}``.
+        split_params: per-split overrides of ``params`` (e.g. larger test graphs).
+        seed: generation seed.
+        root: the dataset directory (e.g. ``data/maze16``).
+    """
+
+    name: str = MISSING
+    generator: str = MISSING
+    params: dict = field(default_factory=dict)
+    splits: dict = field(default_factory=dict)
+    split_params: dict = field(default_factory=dict)
+    seed: int = 0
+    root: str = "data/dataset"
+
+
+@dataclass
+class GrMPNConfig:
+    """:class:`torchrl_grmpn.modules.GrMPN` (paper: 16 hidden, 32 on 20x20; k = 10/15/20/20)."""
+
+    _target_: str = "torchrl_grmpn.modules.GrMPN"
+    variant: str = "gat"
+    hidden: int = 16
+    steps: int = 20
+    heads: int = 4
+    layers: int = 2
+    activation: str = "relu"
+    pos_dim: int = 2
+    node_inputs: str = "relative"
+    edge_inputs: str = "cost_rel"
+    edge_parity: bool = False
+    gamma: float = 0.99
+    learn_gamma: bool = False
+    head_reduce: str = "sum"
+
+
+@dataclass
+class VINConfig:
+    """:class:`torchrl_grmpn.modules.VIN` on lattice graphs (VIN's recurrence k = 40 on mazes)."""
+
+    _target_: str = "torchrl_grmpn.modules.VIN"
+    hidden: int = 150
+    steps: int = 40
+
+
+@dataclass
+class GPPNConfig:
+    """:class:`torchrl_grmpn.modules.GPPN` on lattice graphs."""
+
+    _target_: str = "torchrl_grmpn.modules.GPPN"
+    hidden: int = 150
+    steps: int = 40
+
+
+@dataclass
+class GVINConfig:
+    """:class:`torchrl_grmpn.modules.GVIN` (graph VIN; k = 40 on mazes, 200 in GVIN's irregular setting)."""
+
+    _target_: str = "torchrl_grmpn.modules.GVIN"
+    steps: int = 40
+
+
+@dataclass
+class ImitationLossConfig:
+    """:class:`torchrl_grmpn.objectives.GrMPNImitationLoss` (partial: the planner is given at build time)."""
+
+    _target_: str = "torchrl_grmpn.objectives.GrMPNImitationLoss"
+    _partial_: bool = True
+    nodes: str = "demo"
+    deep_supervision: bool = True
+
+
+@dataclass
+class ImitationTrainerConfig:
+    """:class:`torchrl_grmpn.trainers.ImitationTrainer` settings (paper: RMSProp, lr 1e-3)."""
+
+    epochs: int = 100
+    batch_size: int = 32
+    optimizer: str = "rmsprop"
+    lr: float = 1e-3
+    weight_decay: float = 0.0
+    clip_norm: Optional[float] = None
+    lr_schedule: str = "none"
+    lr_gamma: float = 0.5
+    lr_step: int = 10
+    eval_every: int = 1
+    eval_metric: str = "acc"
+    eval_mode: str = "max"
+    eval_batch_size: int = 64
+    eval_steps: Optional[int] = None
+    eval_nodes: str = "all"
+    threshold: float = 3.0
+    patience: Optional[int] = None
+    min_delta: float = 0.0
+    target: Optional[float] = None
+    logger: str = "csv"
+    log_dir: str = "runs"
+    exp_name: str = "grmpn"
+    checkpoint_dir: Optional[str] = "runs/checkpoints"
+    keep_last: int = 2
+    resume: bool = True
+    seed: int = 0
+    deterministic: bool = False
+    progress_bar: bool = True
+
+
+@dataclass
+class TrainConfig:
+    """The primary config of ``grmpn train``: one env, one model, the loss and the trainer.
+
+    TorchRL's own groups may be selected with ``replay_buffer=tensordict storage=lazy_tensor
+    sampler=without_replacement logger=csv``; when set they are instantiated instead of the
+    trainer's defaults. ``paper`` holds a preset's reference numbers (used by ``grmpn reproduce``).
+    """
+
+    defaults: list = field(
+        default_factory=lambda: ["_self_", {"env": "maze16"}, {"model": "grmpn_gat"},
+                                 {"loss": "grmpn_imitation"}, {"trainer": "grmpn_imitation"}]
+    )
+    env: Any = MISSING
+    model: Any = MISSING
+    loss: Any = MISSING
+    trainer: Any = MISSING
+    replay_buffer: Any = None
+    storage: Any = None
+    sampler: Any = None
+    writer: Any = None
+    logger: Any = None
+    paper: dict = field(default_factory=dict)
+
+
+_REGISTERED = False
+
+
+def register_configs() -> None:
+    """Store the project's nodes in Hydra's ConfigStore (idempotent)."""
+    global _REGISTERED
+    if _REGISTERED:
+        return
+    cs = ConfigStore.instance()
+    cs.store(group="env", name="graph_dataset", node=GraphDatasetConfig)
+    cs.store(group="model", name="grmpn", node=GrMPNConfig)
+    cs.store(group="model", name="vin", node=VINConfig)
+    cs.store(group="model", name="gppn", node=GPPNConfig)
+    cs.store(group="model", name="gvin", node=GVINConfig)
+    cs.store(group="loss", name="grmpn_imitation", node=ImitationLossConfig)
+    cs.store(group="trainer", name="grmpn_imitation", node=ImitationTrainerConfig)
+    cs.store(name="grmpn_train", node=TrainConfig)
+    _REGISTERED = True
+
+
+def compose(
+    overrides: Sequence[str] = (), *, config_dir: str | pathlib.Path | None = None, config_name: str = "grmpn_train"
+) -> DictConfig:
+    """Compose a training config with Hydra's compose API from the presets and ``overrides``.
+
+    Args:
+        overrides: Hydra overrides, e.g. ``["env=maze16", "model=grmpn_gat", "trainer.epochs=5"]``.
+        config_dir: directory of ``env/``, ``model/``, ``trainer/`` presets (default the shipped
+            :data:`CONFIG_DIR`); the ConfigStore entries are always searchable too.
+
+    Examples:
+        >>> cfg = compose(["model=grmpn_gn", "trainer.epochs=3", "env=graph_dataset",
+        ...                "env.name=x", "env.generator=maze"])
+        >>> cfg.model.variant, cfg.trainer.epochs, cfg.trainer.optimizer, cfg.trainer.lr
+        ('gn', 3, 'rmsprop', 0.001)
+    """
+    from hydra import compose as hydra_compose
+    from hydra import initialize_config_dir
+    from hydra.core.global_hydra import GlobalHydra
+
+    register_configs()
+    config_dir = pathlib.Path(config_dir or CONFIG_DIR).resolve()
+    if not config_dir.is_dir():
+        raise ValueError(f"config_dir {str(config_dir)!r} is not a directory")
+    if GlobalHydra.instance().is_initialized():
+        GlobalHydra.instance().clear()
+    with initialize_config_dir(config_dir=str(config_dir), version_base=None):
+        cfg = hydra_compose(config_name=config_name, overrides=list(overrides))
+    OmegaConf.set_struct(cfg, False)
+    return cfg
+
+
+register_configs()

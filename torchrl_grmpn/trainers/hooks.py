@@ -1,0 +1,230 @@
+"""Trainer hooks of imitation training: minibatches from the dataset replay buffer, validation with
+early stopping and best-model selection, and the learning-rate schedule."""
+from __future__ import annotations
+
+import logging
+import math
+import pathlib
+from typing import Any, Callable, Mapping
+
+import torch
+from tensordict import TensorDictBase
+from torchrl.data import LazyTensorStorage, SamplerWithoutReplacement, TensorDictReplayBuffer
+from torchrl.trainers import TrainerHookBase
+
+from torchrl_grmpn.trainers.checkpoints import save_model
+from torchrl_grmpn.trainers.evaluation import evaluate_planner
+
+__all__ = ["MinibatchSampler", "ValidationHook", "LRSchedulerHook"]
+
+log = logging.getLogger(__name__)
+
+
+class MinibatchSampler(TrainerHookBase):
+    """Draw shuffled minibatches of graphs, without replacement, from a dataset replay buffer.
+
+    The graphs live in a :class:`~torchrl.data.TensorDictReplayBuffer` over a
+    :class:`~torchrl.data.LazyTensorStorage` with a :class:`~torchrl.data.SamplerWithoutReplacement`
+    driven by a private, seeded :class:`torch.Generator`; one epoch is
+    ``ceil(num_graphs / batch_size)`` draws. Under data parallelism every rank draws the same global
+    minibatch and keeps its shard ``[rank::world_size]``. The sampler's permutation and the
+    generator's state are part of the trainer checkpoint, so a resumed run draws the same batches.
+
+    Args:
+        graphs: the training graph batch ``[B]``.
+        batch_size: graphs per (global) minibatch.
+        seed: seed of the shuffling generator.
+        rank, world_size: this process's shard.
+        replay_buffer: a replay buffer to hold the graphs (e.g. one built from TorchRL's
+            ``replay_buffer``/``storage``/``sampler`` configs); default a ``TensorDictReplayBuffer``
+            over a ``LazyTensorStorage`` with a ``SamplerWithoutReplacement``.
+
+    Examples:
+        >>> import torchrl_grmpn as tg
+        >>> gb = tg.graphs.stack([tg.graphs.from_edge_list([[0, 1]], cost=[1.0])] * 5)
+        >>> s = MinibatchSampler(gb, batch_size=2, seed=0)
+        >>> s.steps_per_epoch, [s(None).batch_size[0] for _ in range(3)]
+        (3, [2, 2, 1])
+    """
+
+    def __init__(
+        self,
+        graphs: TensorDictBase,
+        batch_size: int,
+        seed: int = 0,
+        *,
+        rank: int = 0,
+        world_size: int = 1,
+        replay_buffer: TensorDictReplayBuffer | None = None,
+    ) -> None:
+        n = graphs.batch_size[0]
+        if batch_size <= 0:
+            raise ValueError(f"batch_size must be > 0, got {batch_size}")
+        if world_size > 1 and batch_size % world_size:
+            raise ValueError(f"batch_size={batch_size} must be divisible by the world size {world_size}")
+        self.batch_size = int(min(batch_size, n))
+        self.rank, self.world_size = int(rank), int(world_size)
+        # data-parallel shards need full batches; one process keeps the last, smaller batch
+        drop_last = world_size > 1
+        self.steps_per_epoch = n // self.batch_size if drop_last else math.ceil(n / self.batch_size)
+        self.generator = torch.Generator().manual_seed(int(seed))
+        if replay_buffer is None:
+            replay_buffer = TensorDictReplayBuffer(
+                storage=LazyTensorStorage(n),
+                sampler=SamplerWithoutReplacement(drop_last=drop_last, shuffle=True),
+                batch_size=self.batch_size,
+                generator=self.generator,
+            )
+        else:
+            if len(replay_buffer):
+                raise ValueError("replay_buffer must be empty: MinibatchSampler fills it with the training graphs")
+            replay_buffer.set_rng(self.generator)
+        self.replay_buffer = replay_buffer
+        self.replay_buffer.extend(graphs.cpu())
+
+    def __call__(self, batch: TensorDictBase | None) -> TensorDictBase:
+        sample = self.replay_buffer.sample(batch_size=self.batch_size)
+        if self.world_size > 1:
+            sample = sample[self.rank :: self.world_size]
+        return sample
+
+    def state_dict(self) -> dict[str, Any]:
+        return {"sampler": self.replay_buffer._sampler.state_dict(), "generator": self.generator.get_state()}
+
+    def load_state_dict(self, state_dict: Mapping[str, Any]) -> None:
+        self.replay_buffer._sampler.load_state_dict(state_dict["sampler"])
+        self.generator.set_state(state_dict["generator"])
+
+    def register(self, trainer, name: str = "minibatch_sampler") -> None:
+        trainer.register_op("process_optim_batch", self)
+        trainer.register_module(name, self)
+
+
+class ValidationHook(TrainerHookBase):
+    """Evaluate on the validation split after every ``every`` epochs; early stop; keep the best model.
+
+    Model selection uses the validation split only: the best ``metric`` (``mode="max"`` or ``"min"``)
+    so far is saved to ``best_path`` (a :func:`~torchrl_grmpn.trainers.checkpoints.save_model` file).
+    Training stops when the metric has not improved by more than ``min_delta`` for ``patience``
+    evaluations, or as soon as it reaches ``target``. Metrics are logged as ``val/<name>``.
+
+    Examples:
+        >>> hook = ValidationHook(lambda: {"acc": 90.0}, metric="acc", patience=2)
+        >>> hook.best is None
+        True
+    """
+
+    def __init__(
+        self,
+        evaluate: Callable[[], Mapping[str, float]],
+        *,
+        metric: str = "acc",
+        mode: str = "max",
+        every: int = 1,
+        patience: int | None = None,
+        min_delta: float = 0.0,
+        target: float | None = None,
+        best_path: str | pathlib.Path | None = None,
+        save_best: Callable[[pathlib.Path, Mapping[str, Any]], None] | None = None,
+    ) -> None:
+        if mode not in ("max", "min"):
+            raise ValueError(f"mode must be 'max' or 'min', got {mode!r}")
+        if every <= 0:
+            raise ValueError(f"every must be > 0, got {every}")
+        self.evaluate = evaluate
+        self.metric, self.mode, self.every = metric, mode, int(every)
+        self.patience, self.min_delta, self.target = patience, float(min_delta), target
+        self.best_path = None if best_path is None else pathlib.Path(best_path)
+        self.save_best = save_best
+        self.best: float | None = None
+        self.best_epoch = 0
+        self.bad_evals = 0
+        self.stopped = False
+        self.last: dict[str, float] = {}
+        self.history: list[dict[str, float]] = []
+        self._trainer = None
+
+    def _better(self, value: float) -> bool:
+        if self.best is None:
+            return True
+        return value > self.best + self.min_delta if self.mode == "max" else value < self.best - self.min_delta
+
+    def __call__(self, batch: TensorDictBase | None = None) -> dict[str, Any] | None:
+        trainer = self._trainer
+        epoch = trainer.collector.epoch
+        last_epoch = epoch >= trainer.collector.epochs
+        if epoch % self.every and not last_epoch:
+            return None
+        metrics = dict(self.evaluate())
+        if self.metric not in metrics:
+            raise KeyError(f"validation metric {self.metric!r} not among {sorted(metrics)}")
+        value = float(metrics[self.metric])
+        self.last = metrics
+        self.history.append({"epoch": epoch, **metrics})
+        if self._better(value):
+            self.best, self.best_epoch, self.bad_evals = value, epoch, 0
+            if self.best_path is not None and self.save_best is not None:
+                self.save_best(self.best_path, {"epoch": epoch, **{f"val_{k}": v for k, v in metrics.items()}})
+        else:
+            self.bad_evals += 1
+        reached = self.target is not None and (value >= self.target if self.mode == "max" else value <= self.target)
+        if reached or (self.patience is not None and self.bad_evals >= self.patience):
+            self.stopped = True
+            trainer.request_stop(
+                f"validation {self.metric} reached {value:.3f}" if reached
+                else f"no improvement in {self.bad_evals} evaluations"
+            )
+        log.info("epoch %d: %s", epoch, ", ".join(f"val/{k}={v:.4g}" for k, v in metrics.items()))
+        return {"log_pbar": True, "epoch": epoch, **{f"val/{k}": v for k, v in metrics.items()}}
+
+    def state_dict(self) -> dict[str, Any]:
+        return {
+            "best": float("nan") if self.best is None else self.best,
+            "best_epoch": self.best_epoch,
+            "bad_evals": self.bad_evals,
+            "stopped": self.stopped,
+        }
+
+    def load_state_dict(self, state_dict: Mapping[str, Any]) -> None:
+        best = float(state_dict["best"])
+        self.best = None if math.isnan(best) else best
+        self.best_epoch = int(state_dict["best_epoch"])
+        self.bad_evals = int(state_dict["bad_evals"])
+        self.stopped = bool(state_dict["stopped"])
+
+    def register(self, trainer, name: str = "validation") -> None:
+        self._trainer = trainer
+        trainer.register_op("post_steps_log", self)
+        trainer.register_module(name, self)
+
+
+class LRSchedulerHook(TrainerHookBase):
+    """Step a :mod:`torch.optim.lr_scheduler` once per epoch and log the learning rate.
+
+    Examples:
+        >>> import torch
+        >>> opt = torch.optim.SGD([torch.nn.Parameter(torch.zeros(1))], lr=1.0)
+        >>> hook = LRSchedulerHook(torch.optim.lr_scheduler.StepLR(opt, step_size=1, gamma=0.5))
+        >>> hook(); opt.param_groups[0]["lr"]
+        0.5
+    """
+
+    def __init__(self, scheduler) -> None:
+        self.scheduler = scheduler
+
+    def __call__(self) -> None:
+        self.scheduler.step()
+
+    def log(self, batch: TensorDictBase | None = None) -> dict[str, float]:
+        return {"lr": float(self.scheduler.get_last_lr()[0])}
+
+    def state_dict(self) -> dict[str, Any]:
+        return self.scheduler.state_dict()
+
+    def load_state_dict(self, state_dict: Mapping[str, Any]) -> None:
+        self.scheduler.load_state_dict(dict(state_dict))
+
+    def register(self, trainer, name: str = "lr_scheduler") -> None:
+        trainer.register_op("post_steps", self)
+        trainer.register_op("post_steps_log", self.log)
+        trainer.register_module(name, self)

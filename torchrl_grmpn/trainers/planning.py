@@ -1,0 +1,135 @@
+"""Plan on one graph with a trained planner: read a graph file, roll the greedy policy out."""
+from __future__ import annotations
+
+import pathlib
+from typing import Any
+
+import networkx as nx
+import numpy as np
+import torch
+from tensordict import TensorDictBase
+
+from torchrl_grmpn import graphs as G
+from torchrl_grmpn.graphs import keys as K
+
+__all__ = ["read_graph_file", "greedy_path", "plan"]
+
+
+def _label(G_: nx.Graph, node: str | int):
+    """The node of ``G_`` named ``node`` (matching int labels, then string labels)."""
+    for cand in (node, str(node)):
+        if cand in G_:
+            return cand
+    try:
+        if int(node) in G_:
+            return int(node)
+    except (TypeError, ValueError):
+        pass
+    raise ValueError(f"node {node!r} is not in the graph")
+
+
+def read_graph_file(path: str | pathlib.Path) -> nx.Graph:
+    """Read a GraphML (``.graphml``), GML (``.gml``), NPZ (``edges`` [E,2], optional ``cost`` [E],
+    ``pos`` [N,D], ``directed``) or whitespace edge-list file (``u v [cost]`` per line) into networkx.
+
+    Node coordinates come from a ``pos`` attribute or from ``x``/``y`` (/``z``) attributes; edge costs
+    from ``weight``. Examples:
+        >>> import tempfile, networkx as nx
+        >>> G0 = nx.path_graph(3)
+        >>> with tempfile.TemporaryDirectory() as d:
+        ...     nx.write_edgelist(G0, f"{d}/g.txt", data=False)
+        ...     sorted(read_graph_file(f"{d}/g.txt").edges())
+        [('0', '1'), ('1', '2')]
+    """
+    path = pathlib.Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"graph file {str(path)!r} does not exist")
+    suffix = path.suffix.lower()
+    if suffix == ".graphml":
+        g = nx.read_graphml(path)
+    elif suffix == ".gml":
+        g = nx.read_gml(path)
+    elif suffix == ".npz":
+        with np.load(path, allow_pickle=False) as z:
+            edges = z["edges"]
+            cost = z["cost"] if "cost" in z else None
+            pos = z["pos"] if "pos" in z else None
+            directed = bool(z["directed"]) if "directed" in z else False
+        g = nx.DiGraph() if directed else nx.Graph()
+        n = int(pos.shape[0]) if pos is not None else int(edges.max()) + 1
+        g.add_nodes_from(range(n))
+        if pos is not None:
+            nx.set_node_attributes(g, {i: tuple(map(float, pos[i])) for i in range(n)}, "pos")
+        for i, (u, v) in enumerate(edges.tolist()):
+            g.add_edge(u, v, **({"weight": float(cost[i])} if cost is not None else {}))
+    else:
+        g = nx.read_edgelist(path, data=(("weight", float),)) if _has_third_column(path) else nx.read_edgelist(path)
+    if not nx.get_node_attributes(g, "pos"):
+        xs = nx.get_node_attributes(g, "x")
+        if xs:
+            ys, zs = nx.get_node_attributes(g, "y"), nx.get_node_attributes(g, "z")
+            nx.set_node_attributes(
+                g, {n: (float(xs[n]), float(ys[n])) + ((float(zs[n]),) if zs else ()) for n in g}, "pos"
+            )
+    return g
+
+
+def _has_third_column(path: pathlib.Path) -> bool:
+    with open(path) as f:
+        for line in f:
+            line = line.split("#", 1)[0].split()
+            if line:
+                return len(line) >= 3
+    return False
+
+
+@torch.no_grad()
+def greedy_path(logits: torch.Tensor, td: TensorDictBase, start: int) -> tuple[list[int], float, bool]:
+    """Follow the arg-max slot of ``logits`` ``[1, N, K]`` from ``start``; returns (path, cost, reached).
+
+    Stops at the goal, at a node without real slots, on revisiting a node, or after ``N`` steps.
+    """
+    nbr, mask, cost = td.get(K.NBR)[0], td.get(K.NBR_MASK)[0], td.get(K.EDGE_COST)[0]
+    goal = int(td.get(K.GOAL)[0])
+    slots = logits[0].argmax(-1)
+    path, node, total, seen = [start], start, 0.0, {start}
+    while node != goal and len(path) <= nbr.shape[0]:
+        k = int(slots[node])
+        if not bool(mask[node, k]):
+            break
+        total += float(cost[node, k])
+        node = int(nbr[node, k])
+        path.append(node)
+        if node in seen:
+            break
+        seen.add(node)
+    return path, total, node == goal
+
+
+def plan(net, graph: nx.Graph, start: Any, goal: Any, *, steps: int | None = None) -> dict[str, Any]:
+    """Plan from ``start`` to ``goal`` on ``graph`` with ``net``, beside Dijkstra's optimum.
+
+    Returns ``{"path", "cost", "reached", "optimal_path", "optimal_cost", "excess"}`` with node labels
+    of ``graph``.
+    """
+    nodes = list(graph.nodes)
+    s, g = _label(graph, start), _label(graph, goal)
+    has_pos = bool(nx.get_node_attributes(graph, "pos"))
+    if not has_pos and not all("weight" in d for *_, d in graph.edges(data=True)):
+        graph = graph.copy()
+        for *_, d in graph.edges(data=True):
+            d.setdefault("weight", 1.0)
+    td = G.with_expert(G.from_networkx(graph, goal=g, pos="pos" if has_pos else None, weight="weight"))
+    si = nodes.index(s)
+    out = net(td.copy(), steps=steps) if steps is not None else net(td.copy())
+    path, cost, reached = greedy_path(out.get(K.LOGITS), td, si)
+    opt = G.shortest_path(td, si)
+    opt_cost = float(td.get(K.EXPERT_DIST)[0, si])
+    return {
+        "path": [nodes[i] for i in path],
+        "cost": cost,
+        "reached": reached,
+        "optimal_path": None if opt is None else [nodes[i] for i in opt],
+        "optimal_cost": opt_cost,
+        "excess": cost - opt_cost if reached else float("inf"),
+    }
