@@ -1,0 +1,119 @@
+"""Batched PRM* in Baxter's joint space, every step vectorised on the checker's device.
+
+1. sample configurations uniformly within the joint limits, in batches, until ``n`` are free;
+2. connect each to its :math:`k` nearest neighbours in joint space, with the PRM* constant
+
+   .. math:: k = \\lceil e\\,(1 + 1/d)\\,\\log n \\rceil, \\qquad d = 7;
+
+3. validate all candidate edges together, coarse to fine: at level :math:`\\ell` every surviving edge
+   checks its states at :math:`t = (2i+1)/2^{\\ell+1}`, until the spacing is at most ``resolution`` of
+   every joint's range; an edge is dropped at its first colliding level.
+
+Edge costs are joint-space Euclidean lengths :math:`\\|q_j - q_i\\|_2` (what OMPL's real vector space
+measures).
+
+Shapes:
+    - returns ``pos [N, 7]`` (float64), ``edges [E, 2]`` (both directions), ``cost [E]``.
+
+Examples:
+    >>> import numpy as np
+    >>> from torchrl_grmpn.domains.baxter.scene import random_scene
+    >>> from torchrl_grmpn.domains.baxter.torch_checker import TorchChecker
+    >>> chk = TorchChecker(random_scene(np.random.default_rng(0)))
+    >>> pos, edges, cost = batched_prm(chk, 50, np.random.default_rng(0))
+    >>> pos.shape, edges.shape[1], bool((cost > 0).all())
+    ((50, 7), 2, True)
+"""
+from __future__ import annotations
+
+import math
+from typing import Tuple
+
+import numpy as np
+import torch
+
+__all__ = ["batched_prm", "prm_star_k"]
+
+
+def prm_star_k(n: int, dim: int = 7) -> int:
+    """The PRM* neighbour count :math:`\\lceil e (1 + 1/d) \\log n \\rceil`."""
+    return int(math.ceil(math.e * (1.0 + 1.0 / dim) * math.log(max(n, 2))))
+
+
+def _sample_free(checker, n: int, rng: np.random.Generator, max_rounds: int = 200) -> np.ndarray:
+    arm = checker.arm
+    got, need = [], n
+    for _ in range(max_rounds):
+        q = arm.sample(max(2 * need, 64), rng)
+        free = ~checker.check(torch.from_numpy(q)).cpu().numpy()
+        got.append(q[free])
+        need -= int(free.sum())
+        if need <= 0:
+            return np.concatenate(got)[:n]
+    raise RuntimeError(f"could not sample {n} free configurations in {max_rounds} rounds (scene too cluttered?)")
+
+
+def _validate_edges(checker, pos: torch.Tensor, pairs: torch.Tensor, resolution: float, joint_range: torch.Tensor) -> torch.Tensor:
+    """Boolean ``[E]``: the straight joint-space segment of each pair is collision-free."""
+    a, b = pos[pairs[:, 0]], pos[pairs[:, 1]]
+    steps = ((b - a).abs() / (resolution * joint_range)).amax(-1).ceil().clamp_min(1)
+    levels = torch.ceil(torch.log2(steps)).long()  # 2**levels >= steps
+    alive = torch.ones(len(pairs), dtype=torch.bool, device=pos.device)
+    max_level = int(levels.max()) if len(pairs) else 0
+    for lvl in range(max_level):
+        idx = torch.nonzero(alive & (levels > lvl)).squeeze(-1)
+        if idx.numel() == 0:
+            break
+        m = 2**lvl
+        t = (2 * torch.arange(m, device=pos.device, dtype=pos.dtype) + 1) / (2 * m)  # [m]
+        states = a[idx, None] + t[None, :, None] * (b - a)[idx, None]  # [e, m, 7]
+        bad = checker.check(states.reshape(-1, 7)).reshape(len(idx), m).any(-1)
+        alive[idx[bad]] = False
+    return alive
+
+
+def batched_prm(
+    checker,
+    num_nodes: int,
+    rng: np.random.Generator,
+    k: int | None = None,
+    resolution: float = 0.01,
+    fixed: np.ndarray | None = None,
+) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Build a PRM* roadmap with a batched collision checker.
+
+    Args:
+        checker: a :class:`~torchrl_grmpn.domains.baxter.torch_checker.TorchChecker` (or anything with
+            ``check(q [B, 7]) -> [B] bool`` and an ``arm``).
+        num_nodes: number of roadmap nodes (``fixed`` included).
+        rng: the numpy generator every random draw comes from.
+        k: neighbours per node; default :func:`prm_star_k`.
+        resolution: edge checking step as a fraction of every joint's range.
+        fixed: ``[F, 7]`` configurations that must be nodes ``0..F-1`` (e.g. a start and a goal).
+    """
+    if not isinstance(rng, np.random.Generator):
+        raise TypeError(f"rng must be a numpy.random.Generator, got {type(rng).__name__}")
+    if num_nodes < 2:
+        raise ValueError(f"num_nodes must be >= 2, got {num_nodes}")
+    if not 0 < resolution <= 1:
+        raise ValueError(f"resolution must be in (0, 1], got {resolution}")
+    fixed = np.zeros((0, 7)) if fixed is None else np.asarray(fixed, dtype=np.float64).reshape(-1, 7)
+    q = np.concatenate([fixed, _sample_free(checker, num_nodes - len(fixed), rng)])
+    k = prm_star_k(num_nodes) if k is None else int(k)
+    dev = checker.device
+    pos = torch.as_tensor(q, dtype=torch.float64, device=dev)
+    d = torch.cdist(pos, pos)
+    d.fill_diagonal_(float("inf"))
+    kk = min(k, num_nodes - 1)
+    nn = d.topk(kk, largest=False).indices  # [N, k]
+    src = torch.arange(num_nodes, device=dev)[:, None].expand(-1, kk)
+    lo, hi = torch.minimum(src, nn).reshape(-1), torch.maximum(src, nn).reshape(-1)
+    pairs = torch.unique(lo * num_nodes + hi)
+    pairs = torch.stack([pairs // num_nodes, pairs % num_nodes], -1)
+    rng_t = torch.as_tensor(checker.arm.joint_range, dtype=torch.float64, device=dev)
+    ok = _validate_edges(checker, pos, pairs, resolution, rng_t)
+    pairs = pairs[ok]
+    cost = torch.linalg.vector_norm(pos[pairs[:, 1]] - pos[pairs[:, 0]], dim=-1)
+    edges = torch.cat([pairs, pairs.flip(-1)]).cpu().numpy().astype(np.int64)
+    cost = torch.cat([cost, cost]).cpu().numpy()
+    return q, edges, cost
