@@ -2,8 +2,9 @@
 
 Generates a small 16x16 maze set (GPPN generator, 7 demonstrations per maze), trains GrMPN-GAT
 (16 hidden units, k = 15, RMSProp lr 1e-3 as in the paper) on the demonstration nodes, selects the
-best epoch on the validation split, evaluates it on the test split and writes the value maps of a
-test maze per processing step. A few minutes on 2 CPU cores.
+best epoch on the validation split, evaluates it on the test split, writes the metrics table
+(``<out>/metrics.md``) and the value maps of a test maze per processing step (``<out>/value_maps.png``).
+A few minutes on 2 CPU cores; a second run resumes from ``<out>/checkpoints``.
 """
 from __future__ import annotations
 
@@ -64,6 +65,11 @@ def main(argv: Sequence[str] = ()) -> int:
     from torchrl_grmpn.trainers.cli import format_metrics
 
     r = run_demo(a.out, train=a.train, epochs=a.epochs, seed=a.seed, workers=a.workers)
-    print(format_metrics({"GrMPN-GAT (maze 16x16, test)": r["metrics"]}))
-    print(f"value maps: {r['figure']}\nbest model: {r['checkpoint']}\ntime: {r['seconds']:.0f} s")
+    table = format_metrics({"GrMPN-GAT (maze 16x16, test)": r["metrics"]})
+    table_path = pathlib.Path(a.out) / "metrics.md"
+    tmp = table_path.with_suffix(".md.tmp")
+    tmp.write_text(table + "\n")
+    tmp.replace(table_path)
+    print(table)
+    print(f"table: {table_path}\nvalue maps: {r['figure']}\nbest model: {r['checkpoint']}\ntime: {r['seconds']:.0f} s")
     return 0
