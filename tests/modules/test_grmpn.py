@@ -13,6 +13,7 @@ GRAPH_MODELS = {
         variant="gat", steps=6, heads=2, head_reduce="mean", learn_gamma=True, gamma=0.9
     ),
     "grmpn-gn": lambda: tg.modules.GrMPN(variant="gn", hidden=16, steps=6),
+    "grmpn-gat-q-readout": lambda: tg.modules.GrMPN(variant="gat", hidden=16, steps=6, heads=2, readout="q"),
     "grmpn-gn-parity": lambda: tg.modules.GrMPN(variant="gn", steps=6, edge_parity=True, node_inputs="goal"),
     "gvin": lambda: tg.modules.GVIN(steps=6),
 }
@@ -150,3 +151,15 @@ def test_bad_arguments(graphs):
         tg.modules.GrMPN(steps=2.5)
     with pytest.raises(ValueError, match="gamma"):
         tg.modules.GrMPN(gamma=1.5)
+
+
+def test_q_readout_ranks_edges_of_different_cost():
+    """With ``readout="q"`` the slot logits depend on the edge taken, not only on the neighbour."""
+    g = tg.graphs.from_edge_list([[0, 1], [2, 1]], cost=[1.0, 5.0], pos=[[0, 0], [1, 0], [0, 5]], goal=1)
+    net = tg.modules.GrMPN(variant="gn", steps=2, readout="q")
+    out = net(g)
+    value_only = out["value"][0, 1]
+    assert not torch.allclose(out["logits"][0, 0, 0], out["logits"][0, 2, 0])
+    assert torch.isfinite(out["logits"][0, 0, 0]) and value_only.isfinite()
+    with pytest.raises(ValueError, match="readout"):
+        tg.modules.GrMPN(readout="max")

@@ -7,6 +7,12 @@ r"""GrMPN: encode, ``k`` shared-weight message-passing steps, decode a value per
     V^{(t)}_i &= f_{\mathrm{dec}}(v^{(t)}_i), \qquad
     \ell^{(t)}_{ik} = V^{(t)}_{\mathrm{nbr}(i,k)} \;(-\infty \text{ on padded or missing slots})
 
+With ``readout="q"`` the slot logit also sees the edge it takes,
+:math:`\ell^{(t)}_{ik} = V^{(t)}_{\mathrm{nbr}(i,k)} + u^\top \hat e_{ik}` (a learned linear term on the
+encoded edge): a node value alone cannot rank neighbours reached through edges of different costs
+(on a graph with non-uniform costs the optimal move maximises :math:`-c_{ij} + V_j`, not :math:`V_j`).
+The paper's rule, ``readout="value"``, is the default.
+
 :math:`u` are the node inputs (:mod:`~torchrl_grmpn.modules.inputs`; with a node encoder
 :math:`f_v`, the configuration of the node and of the goal are embedded first), :math:`w` the edge
 inputs, and Step is :class:`~torchrl_grmpn.modules.gn.GNStep` (Algorithm 1) or
@@ -56,8 +62,11 @@ class GrMPNCore(PlannerCore):
         gamma: float = 0.99,
         learn_gamma: bool = False,
         head_reduce: str = "sum",
+        readout: str = "value",
     ) -> None:
         super().__init__(steps)
+        if readout not in ("value", "q"):
+            raise ValueError(f"readout must be 'value' or 'q', got {readout!r}")
         if variant not in ("gat", "gn"):
             raise ValueError(f"variant must be 'gat' or 'gn', got {variant!r}")
         if isinstance(hidden, bool) or not isinstance(hidden, int) or hidden < 1:
@@ -86,6 +95,8 @@ class GrMPNCore(PlannerCore):
             self.step = GATStep(hidden, heads, layers, activation, head_reduce)
         self.gamma = Discount(gamma, learn_gamma)
         self.decode = MLP(hidden, 1, hidden, layers, activation)
+        self.readout = readout
+        self.edge_readout = nn.Linear(hidden, 1, bias=False) if readout == "q" else None
 
     def _node_features(self, pos: torch.Tensor, goal: torch.Tensor) -> torch.Tensor:
         if self.node_encoder is None:
@@ -114,7 +125,10 @@ class GrMPNCore(PlannerCore):
             v, e = self.step(r, h, v, e, edges, index, nbr_mask, gamma)
             values.append(self.decode(v).squeeze(-1) * node)
         values = torch.stack(values, 1)
-        return values[:, -1], values, slot_logits(values[:, -1], nbr, nbr_mask), slot_logits(values, nbr, nbr_mask)
+        step_logits = slot_logits(values, nbr, nbr_mask)
+        if self.edge_readout is not None:
+            step_logits = step_logits + self.edge_readout(e_hat).squeeze(-1).unsqueeze(1)
+        return values[:, -1], values, step_logits[:, -1], step_logits
 
 
 class GrMPN(PlannerModule):
@@ -142,6 +156,8 @@ class GrMPN(PlannerModule):
             ``[..., D]`` to ``[..., hidden]``; needs ``node_inputs="config"``.
         gamma: discount of the processing steps; ``learn_gamma=True`` learns it.
         head_reduce: GAT heads ``"sum"`` (paper) or ``"mean"`` (original code).
+        readout: slot logits from the neighbour's value (``"value"``, paper) or from the value plus a
+            learned term of the edge (``"q"``, see the module docstring).
 
     Examples:
         >>> import torchrl_grmpn as tg
@@ -171,9 +187,10 @@ class GrMPN(PlannerModule):
         gamma: float = 0.99,
         learn_gamma: bool = False,
         head_reduce: str = "sum",
+        readout: str = "value",
     ) -> None:
         core = GrMPNCore(
             variant, hidden, steps, heads, layers, activation, pos_dim, node_inputs, edge_inputs, edge_parity,
-            node_encoder, gamma, learn_gamma, head_reduce,
+            node_encoder, gamma, learn_gamma, head_reduce, readout,
         )
         super().__init__(core)
