@@ -7,7 +7,7 @@ from torchrl_grmpn.trainers.config import CONFIG_DIR, compose
 
 
 def test_every_row_has_a_shipped_preset_matching_the_spec():
-    for table in ("table1", "table2", "table3", "table7"):
+    for table in ("table1", "table2", "table3", "table4", "table5", "table7"):
         for row in rows(table):
             path = CONFIG_DIR / "trainer" / f"{row.preset}.yaml"
             assert path.read_text() == preset_text(row), f"regenerate {path} with write_presets"
@@ -25,3 +25,24 @@ def test_value_maps_on_a_lattice(tmp_path):
                                  directed=False)
     p = value_maps(tg.modules.GrMPN(hidden=8, steps=3), g, tmp_path / "v.png")
     assert p.stat().st_size > 1000
+
+
+def test_table4_and_table5_presets_compose():
+    cfg = compose(["trainer=t4_grmpn_gat_t"])
+    assert cfg.env.name == "treelike50" and cfg.paper.train_from == "t7_grmpn_gat_treelike"
+    assert cfg.test_sets.prm2d_500.env == "prm2d_500" and cfg.test_sets.prm2d_500.steps == 40
+    cfg = compose(["trainer=t5_gn_grmpn_gn_baxter"])
+    assert (cfg.env.name, cfg.model.variant, cfg.model.node_encoder, cfg.model.pos_dim, cfg.model.hidden) == (
+        "baxter", "gn", "gn", 7, 32)
+    net = tg.trainers.build_model({k: v for k, v in cfg.model.items()})
+    assert isinstance(net, tg.modules.GrMPN)
+
+
+def test_baseline_model_presets_match_the_modules():
+    for name, params in {"vin": {"steps": 40, "l_h": 150, "l_q": 10, "kernel": 3},
+                         "gppn": {"steps": 20, "l_h": 150, "kernel": 7, "l_i": 1},
+                         "gvin": {"steps": 20, "channels": 8, "hidden": 32, "pos_dim": 2, "gamma": 0.99}}.items():
+        cfg = compose([f"model={name}"])
+        assert {k: cfg.model[k] for k in params} == params
+        net = tg.trainers.build_model(dict(cfg.model))
+        assert type(net).__name__ == name.upper() and net.steps == params["steps"]

@@ -1,4 +1,11 @@
-"""The rows of the paper's Tables 1, 2, 3 and 7: their settings and the paper's numbers.
+"""The rows of the paper's Tables 1, 2, 3, 4, 5 and 7: their settings and the paper's numbers.
+
+Table 4 (2D navigation on PRM* roadmaps) evaluates every model on the 200- and 500-configuration
+test sets (``test_sets`` of the preset; k = 20 and k = 40, plus a column with k chosen per test set
+by :func:`torchrl_grmpn.domains.prm2d.suggest_steps`); its ``-T`` rows are Table 7's Tree-like
+models (``train_from``) evaluated zero-shot. Table 5 (Baxter) varies GrMPN's node encoder over the
+7-joint chain (MLP, GCN, GN). The paper prints "GCN-GrMPN-GAT" twice in Table 5; the second is
+the GN-core row and is labelled ``GCN-GrMPN-GN`` here.
 
 Each row becomes a trainer preset ``torchrl_grmpn/configs/trainer/<preset>.yaml`` (see
 :func:`write_presets`); ``grmpn reproduce`` trains them and writes ours beside the paper's.
@@ -9,7 +16,7 @@ from __future__ import annotations
 import pathlib
 from dataclasses import dataclass, field
 
-__all__ = ["Row", "TABLES", "rows", "write_presets", "preset_text"]
+__all__ = ["Row", "TABLES", "rows", "write_presets", "preset_text", "columns"]
 
 
 @dataclass(frozen=True)
@@ -24,7 +31,12 @@ class Row:
     threshold: float
     loss_nodes: str
     paper: dict = field(default_factory=dict)  # {column: {"acc":..,"succ":..,"diff":..}}
-    test_splits: tuple = ("test",)
+    test_splits: tuple = ("test",)  # the result key of each paper column, in order
+    model_params: dict = field(default_factory=dict)  # extra model keys of the preset
+    test_sets: dict = field(default_factory=dict)  # extra evaluations {name: {env, split, steps}}
+    train_from: str | None = None  # the preset whose trained model this row evaluates (-T rows)
+    extra: tuple = ()  # (column label, result key) evaluated by us, not in the paper
+    metrics: tuple = ("acc", "succ", "diff")  # the columns the paper's table prints
 
 
 _T1 = {  # label -> {maze: (acc, succ)}
@@ -41,6 +53,8 @@ _T1 = {  # label -> {maze: (acc, succ)}
                  1000: [(95.78, 95.87), (95.88, 95.89), (96.07, 96.12)],
                  5000: [(96.34, 96.46), (96.34, 96.39), (95.83, 95.84)]},
 }
+_BASELINE = {"VIN": {"l_h": 150, "l_q": 10, "kernel": 3}, "GPPN": {"l_h": 150, "kernel": 7, "l_i": 1},
+             "GVIN": {"channels": 8, "hidden": 32}}
 _MODEL = {"VIN": "vin", "GPPN": "gppn", "GVIN": "gvin", "GrMPN-GAT": "grmpn_gat", "GrMPN-GN": "grmpn_gn"}
 _T2 = {"GVIN": {10: [(58.3, 99.9, 0.046), (53.4, 99.8, 0.042)], 100: [(56.6, 97.3, 0.064), (52.9, 99.2, 0.059)]},
        "GrMPN-GAT": {10: [(63.1, 99.2, 0.030), (58.4, 99.5, 0.028)], 100: [(62.7, 97.7, 0.032), (58.6, 98.8, 0.029)]},
@@ -49,6 +63,50 @@ _T3 = {"GVIN": {10: (57.9, 80.5, 0.053), 100: (60.3, 85.7, 0.053)},
        "GrMPN-GAT": {10: (61.7, 91.2, 0.048), 100: (74.5, 98.1, 0.027)},
        "GrMPN-GN": {10: (59.0, 85.1, 0.052), 100: (73.9, 98.3, 0.027)}}
 _T7 = {"GVIN": (66.5, 44.67, 1.6263), "GrMPN-GAT": (88.2, 98.25, 0.0270), "GrMPN-GN": (87.1, 94.8, 0.032)}
+_T4 = {"GVIN-T": [(62.2, 58.6, 0.210), None], "GrMPN-GAT-T": [(82.2, 83.8, 0.172), (61.3, 72.5, 0.523)],
+       "GrMPN-GN-T": [(80.0, 79.6, 0.181), (57.1, 59.3, 0.650)], "GVIN": [(53.9, 40.6, 1.3260), None],
+       "GrMPN-GAT": [(82.2, 84.4, 0.164), (62.3, 73.1, 0.504)], "GrMPN-GN": [(82.7, 81.2, 0.176), (61.0, 68.4, 0.575)]}
+_T5 = {"MLP-GrMPN-GAT": (78.5, 89.1, 0.466), "GCN-GrMPN-GAT": (70.4, 83.4, 0.875),
+       "GN-GrMPN-GAT": (77.4, 90.3, 0.561), "MLP-GrMPN-GN": (77.9, 89.0, 0.503),
+       "GCN-GrMPN-GN": (67.7, 76.1, 1.024), "GN-GrMPN-GN": (76.6, 89.4, 0.552)}
+_MET = ("acc", "succ", "diff")
+
+
+def _table4() -> list[Row]:
+    out = []
+    for label, (c200, c500) in _T4.items():
+        base = label[:-2] if label.endswith("-T") else label
+        gvin = base == "GVIN"
+        k = 200 if gvin else 20
+        paper = {"200 configurations": dict(zip(_MET, c200))}
+        sets = {"prm2d_200": {"env": "prm2d_200", "split": "test", "steps": k}}
+        splits: tuple = ("prm2d_200",)
+        extra: tuple = ()
+        if c500 is not None:
+            paper["500 configurations"] = dict(zip(_MET, c500))
+            sets["prm2d_500"] = {"env": "prm2d_500", "split": "test", "steps": 40}
+            sets["prm2d_500_auto"] = {"env": "prm2d_500", "split": "test", "steps": "auto"}
+            splits += ("prm2d_500",)
+            extra = (("500 configurations, k auto (ours only)", "prm2d_500_auto"),)
+        slug = _slug(base)
+        if label.endswith("-T"):
+            out.append(Row("table4", label, f"t4_{slug}_t", "treelike50", _MODEL[base], k, 16, 0.1, "demo", paper,
+                           splits, test_sets=sets, train_from=f"t7_{slug}_treelike", extra=extra))
+        else:
+            out.append(Row("table4", label, f"t4_{slug}_prm2d", "prm2d_200", _MODEL[base], k, 16, 0.1, "demo", paper,
+                           splits, test_sets=sets, extra=extra))
+    return out
+
+
+def _table5() -> list[Row]:
+    out = []
+    for label, c in _T5.items():
+        enc, core = label.split("-", 1)
+        model = _MODEL[core]
+        out.append(Row("table5", label, f"t5_{enc.lower()}_{_slug(core)}_baxter", "baxter", model, 20, 32, 0.1,
+                       "demo", {"Baxter (~1200 configurations)": dict(zip(_MET, c))},
+                       model_params={"node_inputs": "config", "node_encoder": enc.lower(), "pos_dim": 7}))
+    return out
 
 
 def _slug(label: str) -> str:
@@ -63,7 +121,8 @@ def _build() -> dict[str, list[Row]]:
                 baseline = not label.startswith("GrMPN")
                 t1.append(Row("table1", f"{label}-{n}", f"t1_{_slug(label)}_{n}_maze{size}", f"maze{size}_{n}",
                               _MODEL[label], 40 if baseline else k, 32 if size == 20 else 16, 3.0,
-                              "all" if label == "GPPN" else "demo", {f"{size}x{size}": {"acc": acc, "succ": succ}}))
+                              "all" if label == "GPPN" else "demo", {f"{size}x{size}": {"acc": acc, "succ": succ}},
+                              model_params=_BASELINE.get(label, {}), metrics=("acc", "succ")))
     t2 = [Row("table2", f"{label}-{n}", f"t2_{_slug(label)}_dense{n}", f"dense{n}", _MODEL[label],
               200 if label == "GVIN" else 20, 16, 0.1, "demo",
               {"Dense (100 nodes)": dict(zip(("acc", "succ", "diff"), c[0])),
@@ -75,18 +134,20 @@ def _build() -> dict[str, list[Row]]:
     t7 = [Row("table7", label, f"t7_{_slug(label)}_treelike", "treelike50", _MODEL[label],
               200 if label == "GVIN" else 20, 16, 0.1, "demo", {"Tree-like (150 nodes)": dict(zip(("acc", "succ", "diff"), c))})
           for label, c in _T7.items()]
-    return {"table1": t1, "table2": t2, "table3": t3, "table7": t7}
+    return {"table1": t1, "table2": t2, "table3": t3, "table4": _table4(), "table5": _table5(), "table7": t7}
 
 
 TABLES: dict[str, list[Row]] = _build()
 
 
 def rows(table: str) -> list[Row]:
-    """The rows of ``table`` (``"table1"``, ``"table2"``, ``"table3"``, ``"table7"``).
+    """The rows of ``table`` (``"table1"``, ``"table2"``, ``"table3"``, ``"table4"``, ``"table5"``, ``"table7"``).
 
     Examples:
-        >>> len(rows("table1")), len(rows("table2")), len(rows("table3")), len(rows("table7"))
-        (45, 6, 6, 3)
+        >>> [len(rows(t)) for t in ("table1", "table2", "table3", "table4", "table5", "table7")]
+        [45, 6, 6, 6, 6, 3]
+        >>> r = rows("table4")[1]; r.preset, r.train_from, r.test_sets["prm2d_500"]["steps"]
+        ('t4_grmpn_gat_t', 't7_grmpn_gat_treelike', 40)
         >>> r = rows("table1")[-1]; r.preset, r.steps, r.hidden
         ('t1_grmpn_gn_5000_maze20', 20, 32)
     """
@@ -95,11 +156,38 @@ def rows(table: str) -> list[Row]:
     return TABLES[table]
 
 
+def columns(row: Row) -> list[tuple[str, str, dict]]:
+    """``(column label, result key, paper numbers)`` of a row: the paper's columns, then ours only.
+
+    Examples:
+        >>> [c[:2] for c in columns(rows("table2")[0])]
+        [('Dense (100 nodes)', 'test'), ('Dense (150 nodes)', 'test150')]
+    """
+    out = [(col, key, nums) for (col, nums), key in zip(row.paper.items(), row.test_splits)]
+    return out + [(label, key, {}) for label, key in row.extra]
+
+
+def _yaml_value(v) -> str:
+    if v is None:
+        return "null"
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    return str(v)
+
+
 def preset_text(row: Row) -> str:
     """The YAML of a row's trainer preset (selects env and model; paper hyper-parameters)."""
     paper = "\n".join(
         f"    {col!r}: {{{', '.join(f'{k}: {v}' for k, v in m.items())}}}" for col, m in row.paper.items()
     )
+    model = {"steps": row.steps, **({"hidden": row.hidden} if row.model.startswith("grmpn") else {}),
+             **row.model_params}
+    sets = "".join(
+        f"  {name}: {{{', '.join(f'{k}: {_yaml_value(v)}' for k, v in spec.items())}}}\n"
+        for name, spec in row.test_sets.items()
+    )
+    # with test_sets, the training env's own test split is not one of the table's columns
+    own = [] if row.test_sets else list(row.test_splits)
     return (
         "# @package _global_\n"
         f"# {row.table}, row {row.label}: generated by torchrl_grmpn.report.paper_tables.write_presets\n"
@@ -109,8 +197,7 @@ def preset_text(row: Row) -> str:
         f"  - override /model: {row.model}\n"
         "  - _self_\n"
         "model:\n"
-        f"  steps: {row.steps}\n"
-        + (f"  hidden: {row.hidden}\n" if row.model.startswith("grmpn") else "")
+        + "".join(f"  {k}: {_yaml_value(v)}\n" for k, v in model.items())
         + "loss:\n"
         f"  nodes: {row.loss_nodes}\n"
         "trainer:\n"
@@ -123,11 +210,13 @@ def preset_text(row: Row) -> str:
         f"  exp_name: {row.preset}\n"
         f"  log_dir: runs/{row.table}/{row.preset}/logs\n"
         f"  checkpoint_dir: runs/{row.table}/{row.preset}\n"
-        "paper:\n"
+        + (f"test_sets:\n{sets}" if sets else "")
+        + "paper:\n"
         f"  table: {row.table}\n"
         f"  row: {row.label}\n"
-        f"  test_splits: [{', '.join(row.test_splits)}]\n"
-        "  numbers:\n" + paper + "\n"
+        f"  test_splits: [{', '.join(own)}]\n"
+        + (f"  train_from: {row.train_from}\n" if row.train_from else "")
+        + "  numbers:\n" + paper + "\n"
     )
 
 

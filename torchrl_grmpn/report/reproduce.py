@@ -1,9 +1,24 @@
-"""``grmpn reproduce table1|table2|table3|table7 [--quick]``: train every row, write docs/results.md.
+"""``grmpn reproduce table1|table2|table3|table4|table5|table7``: train every row, write docs/results.md.
 
-Resumable: a row whose ``<checkpoint_dir>/metrics.json`` exists is skipped; a row interrupted
-mid-training resumes from its last checkpoint. Missing datasets are generated first. ``--quick``
-trains only the GrMPN rows (Table 1: the 200-maze 12x12 column) on tiny splits for one epoch, to
-check the pipeline; its numbers are not a reproduction.
+Usage::
+
+    grmpn reproduce table1 --rows 'GrMPN-GAT-200' --epochs 20 --patience 5 --workers 2
+    grmpn reproduce table4            # the -T rows evaluate Table 7's Tree-like models zero-shot
+    grmpn reproduce table1 --quick    # pipeline check on tiny splits, one epoch
+
+Resumable: a row whose ``<checkpoint_dir>/metrics.json`` exists with the same epoch and patience
+budget is not trained again; a row interrupted mid-training resumes from its last checkpoint.
+Missing datasets are generated first (``--workers`` processes). ``--rows REGEX`` selects rows whose
+label or preset matches (``re.search``); ``--epochs`` / ``--patience`` override the presets'
+budget (100 epochs, patience 20: the paper's setting, more than a 2-core machine affords).
+
+The results section lists every row of the table: the paper's numbers beside ours for each of the
+paper's columns and metrics (Table 1: Acc and Succ per maze size; Tables 2-5 and 7: Acc, Succ and
+Diff, ours under both Diff conventions), "not run" where a row has no result yet, and a protocol
+table (epochs run and budget, train size, supervision, selection on validation, seed, wall time).
+
+``--quick`` trains only the GrMPN rows (Table 1: the 200-maze 12x12 column) on splits of 8 graphs
+for one epoch, under ``<root>/quick`` and ``<data-root>/quick``; its numbers are not a reproduction.
 """
 from __future__ import annotations
 
@@ -11,96 +26,289 @@ import argparse
 import json
 import logging
 import pathlib
-from typing import Sequence
+import re
+from typing import Any, Sequence
 
-from torchrl_grmpn.report.paper_tables import Row, rows
+from torchrl_grmpn.report.paper_tables import TABLES, Row, columns, rows
 
-__all__ = ["main", "reproduce", "results_markdown"]
+__all__ = ["main", "reproduce", "results_markdown", "select_rows"]
 
 log = logging.getLogger(__name__)
 
+QUICK_SIZE = 8
 
-def _overrides(row: Row, quick: bool, root: str) -> list[str]:
-    o = [f"trainer={row.preset}", f"trainer.checkpoint_dir={root}/{row.table}/{row.preset}",
-         f"trainer.log_dir={root}/{row.table}/{row.preset}/logs", "trainer.progress_bar=false"]
+
+def select_rows(table: str, pattern: str | None = None, *, quick: bool = False) -> list[Row]:
+    """The rows of ``table`` to run: those matching ``pattern`` (label or preset), quick's subset.
+
+    Examples:
+        >>> [r.preset for r in select_rows("table7", "GAT")]
+        ['t7_grmpn_gat_treelike']
+        >>> len(select_rows("table1", quick=True))
+        2
+    """
+    out = rows(table)
     if quick:
-        o += ["trainer.epochs=1", "trainer.batch_size=8", f"env.root=data/quick/{row.env}"]
-    return o
+        out = [r for r in out if r.label.startswith("GrMPN")]
+        out = [r for r in out if r.table != "table1" or (r.preset.endswith("maze12") and "_200_" in r.preset)]
+    if pattern:
+        try:
+            rx = re.compile(pattern)
+        except re.error as e:
+            raise ValueError(f"rows must be a regular expression, got {pattern!r}: {e}") from e
+        out = [r for r in out if rx.search(r.label) or rx.search(r.preset)]
+    return out
 
 
-def _quick_rows(table: str) -> list[Row]:
-    out = [r for r in rows(table) if r.label.startswith("GrMPN")]
-    return [r for r in out if r.table != "table1" or (r.preset.endswith("maze12") and "_200_" in r.preset)]
+def _find_row(preset: str) -> Row:
+    for table in TABLES.values():
+        for row in table:
+            if row.preset == preset:
+                return row
+    raise ValueError(f"no table row has the preset {preset!r}")
 
 
-def reproduce(table: str, *, quick: bool = False, root: str = "runs", results: str | None = "docs/results.md") -> dict:
-    """Train every row of ``table`` (skipping finished rows) and return ``{preset: metrics.json}``."""
+def _quick_env(env: Any, data_root: str) -> dict:
+    from torchrl_grmpn.trainers.testsets import resolve_env
+
+    env = resolve_env(env)
+    env["splits"] = {s: QUICK_SIZE for s in env["splits"]}
+    env["root"] = f"{data_root}/quick/{env['name']}"
+    return env
+
+
+def _config(row: Row, *, quick: bool, root: str, data_root: str, epochs: int | None, patience: int | None):
     from omegaconf import OmegaConf
 
-    from torchrl_grmpn.trainers.cli import run_training
     from torchrl_grmpn.trainers.config import compose
 
+    ck = f"{root}/{row.table}/{row.preset}"
+    o = [f"trainer={row.preset}", f"trainer.checkpoint_dir={ck}", f"trainer.log_dir={ck}/logs",
+         "trainer.progress_bar=false"]
+    if quick:
+        o += ["trainer.epochs=1", "trainer.batch_size=8"]
+    if epochs is not None:
+        o.append(f"trainer.epochs={int(epochs)}")
+    if patience is not None:
+        o.append(f"trainer.patience={int(patience)}")
+    cfg = compose(o)
+    if quick:
+        OmegaConf.update(cfg, "env", _quick_env(cfg.env, data_root), merge=False)
+        for name in list(cfg.get("test_sets") or {}):
+            OmegaConf.update(cfg, f"test_sets.{name}.env", _quick_env(cfg.test_sets[name].env, data_root), merge=False)
+    return cfg
+
+
+def _finished(cfg) -> dict | None:
+    """The row's metrics.json when it exists and was trained under the same epoch/patience budget."""
+    path = pathlib.Path(cfg.trainer.checkpoint_dir) / "metrics.json"
+    if not path.exists():
+        return None
+    res = json.loads(path.read_text())
+    proto = res.get("protocol")
+    if proto is not None and (proto.get("epochs_budget") != int(cfg.trainer.epochs)
+                              or proto.get("patience") != cfg.trainer.patience):
+        log.info("%s: budget changed, training on from the last checkpoint", path.parent)
+        return None
+    return res
+
+
+def _run_row(row: Row, *, workers: int, **kw) -> dict:
+    from omegaconf import OmegaConf
+
+    from torchrl_grmpn.trainers.checkpoints import load_model
+    from torchrl_grmpn.trainers.cli import run_training, write_json
+    from torchrl_grmpn.trainers.testsets import evaluate_test_sets
+
+    cfg = _config(row, **kw)
+    res = _finished(cfg)
+    if res is not None:
+        return res
+    if row.train_from is None:
+        return run_training(cfg, workers=workers)
+    # zero-shot row: the model trained by another row (e.g. Table 7's Tree-like), on this row's test sets
+    src_row = _find_row(row.train_from)
+    src_cfg = _config(src_row, **kw)
+    src = _finished(src_cfg) or run_training(src_cfg, workers=workers)
+    ck = pathlib.Path(src_cfg.trainer.checkpoint_dir)
+    net = load_model(ck / "best.pt" if (ck / "best.pt").exists() else ck / "final.pt")
+    out = {"config": OmegaConf.to_container(cfg, resolve=True), **evaluate_test_sets(net, cfg, workers=workers),
+           "protocol": {**src.get("protocol", {}), "trained_by": src_row.preset,
+                        "evaluation": "zero-shot: the trained model of " + src_row.preset}}
+    write_json(pathlib.Path(cfg.trainer.checkpoint_dir) / "metrics.json", out)
+    return out
+
+
+def reproduce(
+    table: str,
+    *,
+    quick: bool = False,
+    root: str = "runs",
+    data_root: str = "data",
+    results: str | None = "docs/results.md",
+    rows_pattern: str | None = None,
+    epochs: int | None = None,
+    patience: int | None = None,
+    workers: int = 1,
+) -> dict:
+    """Train the selected rows of ``table`` (skipping finished ones); return ``{preset: metrics}``.
+
+    Rows that fail with an ``ImportError`` (an optional dependency) or a ``RuntimeError`` are
+    recorded with their error and shown so in the results; the other rows still run.
+    """
+    if epochs is not None and epochs < 1:
+        raise ValueError(f"epochs must be >= 1, got {epochs}")
+    if patience is not None and patience < 1:
+        raise ValueError(f"patience must be >= 1, got {patience}")
+    if workers < 1:
+        raise ValueError(f"workers must be >= 1, got {workers}")
     root = f"{root}/quick" if quick else root
+    kw = dict(quick=quick, root=root, data_root=data_root, epochs=epochs, patience=patience)
     done: dict[str, dict] = {}
-    for row in (_quick_rows(table) if quick else rows(table)):
-        cfg = compose(_overrides(row, quick, root))
-        if quick:
-            OmegaConf.update(cfg, "env.splits", {s: 8 for s in cfg.env.splits}, merge=False)
-        metrics = pathlib.Path(cfg.trainer.checkpoint_dir) / "metrics.json"
-        if metrics.exists():
-            done[row.preset] = json.loads(metrics.read_text())
-            continue
+    for row in rows(table):  # rows already run show in the results, whatever their budget
+        path = pathlib.Path(root) / row.table / row.preset / "metrics.json"
+        if path.exists():
+            done[row.preset] = json.loads(path.read_text())
+    for row in select_rows(table, rows_pattern, quick=quick):
         try:
-            done[row.preset] = run_training(cfg)
-        except (ImportError, AttributeError) as e:  # a baseline module that is not installed yet
-            log.warning("row %s skipped: %s", row.preset, e)
-            done[row.preset] = {"error": str(e)}
+            done[row.preset] = _run_row(row, workers=workers, **kw)
+        except (ImportError, RuntimeError) as e:
+            log.warning("row %s failed: %s", row.preset, e)
+            done[row.preset] = {"error": f"{type(e).__name__}: {e}"}
     if results:
-        path = pathlib.Path(results)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        section = results_markdown(table, done, quick=quick)
-        old = path.read_text() if path.exists() else "# Results: the paper vs ours\n"
-        marker = f"<!-- {table}{'-quick' if quick else ''} -->"
-        parts = old.split(marker)
-        text = parts[0].rstrip() + "\n\n" + marker + "\n" + section + "\n" + marker + (parts[2] if len(parts) > 2 else "\n")
-        tmp = path.with_suffix(".tmp")
-        tmp.write_text(text)
-        tmp.replace(path)
+        write_results(results, table, done, quick=quick)
     return done
 
 
+def write_results(results: str | pathlib.Path, table: str, done: dict, *, quick: bool = False) -> pathlib.Path:
+    """Replace (or append) ``table``'s section of the markdown file ``results``, atomically."""
+    path = pathlib.Path(results)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    section = results_markdown(table, done, quick=quick)
+    old = path.read_text() if path.exists() else "# Results: the paper vs ours\n"
+    marker = f"<!-- {table}{'-quick' if quick else ''} -->"
+    parts = old.split(marker)
+    text = parts[0].rstrip() + "\n\n" + marker + "\n" + section + "\n" + marker + (parts[2] if len(parts) > 2 else "\n")
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text(text)
+    tmp.replace(path)
+    return path
+
+
+_NAMES = {"acc": "Acc", "succ": "Succ", "diff": "Diff"}
+
+
+def _ours(res: dict | None, key: str, metric: str) -> str:
+    if res is None:
+        return "not run"
+    if "error" in res:
+        return "error"
+    m = res.get(key)
+    if not isinstance(m, dict):
+        return "-"
+    v = m.get("diff_grmpn" if metric == "diff" else metric)
+    if v is None or v != v:
+        return "-"
+    return f"{v:.4f}" if metric == "diff" else f"{100 * v:.2f}"
+
+
+def _paper(nums: dict, metric: str) -> str:
+    v = nums.get(metric)
+    return "-" if v is None else str(v)
+
+
 def results_markdown(table: str, done: dict, *, quick: bool = False) -> str:
-    """The markdown section of ``table``: paper vs ours per row and test column (rates in %)."""
-    lines = [f"## {table}{' (--quick: pipeline check, not a reproduction)' if quick else ''}", "",
-             "Protocol: demonstration-node supervision (full policy for GPPN), model selected on the "
-             "validation split, metrics pooled over every node of the test split(s).", "",
-             "| row | column | paper Acc | ours Acc | paper Succ | ours Succ | paper Diff | ours Diff (GrMPN) | ours Diff (GVIN) | seed |",
-             "|---|---|---|---|---|---|---|---|---|---|"]
-    for row in rows(table):
-        res = done.get(row.preset)
+    """The markdown section of ``table``: every row, the paper's numbers beside ours, and the protocol.
+
+    Rates are percentages; "ours Diff" uses the GrMPN convention (total excess over successes,
+    the original code's), and a column gives ours under GVIN's (mean excess over successes).
+
+    Examples:
+        >>> text = results_markdown("table7", {})
+        >>> text.count("not run") >= 9, "| GrMPN-GAT | 88.2 | not run |" in text
+        (True, True)
+    """
+    table_rows = rows(table)
+    # one line per label (Table 1 spreads a label over the maze-size columns of three presets)
+    groups: dict[str, list[Row]] = {}
+    for r in table_rows:
+        groups.setdefault(r.label, []).append(r)
+    cols: list[str] = []
+    metrics: tuple = table_rows[0].metrics
+    for r in table_rows:
+        for c, _, _ in columns(r):
+            if c not in cols:
+                cols.append(c)
+    has_diff = "diff" in metrics
+    head = ["row"]
+    for c in cols:
+        for m in metrics:
+            head += [f"{c} {_NAMES[m]} (paper)", f"{c} {_NAMES[m]} (ours)"]
+        if has_diff:
+            head.append(f"{c} Diff GVIN conv. (ours)")
+    title = f"## {table}{' (--quick: pipeline check, not a reproduction)' if quick else ''}"
+    lines = [title, "",
+             "Rates in %. Paper numbers from the paper's table; ours from the model selected on the "
+             "validation split, metrics pooled over every node of each test set. "
+             + ("Ours Diff: GrMPN convention (total excess cost over all starts / successes); the GVIN "
+                "convention (mean excess over successes) in its own column. " if has_diff else "")
+             + "'not run': no result yet; '-': not reported / not evaluated.", "",
+             "| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for label, grp in groups.items():
+        cells = [label]
+        for c in cols:
+            hit = next(((r, key, nums) for r in grp for cc, key, nums in columns(r) if cc == c), None)
+            res = None if hit is None else done.get(hit[0].preset)
+            for m in metrics:
+                cells += ["-", "-"] if hit is None else [_paper(hit[2], m), _ours(res, hit[1], m)]
+            if has_diff:
+                if hit is None or res is None or "error" in res or not isinstance(res.get(hit[1]), dict):
+                    cells.append("-" if hit is None else _ours(res, hit[1], "diff"))
+                else:
+                    v = res[hit[1]].get("diff_gvin")
+                    cells.append("-" if v is None or v != v else f"{v:.4f}")
+        lines.append("| " + " | ".join(cells) + " |")
+    lines += ["", "Protocol of our runs:", "",
+              "| row | preset | status | epochs run / budget | patience | train graphs | supervision | "
+              "best val epoch | k (train; per test set) | seed | wall time (s) |", "|" + "---|" * 11]
+    for r in table_rows:
+        res = done.get(r.preset)
         if res is None:
+            lines.append(f"| {r.label} | {r.preset} | not run | - | - | - | - | - | {r.steps} | - | - |")
             continue
-        splits = list(row.test_splits)
-        for (col, paper), split in zip(row.paper.items(), splits * len(row.paper)):
-            ours = res.get(split, {})
-            f = lambda v, s=100: "-" if v is None else f"{v * s:.2f}" if s != 1 else f"{v:.4f}"  # noqa: E731
-            seed = res.get("config", {}).get("trainer", {}).get("seed", "-")
-            lines.append(
-                f"| {row.label} | {col} | {paper.get('acc', '-')} | {f(ours.get('acc'))} | {paper.get('succ', '-')} | "
-                f"{f(ours.get('succ'))} | {paper.get('diff', '-')} | {f(ours.get('diff_grmpn'), 1)} | "
-                f"{f(ours.get('diff_gvin'), 1)} | {seed} |"
-                + (f" error: {res['error']}" if "error" in res else "")
-            )
+        if "error" in res:
+            lines.append(f"| {r.label} | {r.preset} | {res['error'][:80]} | - | - | - | - | - | {r.steps} | - | - |")
+            continue
+        p = res.get("protocol", {})
+        k = str(p.get("steps", r.steps)) + "".join(
+            f"; {name}: {int(res[name]['steps'])}" for name in r.test_sets
+            if isinstance(res.get(name), dict) and res[name].get("steps") == res[name].get("steps")
+            and res[name].get("steps") is not None)
+        status = "done" + (f" (zero-shot, model of {p['trained_by']})" if p.get("trained_by") else "")
+        lines.append(
+            f"| {r.label} | {r.preset} | {status} | {p.get('epochs_run', res.get('epochs_run', '-'))} / "
+            f"{p.get('epochs_budget', '-')} | {p.get('patience', '-')} | {p.get('train_size', '-')} | "
+            f"{p.get('supervision', '-')} | {p.get('best_epoch', res.get('best_epoch', '-'))} | "
+            f"{k} | {p.get('seed', '-')} | {p.get('wall_time_s', '-')} |"
+        )
+    lines += ["", "Model selection: the best validation Acc; the test sets are never used for selection."]
     return "\n".join(lines)
 
 
 def main(argv: Sequence[str]) -> int:
-    p = argparse.ArgumentParser(prog="grmpn reproduce")
-    p.add_argument("table", choices=("table1", "table2", "table3", "table7"))
-    p.add_argument("--quick", action="store_true")
-    p.add_argument("--root", default="runs")
-    p.add_argument("--results", default="docs/results.md")
+    """``grmpn reproduce TABLE [--quick] [--rows REGEX] [--epochs N] [--patience N] [--workers N]``."""
+    p = argparse.ArgumentParser(prog="grmpn reproduce", description="train a paper table's rows, write results")
+    p.add_argument("table", choices=sorted(TABLES))
+    p.add_argument("--quick", action="store_true", help="tiny splits, one epoch, GrMPN rows only")
+    p.add_argument("--rows", default=None, metavar="REGEX", help="only rows whose label or preset matches")
+    p.add_argument("--epochs", type=int, default=None, help="override the presets' epoch budget")
+    p.add_argument("--patience", type=int, default=None, help="override the presets' early-stopping patience")
+    p.add_argument("--workers", type=int, default=1, help="processes for dataset generation")
+    p.add_argument("--root", default="runs", help="where runs (checkpoints, metrics.json) go")
+    p.add_argument("--data-root", default="data", help="datasets of --quick go under DATA_ROOT/quick")
+    p.add_argument("--results", default="docs/results.md", help="markdown file to update ('' for none)")
     a = p.parse_args(list(argv))
-    done = reproduce(a.table, quick=a.quick, root=a.root, results=a.results)
+    done = reproduce(a.table, quick=a.quick, root=a.root, data_root=a.data_root, results=a.results or None,
+                     rows_pattern=a.rows, epochs=a.epochs, patience=a.patience, workers=a.workers)
     print(results_markdown(a.table, done, quick=a.quick))
     return 0

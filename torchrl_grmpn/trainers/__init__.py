@@ -1,4 +1,15 @@
-"""Imitation training through TorchRL: the trainer, its hooks, model files and config dataclasses."""
+"""Imitation training through TorchRL: the trainer, its hooks, model files and config dataclasses.
+
+One process: ``grmpn train trainer=t1_grmpn_gat_1000_maze16 trainer.epochs=20``. Several processes
+(DistributedDataParallel-style gradient averaging, each rank its shard of every global minibatch;
+gloo on CPU, NCCL on CUDA)::
+
+    torchrun --standalone --nproc_per_node 2 -m torchrl_grmpn.cli train \
+        trainer=t1_grmpn_gat_1000_maze16 trainer.batch_size=32
+
+Extra test datasets (e.g. Table 4's 500-node roadmaps, with ``steps: auto``) are a config's
+``test_sets`` (:mod:`torchrl_grmpn.trainers.testsets`).
+"""
 from torchrl_grmpn.trainers.checkpoints import build_model, load_model, read_model_file, save_model
 from torchrl_grmpn.trainers.evaluation import evaluate_planner, planner_logits
 from torchrl_grmpn.trainers.hooks import LRSchedulerHook, MinibatchSampler, ValidationHook

@@ -8,7 +8,7 @@ from typing import Any, Mapping
 from hydra.utils import instantiate
 from omegaconf import DictConfig, OmegaConf
 
-from torchrl_grmpn.trainers.imitation import ImitationTrainer
+from torchrl_grmpn.trainers.imitation import ImitationTrainer, seed_everything
 
 __all__ = ["dataset_path", "load_splits", "build_trainer", "eval_kwargs"]
 
@@ -61,6 +61,7 @@ def build_trainer(cfg: DictConfig, train_data: Any = None, val_data: Any = None)
         train_data, val_data = splits["train"], splits["val"]
     t = cfg.trainer
     model_spec = OmegaConf.to_container(cfg.model, resolve=True)
+    seed_everything(int(t.seed), bool(t.deterministic))  # the same seed gives the same initial weights
     net = instantiate(cfg.model, _convert_="all")
     loss = instantiate(cfg.loss)(net)
     replay_buffer = None

@@ -4,11 +4,16 @@ from __future__ import annotations
 import argparse
 import json
 import logging
+import os
 import pathlib
 import sys
+import time
 from typing import Any, Mapping, Sequence
 
-__all__ = ["train_main", "eval_main", "plan_main", "format_metrics", "run_training"]
+import torch.distributed as dist
+
+__all__ = ["train_main", "eval_main", "plan_main", "format_metrics", "run_training", "protocol", "init_distributed",
+           "write_json"]
 
 log = logging.getLogger(__name__)
 
@@ -36,22 +41,97 @@ def format_metrics(rows: Mapping[str, Mapping[str, float]]) -> str:
     return "\n".join(lines)
 
 
-def run_training(cfg, *, evaluate_test: bool = True) -> dict[str, Any]:
-    """Train (resuming when ``trainer.resume``), then evaluate the best model on the test split.
+def _supervision(nodes: str) -> str:
+    return {"demo": "demonstration nodes (paper protocol)", "all": "every reachable node (full policy)"}.get(
+        nodes, str(nodes))
 
-    Writes ``<checkpoint_dir>/final.pt``, ``best.pt`` and ``metrics.json``; returns the metrics.
+
+def protocol(cfg, trainer, *, train_size: int, val_size: int, wall_time_s: float, resumed: bool) -> dict[str, Any]:
+    """The protocol a run actually used, as written to ``metrics.json`` and docs/results.md."""
+    t = cfg.trainer
+    return {
+        "epochs_budget": int(t.epochs),
+        "epochs_run": int(trainer.epoch),
+        "patience": t.patience,
+        "batch_size": int(t.batch_size),
+        "optimizer": str(t.optimizer),
+        "lr": float(t.lr),
+        "train_size": int(train_size),
+        "val_size": int(val_size),
+        "supervision": _supervision(str(cfg.loss.nodes)),
+        "deep_supervision": bool(cfg.loss.get("deep_supervision", True)),
+        "selection": f"best validation {t.eval_metric} ({t.eval_mode}); the test split is never used for selection",
+        "best_epoch": None if trainer.validation is None else trainer.validation.best_epoch,
+        "steps": cfg.model.get("steps"),
+        "threshold": float(t.threshold),
+        "seed": int(t.seed),
+        "world_size": int(dist.get_world_size()) if _distributed() else 1,
+        "wall_time_s": round(float(wall_time_s), 2),
+        "resumed": bool(resumed),
+    }
+
+
+def _distributed() -> bool:
+    return dist.is_available() and dist.is_initialized() and dist.get_world_size() > 1
+
+
+def init_distributed() -> bool:
+    """Initialise ``torch.distributed`` from ``torchrun``'s environment (``WORLD_SIZE`` > 1).
+
+    Uses the NCCL backend when CUDA is available, gloo otherwise; returns whether a process group
+    of more than one rank is active.
+    """
+    if _distributed():
+        return True
+    if int(os.environ.get("WORLD_SIZE", "1")) <= 1 or not dist.is_available():
+        return False
+    import torch
+
+    dist.init_process_group("nccl" if torch.cuda.is_available() else "gloo")
+    log.info("rank %d of %d", dist.get_rank(), dist.get_world_size())
+    return True
+
+
+def write_json(path: pathlib.Path, obj: Mapping[str, Any]) -> pathlib.Path:
+    """Write ``obj`` as JSON atomically (temporary file, then rename)."""
+    path = pathlib.Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text(json.dumps(obj, indent=2, default=float))
+    tmp.replace(path)
+    return path
+
+
+def run_training(cfg, *, evaluate_test: bool = True, workers: int = 1) -> dict[str, Any]:
+    """Train (resuming when ``trainer.resume``), then evaluate the best model on the test split(s).
+
+    The splits named by ``paper.test_splits`` (default ``[test]``) of the training env and every
+    entry of ``test_sets`` (other datasets, see :mod:`torchrl_grmpn.trainers.testsets`) are
+    evaluated with the model selected on validation. Writes ``<checkpoint_dir>/final.pt``,
+    ``best.pt`` and ``metrics.json`` (metrics, the config, and the protocol actually used: epochs,
+    train size, supervision, selection, seed, wall time); returns the metrics. Under ``torchrun``
+    rank 0 generates missing data, writes files and evaluates; the other ranks only train.
     """
     from omegaconf import OmegaConf
 
     from torchrl_grmpn.trainers.build import build_trainer, eval_kwargs, load_splits
     from torchrl_grmpn.trainers.checkpoints import load_model
     from torchrl_grmpn.trainers.evaluation import evaluate_planner
+    from torchrl_grmpn.trainers.imitation import as_graph_batch
+    from torchrl_grmpn.trainers.testsets import evaluate_test_sets
 
-    test_splits = list((cfg.get("paper") or {}).get("test_splits") or ["test"]) if evaluate_test else []
-    splits = load_splits(cfg.env, ("train", "val", *test_splits))
+    start = time.perf_counter()
+    own = (cfg.get("paper") or {}).get("test_splits")
+    test_splits = (["test"] if own is None else list(own)) if evaluate_test else []
+    distributed = _distributed()
+    main = not distributed or dist.get_rank() == 0
+    if distributed and not main:
+        dist.barrier()  # rank 0 generates missing data first
+    splits = load_splits(cfg.env, ("train", "val", *test_splits), workers=workers)
+    if distributed and main:
+        dist.barrier()
     trainer = build_trainer(cfg, splits["train"], splits["val"])
-    if cfg.trainer.resume and trainer.checkpoint_dir is not None:
-        trainer.resume()
+    resumed = bool(cfg.trainer.resume and trainer.checkpoint_dir is not None and trainer.resume())
     trainer.train()
     result: dict[str, Any] = {"epochs_run": trainer.epoch, "config": OmegaConf.to_container(cfg, resolve=True)}
     if trainer.validation is not None:
@@ -62,14 +142,13 @@ def run_training(cfg, *, evaluate_test: bool = True) -> dict[str, Any]:
         best = trainer.checkpoint_dir / "best.pt"
         net = load_model(best if best.exists() else final)
         if evaluate_test:
-            from torchrl_grmpn.trainers.imitation import as_graph_batch
-
             kw = eval_kwargs(cfg.trainer)
             for name in test_splits:  # each result holds diff_grmpn and diff_gvin
                 result[name] = evaluate_planner(net, as_graph_batch(splits[name], name), **kw)
-        tmp = trainer.checkpoint_dir / "metrics.json.tmp"
-        tmp.write_text(json.dumps(result, indent=2, default=float))
-        tmp.replace(trainer.checkpoint_dir / "metrics.json")
+            result.update(evaluate_test_sets(net, cfg, workers=workers))
+        result["protocol"] = protocol(cfg, trainer, train_size=len(splits["train"]), val_size=len(splits["val"]),
+                                      wall_time_s=time.perf_counter() - start, resumed=resumed)
+        write_json(trainer.checkpoint_dir / "metrics.json", result)
     return result
 
 
@@ -90,7 +169,10 @@ def train_main(argv: Sequence[str]) -> int:
     from torchrl_grmpn.trainers.config import compose
 
     cfg = compose(argv, config_dir=config_dir)
+    init_distributed()  # under torchrun: one process group, each rank its shard of every minibatch
     result = run_training(cfg)
+    if _distributed():
+        dist.destroy_process_group()
     if "test" in result:
         print(format_metrics({f"{cfg.env.name} / {cfg.model._target_.rsplit('.', 1)[-1]}": result["test"]}))
     return 0

@@ -9,7 +9,8 @@ group       name                 node
 ==========  ===================  ==========================================================
 env         graph_dataset        :class:`GraphDatasetConfig` (a dataset / env preset)
 model       grmpn                :class:`GrMPNConfig` (``grmpn_gat``, ``grmpn_gn`` presets)
-model       vin, gppn, gvin      :class:`VINConfig`, :class:`GPPNConfig`, :class:`GVINConfig`
+model       vin_base, gppn_base, :class:`VINConfig`, :class:`GPPNConfig`, :class:`GVINConfig`
+            gvin_base            (``vin``, ``gppn``, ``gvin`` presets)
 loss        grmpn_imitation      :class:`ImitationLossConfig`
 trainer     grmpn_imitation      :class:`ImitationTrainerConfig`
 (primary)   grmpn_train          :class:`TrainConfig`: env + model + loss + trainer
@@ -85,27 +86,36 @@ class GrMPNConfig:
     node_inputs: str = "relative"
     edge_inputs: str = "cost_rel"
     edge_parity: bool = False
+    node_encoder: Optional[str] = None
     gamma: float = 0.99
     learn_gamma: bool = False
     head_reduce: str = "sum"
+    readout: str = "value"
 
 
 @dataclass
 class VINConfig:
-    """:class:`torchrl_grmpn.modules.VIN` on lattice graphs (VIN's recurrence k = 40 on mazes)."""
+    """:class:`torchrl_grmpn.modules.VIN` on lattice graphs (VIN's recurrence k = 40 on mazes).
+
+    ``l_h`` hidden channels of the reward CNN, ``l_q`` Q channels, ``kernel`` the transition kernel.
+    """
 
     _target_: str = "torchrl_grmpn.modules.VIN"
-    hidden: int = 150
     steps: int = 40
+    l_h: int = 150
+    l_q: int = 10
+    kernel: int = 3
 
 
 @dataclass
 class GPPNConfig:
-    """:class:`torchrl_grmpn.modules.GPPN` on lattice graphs."""
+    """:class:`torchrl_grmpn.modules.GPPN` on lattice graphs (LSTM planner, kernel 7 as in GPPN)."""
 
     _target_: str = "torchrl_grmpn.modules.GPPN"
-    hidden: int = 150
-    steps: int = 40
+    steps: int = 20
+    l_h: int = 150
+    kernel: int = 7
+    l_i: int = 1
 
 
 @dataclass
@@ -113,7 +123,13 @@ class GVINConfig:
     """:class:`torchrl_grmpn.modules.GVIN` (graph VIN; k = 40 on mazes, 200 in GVIN's irregular setting)."""
 
     _target_: str = "torchrl_grmpn.modules.GVIN"
-    steps: int = 40
+    steps: int = 20
+    channels: int = 8
+    hidden: int = 32
+    pos_dim: int = 2
+    gamma: float = 0.99
+    learn_gamma: bool = False
+    activation: str = "relu"
 
 
 @dataclass
@@ -166,7 +182,14 @@ class TrainConfig:
 
     TorchRL's own groups may be selected with ``replay_buffer=tensordict storage=lazy_tensor
     sampler=without_replacement logger=csv``; when set they are instantiated instead of the
-    trainer's defaults. ``paper`` holds a preset's reference numbers (used by ``grmpn reproduce``).
+    trainer's defaults. ``paper`` holds a preset's reference numbers (used by ``grmpn reproduce``);
+    ``paper.test_splits`` names the splits of ``env`` evaluated after training (default ``[test]``).
+
+    ``test_sets`` adds evaluations on other datasets, ``{name: {env, split, steps, threshold, nodes}}``:
+    ``env`` is an env preset name (``prm2d_500``) or an inline :class:`GraphDatasetConfig`;
+    ``split`` defaults to ``test``; ``steps`` is an int, ``null`` (the model's own k) or ``"auto"``
+    (:func:`torchrl_grmpn.domains.prm2d.suggest_steps` of each test set); ``threshold`` / ``nodes``
+    default to the trainer's. The metrics land in ``metrics.json`` under ``name``.
     """
 
     defaults: list = field(
@@ -182,6 +205,7 @@ class TrainConfig:
     sampler: Any = None
     writer: Any = None
     logger: Any = None
+    test_sets: dict = field(default_factory=dict)
     paper: dict = field(default_factory=dict)
 
 
@@ -196,9 +220,9 @@ def register_configs() -> None:
     cs = ConfigStore.instance()
     cs.store(group="env", name="graph_dataset", node=GraphDatasetConfig)
     cs.store(group="model", name="grmpn", node=GrMPNConfig)
-    cs.store(group="model", name="vin", node=VINConfig)
-    cs.store(group="model", name="gppn", node=GPPNConfig)
-    cs.store(group="model", name="gvin", node=GVINConfig)
+    cs.store(group="model", name="vin_base", node=VINConfig)
+    cs.store(group="model", name="gppn_base", node=GPPNConfig)
+    cs.store(group="model", name="gvin_base", node=GVINConfig)
     cs.store(group="loss", name="grmpn_imitation", node=ImitationLossConfig)
     cs.store(group="trainer", name="grmpn_imitation", node=ImitationTrainerConfig)
     cs.store(name="grmpn_train", node=TrainConfig)

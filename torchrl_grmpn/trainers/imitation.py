@@ -107,9 +107,17 @@ class ImitationTrainer(Trainer):
     state: :meth:`resume` continues a killed run exactly.
 
     Under ``torchrun`` with an initialised ``torch.distributed`` process group, each rank trains on
-    its shard of every global minibatch and gradients are averaged
-    (:class:`~torchrl_grmpn.trainers.stepper.ImitationStepper`); rank 0 alone writes logs and
-    checkpoints.
+    its shard of every global minibatch and gradients are averaged with the node-weighted
+    all-reduce that :class:`~torch.nn.parallel.DistributedDataParallel` performs
+    (:class:`~torchrl_grmpn.trainers.stepper.ImitationStepper`), so :math:`W` ranks with global
+    batch :math:`b` follow the 1-rank trajectory (a test checks it with 2 gloo ranks); rank 0 alone
+    writes logs and checkpoints, and every rank resumes from them. ``grmpn train`` initialises the
+    process group from torchrun's environment (gloo on CPU, NCCL on CUDA)::
+
+        torchrun --standalone --nproc_per_node 2 -m torchrl_grmpn.cli train \
+            trainer=t1_grmpn_gat_1000_maze16 trainer.batch_size=32 trainer.epochs=20
+
+    ``trainer.batch_size`` is the global minibatch and must be divisible by the number of ranks.
 
     Args:
         loss_module: the imitation loss wrapping the planner.
@@ -205,6 +213,10 @@ class ImitationTrainer(Trainer):
         rank = dist.get_rank() if self.distributed else 0
         world = dist.get_world_size() if self.distributed else 1
         self.is_main = rank == 0
+        if self.distributed:  # start every rank from rank 0's weights, as DistributedDataParallel does
+            with torch.no_grad():
+                for p in loss_module.parameters():
+                    dist.broadcast(p.data, src=0)
         train = as_graph_batch(train_data, "train_data")
         val = None if val_data is None else as_graph_batch(val_data, "val_data")
         self.model_spec = dict(model_spec or {})
@@ -214,9 +226,10 @@ class ImitationTrainer(Trainer):
         opt = _optimizer(optimizer, loss_module.parameters(), lr, weight_decay)
         self.checkpoint_dir = None if checkpoint_dir is None else pathlib.Path(checkpoint_dir)
         ckpt = rotation = None
-        if self.checkpoint_dir is not None and self.is_main:
-            ckpt = Checkpoint()
-            rotation = CheckpointRotation(self.checkpoint_dir / "rotation", keep_last=keep_last)
+        if self.checkpoint_dir is not None:
+            ckpt = Checkpoint()  # every rank can load (resume); only rank 0 has a rotation to write to
+            if self.is_main:
+                rotation = CheckpointRotation(self.checkpoint_dir / "rotation", keep_last=keep_last)
         super().__init__(
             collector=source,
             total_frames=train.batch_size[0] * epochs,
@@ -296,7 +309,7 @@ class ImitationTrainer(Trainer):
             if path is None:
                 return False
         if self.checkpoint is None:
-            raise ValueError("resume needs checkpoint_dir (on rank 0)")
+            raise ValueError("resume needs checkpoint_dir")
         self.load_from_file(path)
         log.info("resumed from %s at epoch %d", path, self.collector.epoch)
         return True

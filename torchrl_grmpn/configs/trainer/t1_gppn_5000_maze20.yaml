@@ -7,6 +7,9 @@ defaults:
   - _self_
 model:
   steps: 40
+  l_h: 150
+  kernel: 7
+  l_i: 1
 loss:
   nodes: all
 trainer:

@@ -7,6 +7,8 @@ defaults:
   - _self_
 model:
   steps: 40
+  channels: 8
+  hidden: 32
 loss:
   nodes: demo
 trainer:

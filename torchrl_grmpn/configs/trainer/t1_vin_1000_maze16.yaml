@@ -7,6 +7,9 @@ defaults:
   - _self_
 model:
   steps: 40
+  l_h: 150
+  l_q: 10
+  kernel: 3
 loss:
   nodes: demo
 trainer:

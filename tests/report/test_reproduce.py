@@ -1,0 +1,70 @@
+"""`grmpn reproduce`: every row of a table in the results (paper beside ours), protocol, row selection."""
+import json
+
+import pytest
+
+from torchrl_grmpn.report.paper_tables import columns, rows
+from torchrl_grmpn.report.reproduce import main, results_markdown, select_rows
+
+
+def test_quick_table1_writes_every_row_with_paper_beside_ours(tmp_path, capsys):
+    results = tmp_path / "results.md"
+    results.write_text("# Results\n\nkept text\n")
+    rc = main(["table1", "--quick", "--rows", "GrMPN-GAT", "--root", str(tmp_path / "runs"),
+               "--data-root", str(tmp_path / "data"), "--results", str(results), "--epochs", "1"])
+    assert rc == 0
+    text = results.read_text()
+    assert "kept text" in text and text.count("<!-- table1-quick -->") == 2
+    lines = {}  # the first line of each label: the results table (the protocol table follows)
+    for ln in text.splitlines():
+        if ln.startswith("| "):
+            lines.setdefault(ln.split(" | ")[0].strip("| "), ln)
+    for r in rows("table1"):  # every label in the results table and every preset in the protocol table
+        assert r.label in lines and f"| {r.preset} |" in text
+    assert "12x12 Acc (paper) | 12x12 Acc (ours) | 12x12 Succ (paper) | 12x12 Succ (ours)" in text
+    assert lines["VIN-200"].startswith("| VIN-200 | 81.0 | not run | 86.9 | not run |")
+    gat = lines["GrMPN-GAT-200"].split(" | ")
+    assert gat[1] == "94.9" and gat[2] not in ("not run", "-") and 0 <= float(gat[2]) <= 100
+    metrics = json.loads((tmp_path / "runs" / "quick" / "table1" / "t1_grmpn_gat_200_maze12" / "metrics.json").read_text())
+    proto = metrics["protocol"]
+    assert proto["epochs_run"] == 1 and proto["train_size"] == 8 and proto["supervision"].startswith("demonstration")
+    assert "| t1_grmpn_gat_200_maze12 | done | 1 / 1 |" in text
+    # a second run finds the finished row instead of training again
+    main(["table1", "--quick", "--rows", "GrMPN-GAT-200", "--root", str(tmp_path / "runs"), "--data-root",
+          str(tmp_path / "data"), "--results", str(results), "--epochs", "1"])
+    assert json.loads((tmp_path / "runs" / "quick" / "table1" / "t1_grmpn_gat_200_maze12" / "metrics.json")
+                      .read_text())["protocol"]["wall_time_s"] == proto["wall_time_s"]
+
+
+def test_row_selection():
+    assert [r.label for r in select_rows("table5", "^GN-")] == ["GN-GrMPN-GAT", "GN-GrMPN-GN"]
+    assert len(select_rows("table1", "_5000_maze20$")) == 5
+    with pytest.raises(ValueError, match="rows"):
+        select_rows("table1", "(")
+
+
+def test_table4_and_5_rows_carry_the_papers_numbers_and_test_sets():
+    t4 = {r.label: r for r in rows("table4")}
+    assert t4["GrMPN-GAT"].paper["200 configurations"] == {"acc": 82.2, "succ": 84.4, "diff": 0.164}
+    assert t4["GrMPN-GAT-T"].paper["500 configurations"] == {"acc": 61.3, "succ": 72.5, "diff": 0.523}
+    assert t4["GrMPN-GN-T"].train_from == "t7_grmpn_gn_treelike" and t4["GVIN"].steps == 200
+    assert t4["GrMPN-GN"].test_sets["prm2d_500"]["steps"] == 40
+    assert t4["GrMPN-GN"].test_sets["prm2d_500_auto"]["steps"] == "auto"
+    assert "500 configurations" not in t4["GVIN-T"].paper  # the paper reports no 500-node GVIN numbers
+    t5 = {r.label: r for r in rows("table5")}
+    assert t5["GCN-GrMPN-GN"].paper["Baxter (~1200 configurations)"]["acc"] == 67.7
+    assert t5["MLP-GrMPN-GAT"].model_params == {"node_inputs": "config", "node_encoder": "mlp", "pos_dim": 7}
+    assert t5["MLP-GrMPN-GAT"].hidden == 32
+
+
+def test_results_markdown_both_diff_conventions_and_missing_rows():
+    r = rows("table4")[4]  # GrMPN-GAT on 200-node roadmaps
+    done = {r.preset: {"prm2d_200": {"acc": 0.9, "succ": 0.8, "diff_grmpn": 0.2, "diff_gvin": 0.05, "steps": 20.0},
+                       "prm2d_500": {"acc": 0.7, "succ": 0.6, "diff_grmpn": 0.5, "diff_gvin": 0.1, "steps": 40.0},
+                       "protocol": {"epochs_run": 3, "epochs_budget": 5, "steps": 20, "seed": 0}}}
+    text = results_markdown("table4", done)
+    line = next(ln for ln in text.splitlines() if ln.startswith("| GrMPN-GAT |"))
+    assert line.startswith("| GrMPN-GAT | 82.2 | 90.00 | 84.4 | 80.00 | 0.164 | 0.2000 | 0.0500 | 62.3 | 70.00 |")
+    assert "| GrMPN-GN | 82.7 | not run |" in text
+    assert "20; prm2d_200: 20; prm2d_500: 40" in text and "| 3 / 5 |" in text
+    assert [c[1] for c in columns(r)] == ["prm2d_200", "prm2d_500", "prm2d_500_auto"]
