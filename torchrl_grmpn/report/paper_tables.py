@@ -123,16 +123,17 @@ def _build() -> dict[str, list[Row]]:
                               _MODEL[label], 40 if baseline else k, 32 if size == 20 else 16, 3.0,
                               "all" if label == "GPPN" else "demo", {f"{size}x{size}": {"acc": acc, "succ": succ}},
                               model_params=_BASELINE.get(label, {}), metrics=("acc", "succ")))
+    # paper §4.2: on irregular graphs "the label for each graph is an optimal policy" (every node)
     t2 = [Row("table2", f"{label}-{n}", f"t2_{_slug(label)}_dense{n}", f"dense{n}", _MODEL[label],
-              200 if label == "GVIN" else 20, 16, 0.1, "demo",
+              200 if label == "GVIN" else 20, 16, 0.1, "all",
               {"Dense (100 nodes)": dict(zip(("acc", "succ", "diff"), c[0])),
                "Dense (150 nodes)": dict(zip(("acc", "succ", "diff"), c[1]))}, ("test", "test150"))
           for label, by_n in _T2.items() for n, c in by_n.items()]
     t3 = [Row("table3", f"{label}-{n}", f"t3_{_slug(label)}_sparse{n}", f"sparse{n}", _MODEL[label],
-              200 if label == "GVIN" else 20, 16, 0.1, "demo", {"Sparse (100 nodes)": dict(zip(("acc", "succ", "diff"), c))})
+              200 if label == "GVIN" else 20, 16, 0.1, "all", {"Sparse (100 nodes)": dict(zip(("acc", "succ", "diff"), c))})
           for label, by_n in _T3.items() for n, c in by_n.items()]
     t7 = [Row("table7", label, f"t7_{_slug(label)}_treelike", "treelike50", _MODEL[label],
-              200 if label == "GVIN" else 20, 16, 0.1, "demo", {"Tree-like (150 nodes)": dict(zip(("acc", "succ", "diff"), c))})
+              200 if label == "GVIN" else 20, 16, 0.1, "all", {"Tree-like (150 nodes)": dict(zip(("acc", "succ", "diff"), c))})
           for label, c in _T7.items()]
     return {"table1": t1, "table2": t2, "table3": t3, "table4": _table4(), "table5": _table5(), "table7": t7}
 

@@ -150,8 +150,12 @@ def reproduce(
     epochs: int | None = None,
     patience: int | None = None,
     workers: int = 1,
+    collect_only: bool = False,
 ) -> dict:
     """Train the selected rows of ``table`` (skipping finished ones); return ``{preset: metrics}``.
+
+    ``collect_only=True`` trains nothing: it writes the results of the rows already run (the other
+    rows show as "not run").
 
     Rows that fail with an ``ImportError`` (an optional dependency) or a ``RuntimeError`` are
     recorded with their error and shown so in the results; the other rows still run.
@@ -169,7 +173,7 @@ def reproduce(
         path = pathlib.Path(root) / row.table / row.preset / "metrics.json"
         if path.exists():
             done[row.preset] = json.loads(path.read_text())
-    for row in select_rows(table, rows_pattern, quick=quick):
+    for row in [] if collect_only else select_rows(table, rows_pattern, quick=quick):
         try:
             done[row.preset] = _run_row(row, workers=workers, **kw)
         except (ImportError, RuntimeError) as e:
@@ -304,11 +308,13 @@ def main(argv: Sequence[str]) -> int:
     p.add_argument("--epochs", type=int, default=None, help="override the presets' epoch budget")
     p.add_argument("--patience", type=int, default=None, help="override the presets' early-stopping patience")
     p.add_argument("--workers", type=int, default=1, help="processes for dataset generation")
+    p.add_argument("--collect", action="store_true", help="train nothing: write the results of the rows already run")
     p.add_argument("--root", default="runs", help="where runs (checkpoints, metrics.json) go")
     p.add_argument("--data-root", default="data", help="datasets of --quick go under DATA_ROOT/quick")
     p.add_argument("--results", default="docs/results.md", help="markdown file to update ('' for none)")
     a = p.parse_args(list(argv))
     done = reproduce(a.table, quick=a.quick, root=a.root, data_root=a.data_root, results=a.results or None,
-                     rows_pattern=a.rows, epochs=a.epochs, patience=a.patience, workers=a.workers)
+                     rows_pattern=a.rows, epochs=a.epochs, patience=a.patience, workers=a.workers,
+                     collect_only=a.collect)
     print(results_markdown(a.table, done, quick=a.quick))
     return 0

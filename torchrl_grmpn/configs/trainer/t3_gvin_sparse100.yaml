@@ -8,7 +8,7 @@ defaults:
 model:
   steps: 200
 loss:
-  nodes: demo
+  nodes: all
 trainer:
   optimizer: rmsprop
   lr: 0.001

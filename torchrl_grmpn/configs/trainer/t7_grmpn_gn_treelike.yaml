@@ -9,7 +9,7 @@ model:
   steps: 20
   hidden: 16
 loss:
-  nodes: demo
+  nodes: all
 trainer:
   optimizer: rmsprop
   lr: 0.001
