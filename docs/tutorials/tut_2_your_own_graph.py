@@ -1,0 +1,140 @@
+r"""
+Plan on your own graph
+======================
+
+GrMPN plans on any graph: nothing in the network depends on the number of nodes, their degree or
+their layout. This tutorial takes a graph built with ``networkx`` (a street-like grid with closed
+junctions), plans on it **zero-shot** with a GrMPN-GAT network trained on other graphs, and compares
+the greedy plan with Dijkstra's shortest path.
+
+The planner's action at node :math:`s` is the greedy choice among its out-neighbours' values
+:math:`V`, and its plan is the walk
+
+.. math::
+    s_{t+1} = \operatorname*{arg\,max}_{j \in \mathcal N(s_t)} V(j),
+
+whose cost is compared with the optimal cost-to-go :math:`d(s_0)` of Dijkstra's algorithm.
+
+If a pretrained irregular-graph checkpoint is shipped (``tg.list_pretrained()``), it is used;
+otherwise a GrMPN-GAT is trained for a short while on random irregular graphs with
+:class:`~torchrl_grmpn.trainers.ImitationTrainer`. ``GRMPN_TUTORIAL_SCALE=tiny`` shrinks the run.
+"""
+
+# %%
+# A planner trained on other graphs
+# ---------------------------------
+import os
+import tempfile
+
+import matplotlib.pyplot as plt
+import networkx as nx
+import numpy as np
+import torch
+
+import torchrl_grmpn as tg
+
+TINY = os.environ.get("GRMPN_TUTORIAL_SCALE", "full") == "tiny"
+torch.manual_seed(0)
+workdir = tempfile.mkdtemp(prefix="grmpn-tut2-")
+
+shipped = [name for name in tg.list_pretrained() if "irregular" in name]
+if shipped:
+    net = tg.load_pretrained(shipped[0])
+    print("using the shipped checkpoint", shipped[0])
+else:
+    # Random irregular graphs (geographical threshold graphs + a Euclidean MST) with Dijkstra labels.
+    data = tg.data.load(
+        tg.data.generate(
+            "irregular", f"{workdir}/irregular", splits={"train": 16 if TINY else 300, "val": 4 if TINY else 50},
+            num_nodes=15 if TINY else 30, kind="dense", seed=0, progress=False,
+        )
+    )
+    model = {"_target_": "torchrl_grmpn.modules.GrMPN", "variant": "gat", "hidden": 16, "steps": 4 if TINY else 12}
+    net = tg.trainers.build_model(model)
+    trainer = tg.trainers.ImitationTrainer(
+        tg.objectives.GrMPNImitationLoss(net, nodes="all"), data.split("train"), data.split("val"),
+        epochs=2 if TINY else 20, batch_size=16, optimizer="adam", lr=3e-3, eval_kwargs={"threshold": 0.1},
+        logger="none", checkpoint_dir=f"{workdir}/checkpoints", model_spec=model, progress_bar=False, seed=0,
+    )
+    trainer.train()
+    net = tg.trainers.load_model(f"{workdir}/checkpoints/best.pt")
+    print("trained GrMPN-GAT for", 2 if TINY else 20, "epochs on", len(data.split("train")), "irregular graphs")
+
+# %%
+# Your graph, in networkx
+# -----------------------
+# A grid of streets with jittered junctions, a few junctions closed, diagonal short-cuts in some
+# blocks. Node attribute ``"pos"`` holds the coordinates; without an edge ``"weight"``, the edge cost
+# is the Euclidean length. :func:`torchrl_grmpn.graphs.from_networkx` builds a one-graph batch.
+
+rng = np.random.default_rng(1)
+side = 5 if TINY else 8
+G = nx.grid_2d_graph(side, side)
+G.remove_nodes_from([n for n in list(G.nodes) if rng.random() < 0.12 and n not in ((0, 0), (side - 1, side - 1))])
+G.add_edges_from(
+    ((i, j), (i + 1, j + 1)) for i in range(side - 1) for j in range(side - 1)
+    if rng.random() < 0.3 and (i, j) in G and (i + 1, j + 1) in G
+)
+G = G.subgraph(max(nx.connected_components(G), key=len)).copy()
+pos = {n: ((n[0] + 0.25 * rng.standard_normal()) / side, (n[1] + 0.25 * rng.standard_normal()) / side) for n in G}
+nx.set_node_attributes(G, pos, "pos")
+goal, start = (side - 1, side - 1), (0, 0)
+g = tg.graphs.from_networkx(G, goal=goal, pos="pos", weight=None)
+nodes = list(G.nodes)
+print(f"{G.number_of_nodes()} junctions, {G.number_of_edges()} streets -> N, K =", tuple(g["graph", "nbr"].shape[1:]))
+
+# %%
+# Plan zero-shot, compare with Dijkstra
+# -------------------------------------
+# The processing steps ``k`` can be raised at test time: information must travel across the graph's
+# diameter.
+
+steps = 2 * nx.diameter(G)
+with torch.no_grad():
+    out = net(g.clone(), steps=steps)
+logits, value = out["logits"][0], out["value"][0]
+
+
+def greedy_walk(s: int) -> list:
+    walk, nbr = [s], g["graph", "nbr"][0]
+    while walk[-1] != nodes.index(goal) and len(walk) <= len(nodes):
+        walk.append(int(nbr[walk[-1], logits[walk[-1]].argmax()]))
+    return walk
+
+
+def cost(walk: list) -> float:
+    return sum(float(np.linalg.norm(np.subtract(pos[nodes[a]], pos[nodes[b]]))) for a, b in zip(walk, walk[1:]))
+
+
+s = nodes.index(start)
+planned = greedy_walk(s)
+optimal = tg.graphs.shortest_path(g, s)
+reference = nx.dijkstra_path_length(G, start, goal, weight=lambda u, v, _: float(np.linalg.norm(np.subtract(pos[u], pos[v]))))
+print(f"GrMPN plan: {len(planned) - 1} moves, cost {cost(planned):.3f}, reaches goal: {planned[-1] == nodes.index(goal)}")
+print(f"Dijkstra:   {len(optimal) - 1} moves, cost {cost(optimal):.3f} (networkx says {reference:.3f})")
+
+# %%
+# The same comparison from every junction, pooled: :func:`torchrl_grmpn.metrics.evaluate` rolls the
+# greedy policy out from every node (Succ: reached the goal with an excess cost of at most
+# ``threshold``; Diff: mean excess cost).
+
+m = tg.metrics.evaluate(net, g, threshold=0.1, steps=steps)
+print({k: round(m[k], 3) for k in ("acc", "succ", "diff_gvin", "gppn_succ")}, f"over {m['num_starts']} starts")
+
+# %%
+# The value map and both paths.
+
+xy = np.array([pos[n] for n in nodes])
+fig, ax = plt.subplots(figsize=(6, 5.5))
+for u, v in G.edges:
+    ax.plot(*np.array([pos[u], pos[v]]).T, color="0.8", lw=1, zorder=0)
+sc = ax.scatter(xy[:, 0], xy[:, 1], c=value.numpy(), cmap="viridis", s=60, zorder=1)
+ax.plot(*xy[optimal].T, "-", color="black", lw=4, alpha=0.5, label="Dijkstra", zorder=2)
+ax.plot(*xy[planned].T, "--", color="red", lw=2, label="GrMPN (zero-shot)", zorder=3)
+ax.scatter(*xy[nodes.index(goal)], marker="*", s=300, color="red", zorder=4, label="goal")
+ax.scatter(*xy[s], marker="s", s=100, color="black", zorder=4, label="start")
+fig.colorbar(sc, ax=ax, label="GrMPN value")
+ax.legend(loc="upper left", fontsize=8)
+ax.set_aspect("equal")
+ax.set_title(f"k = {steps} processing steps")
+plt.show()
