@@ -104,13 +104,7 @@ def _escape_star_shapes(app, what, name, obj, options, lines):
 
 # Docstrings whose reST is broken (reported to their owners): shown verbatim instead of failing the
 # -W build. Remove a name once its docstring is fixed.
-VERBATIM_DOCSTRINGS = {
-    "torchrl_grmpn.graphs.keys",  # simple table: "[B, k, N, K]" is wider than its column
-    "torchrl_grmpn.graphs.flat",  # simple table: first column too narrow
-    "torchrl_grmpn.trainers.config",  # malformed simple table
-    "torchrl_grmpn.trainers.planning.read_graph_file",  # unexpected indentation
-    "torchrl_grmpn.trainers.testsets",  # explicit markup without a blank line
-}
+VERBATIM_DOCSTRINGS: set[str] = set()
 
 
 def _verbatim_broken(app, what, name, obj, options, lines):

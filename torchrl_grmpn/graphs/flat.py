@@ -12,24 +12,24 @@ Edges are listed in ``(b, i, k)`` order, so the flat view of a batch is determin
 
 Layout of the returned TensorDict (``batch_size=[]``):
 
-=========================  ===========  ===================================================
-key                        shape        meaning
-=========================  ===========  ===================================================
-``"edge_index"``           [2, E]       global ``(source, target)`` of every edge
-``"ptr"``                  [B + 1]      first global node of each graph
-``("nodes", "pos")``       [V, D]       positions (``V`` real nodes in all)
-``("nodes", "batch")``     [V]          graph of each node
-``("nodes", "index")``     [V]          the node's index ``i`` in the padded layout
-``("nodes", ...)``         [V, ...]     every other per-node entry (expert labels, demo mask)
-``("edges", "cost")``      [E]          edge cost
-``("edges", "slot")``      [E]          the edge's slot ``k`` in the padded layout
-``("edges", "batch")``     [E]          graph of each edge
-``("edges", ...)``         [E, ...]     every other per-slot entry (``("expert","optimal")``)
-``("graphs", "goal")``     [B]          goal (local index, padded layout)
-``("graphs", "num_nodes")``  [B]        real nodes per graph
-``("graphs", "num_edges")``  [B]        real edges per graph
-``("graphs", ...)``        [B, ...]     every per-graph entry (e.g. ``("lattice","free")``)
-=========================  ===========  ===================================================
+============================  ===========  ===================================================
+key                           shape        meaning
+============================  ===========  ===================================================
+``"edge_index"``              [2, E]       global ``(source, target)`` of every edge
+``"ptr"``                     [B + 1]      first global node of each graph
+``("nodes", "pos")``          [V, D]       positions (``V`` real nodes in all)
+``("nodes", "batch")``        [V]          graph of each node
+``("nodes", "index")``        [V]          the node's index ``i`` in the padded layout
+``("nodes", ...)``            [V, ...]     every other per-node entry (expert labels, demo mask)
+``("edges", "cost")``         [E]          edge cost
+``("edges", "slot")``         [E]          the edge's slot ``k`` in the padded layout
+``("edges", "batch")``        [E]          graph of each edge
+``("edges", ...)``            [E, ...]     every other per-slot entry (``("expert","optimal")``)
+``("graphs", "goal")``        [B]          goal (local index, padded layout)
+``("graphs", "num_nodes")``   [B]          real nodes per graph
+``("graphs", "num_edges")``   [B]          real edges per graph
+``("graphs", ...)``           [B, ...]     every per-graph entry (e.g. ``("lattice","free")``)
+============================  ===========  ===================================================
 
 Per-node and per-slot entries are those of :data:`~torchrl_grmpn.graphs.keys.NODE_KEYS_PAD` and
 :data:`~torchrl_grmpn.graphs.keys.SLOT_KEYS_PAD` plus the ``node_keys``/``slot_keys`` given;

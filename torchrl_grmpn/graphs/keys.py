@@ -4,25 +4,25 @@ A graph batch is a :class:`~tensordict.TensorDict` with ``batch_size=[B]`` whose
 ``N`` nodes and ``K`` neighbour slots. Every key the project reads or writes is named here, so that a
 typo is an ``AttributeError`` rather than a silent new entry.
 
-============================  ==========  =====================================================
-key                           shape       meaning
-============================  ==========  =====================================================
-``("graph", "pos")``          [B, N, D]   node coordinates or configurations (float)
-``("graph", "node_mask")``    [B, N]      real node (bool)
-``("graph", "nbr")``          [B, N, K]   k-th out-neighbour (long; padding points to the node)
-``("graph", "nbr_mask")``     [B, N, K]   real edge (bool)
-``("graph", "edge_cost")``    [B, N, K]   edge cost (float, >= 0)
-``"goal"``                    [B]         goal node (long)
-``("expert", "dist")``        [B, N]      cost-to-go to the goal (inf where unreachable)
-``("expert", "action")``      [B, N]      one optimal slot per node (-1 at the goal/unreachable)
-``("expert", "optimal")``     [B, N, K]   every optimal slot (ties within a relative 1e-9)
-``("demo", "mask")``          [B, N]      nodes on demonstration trajectories
-``("lattice", "free")``       [B, H, W]   free cells of a maze image (lattice domains only)
-``"value"``                   [B, N]      a planner's value of every node (last step)
-``"values"``                  [B, k, N]   a planner's value after every processing step
-``"logits"``                  [B, N, K]   slot logits (``-inf`` on padded or missing slots)
-``"step_logits"``             [B, k, N, K] slot logits after every step (deep supervision)
-============================  ==========  =====================================================
+============================  =============  =====================================================
+key                           shape          meaning
+============================  =============  =====================================================
+``("graph", "pos")``          [B, N, D]      node coordinates or configurations (float)
+``("graph", "node_mask")``    [B, N]         real node (bool)
+``("graph", "nbr")``          [B, N, K]      k-th out-neighbour (long; padding points to the node)
+``("graph", "nbr_mask")``     [B, N, K]      real edge (bool)
+``("graph", "edge_cost")``    [B, N, K]      edge cost (float, >= 0)
+``"goal"``                    [B]            goal node (long)
+``("expert", "dist")``        [B, N]         cost-to-go to the goal (inf where unreachable)
+``("expert", "action")``      [B, N]         one optimal slot per node (-1 at the goal/unreachable)
+``("expert", "optimal")``     [B, N, K]      every optimal slot (ties within a relative 1e-9)
+``("demo", "mask")``          [B, N]         nodes on demonstration trajectories
+``("lattice", "free")``       [B, H, W]      free cells of a maze image (lattice domains only)
+``"value"``                   [B, N]         a planner's value of every node (last step)
+``"values"``                  [B, k, N]      a planner's value after every processing step
+``"logits"``                  [B, N, K]      slot logits (``-inf`` on padded or missing slots)
+``"step_logits"``             [B, k, N, K]   slot logits after every step (deep supervision)
+============================  =============  =====================================================
 """
 from __future__ import annotations
 

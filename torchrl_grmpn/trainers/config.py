@@ -4,17 +4,17 @@ Importing this module registers (next to TorchRL's own entries of
 :mod:`torchrl.trainers.algorithms.configs`, e.g. ``replay_buffer``, ``storage``, ``sampler``,
 ``logger``):
 
-==========  ===================  ==========================================================
-group       name                 node
-==========  ===================  ==========================================================
-env         graph_dataset        :class:`GraphDatasetConfig` (a dataset / env preset)
-model       grmpn                :class:`GrMPNConfig` (``grmpn_gat``, ``grmpn_gn`` presets)
-model       vin_base, gppn_base, :class:`VINConfig`, :class:`GPPNConfig`, :class:`GVINConfig`
-            gvin_base            (``vin``, ``gppn``, ``gvin`` presets)
-loss        grmpn_imitation      :class:`ImitationLossConfig`
-trainer     grmpn_imitation      :class:`ImitationTrainerConfig`
-(primary)   grmpn_train          :class:`TrainConfig`: env + model + loss + trainer
-==========  ===================  ==========================================================
+==========  =====================  ==========================================================
+group       name                   node
+==========  =====================  ==========================================================
+env         graph_dataset          :class:`GraphDatasetConfig` (a dataset / env preset)
+model       grmpn                  :class:`GrMPNConfig` (``grmpn_gat``, ``grmpn_gn`` presets)
+model       vin_base, gppn_base,   :class:`VINConfig`, :class:`GPPNConfig`, :class:`GVINConfig`
+            gvin_base              (``vin``, ``gppn``, ``gvin`` presets)
+loss        grmpn_imitation        :class:`ImitationLossConfig`
+trainer     grmpn_imitation        :class:`ImitationTrainerConfig`
+(primary)   grmpn_train            :class:`TrainConfig`: env + model + loss + trainer
+==========  =====================  ==========================================================
 
 The YAML presets of ``torchrl_grmpn/configs/{env,model,trainer}`` (one trainer preset per row of
 the paper's Tables 1, 2, 3 and 7) extend these nodes; :func:`compose` builds a config from them
@@ -180,8 +180,8 @@ class ImitationTrainerConfig:
 class TrainConfig:
     """The primary config of ``grmpn train``: one env, one model, the loss and the trainer.
 
-    TorchRL's own groups may be selected with ``replay_buffer=tensordict storage=lazy_tensor
-    sampler=without_replacement logger=csv``; when set they are instantiated instead of the
+    TorchRL's own groups may be added with ``+replay_buffer=tensordict +storage=lazy_tensor
+    +sampler=without_replacement +logger=csv`` (Hydra's ``+``: they are not in the defaults list); when set they are instantiated instead of the
     trainer's defaults. ``paper`` holds a preset's reference numbers (used by ``grmpn reproduce``);
     ``paper.test_splits`` names the splits of ``env`` evaluated after training (default ``[test]``).
 

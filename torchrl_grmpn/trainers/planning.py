@@ -33,7 +33,9 @@ def read_graph_file(path: str | pathlib.Path) -> nx.Graph:
     ``pos`` [N,D], ``directed``) or whitespace edge-list file (``u v [cost]`` per line) into networkx.
 
     Node coordinates come from a ``pos`` attribute or from ``x``/``y`` (/``z``) attributes; edge costs
-    from ``weight``. Examples:
+    from ``weight``.
+
+    Examples:
         >>> import tempfile, networkx as nx
         >>> G0 = nx.path_graph(3)
         >>> with tempfile.TemporaryDirectory() as d:
