@@ -6,7 +6,7 @@ import torchrl_grmpn as tg
 from torchrl_grmpn.graphs import keys as K
 from torchrl_grmpn.objectives import GrMPNImitationLoss
 
-from tests.objectives.obj_graphs import maze_batch
+from tests.helpers import maze_batch
 
 
 class StepScores(torch.nn.Module):

@@ -8,7 +8,7 @@ def train_params(rank: int, world_size: int, out_dir: str, epochs: int = 2, batc
     """Train on 12 tiny mazes with ``world_size`` ranks; rank 0 returns (and writes) the final parameters."""
     import torch.distributed as dist
 
-    from tests.trainers.graphs_helper import maze_batch
+    from tests.helpers import maze_batch
     import torchrl_grmpn as tg
     from torchrl_grmpn.objectives import GrMPNImitationLoss
     from torchrl_grmpn.trainers import ImitationTrainer

@@ -7,8 +7,8 @@ import sys
 
 import torch
 
-sys.path.insert(0, os.path.dirname(__file__))
-from graphs_helper import maze_batch  # noqa: E402
+sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)))))
+from tests.helpers import maze_batch  # noqa: E402
 
 import torchrl_grmpn as tg  # noqa: E402
 from torchrl_grmpn.objectives import GrMPNImitationLoss  # noqa: E402

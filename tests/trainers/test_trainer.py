@@ -12,7 +12,7 @@ from torchrl_grmpn.trainers.cli import plan_main
 from torchrl_grmpn.trainers.config import compose
 from torchrl_grmpn.trainers.build import build_trainer
 
-from tests.trainers.graphs_helper import maze_batch
+from tests.helpers import maze_batch
 
 
 def _spec(**kw):

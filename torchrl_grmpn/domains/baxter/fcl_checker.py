@@ -5,8 +5,12 @@ The arm's URDF collision geometry (cylinders, boxes) is checked against
 * the scene obstacles (boxes, upright cylinders) through a dynamic-AABB-tree broad phase
   (``arm manager`` against ``obstacle manager``) with a first-hit callback;
 * the static body (torso and pedestal meshes as BVH models, head spheres, the fixed left arm), each
-  arm geometry against a manager holding only the body parts the SRDF leaves enabled for its link;
+  arm geometry against the body parts the SRDF leaves enabled for its link whose boxes it may touch;
 * itself, on the SRDF-enabled pairs whose bounding spheres overlap.
+
+A vectorised numpy broad phase over the whole batch (world AABBs of the arm geometries against the
+obstacles' and body parts' AABBs, bounding spheres for the self pairs) first decides which geometries of which configurations FCL needs to look
+at; only those get a transform and a manager query, and configurations with no candidate are free.
 
 A configuration :math:`q` is in collision iff
 
@@ -32,7 +36,7 @@ Examples:
 from __future__ import annotations
 
 import logging
-from typing import List, Sequence
+from typing import Sequence
 
 import fcl
 import numpy as np
@@ -68,6 +72,19 @@ def _transform(T: np.ndarray) -> fcl.Transform:
 def _yaw(theta: float) -> np.ndarray:
     c, s = np.cos(theta), np.sin(theta)
     return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+def _aabb(g: Geom) -> np.ndarray:
+    """``[2, 3]`` (min, max) axis-aligned box of a static geometry in the base frame."""
+    R, t = g.offset[:3, :3], g.offset[:3, 3]
+    if g.kind == "mesh":
+        v = g.vertices @ R.T + t
+        return np.stack([v.min(0), v.max(0)])
+    if g.kind == "box":
+        e = np.abs(R) @ (np.asarray(g.params, dtype=np.float64) / 2)
+    else:
+        e = np.full(3, _bounding_radius(g))
+    return np.stack([t - e, t + e])
 
 
 def _bounding_radius(g: Geom) -> float:
@@ -111,28 +128,28 @@ class FCLChecker:
         self._arm_mgr = fcl.DynamicAABBTreeCollisionManager()
         self._arm_mgr.registerObjects(self._arm_objs)
         self._arm_mgr.setup()
-        # body managers, one per distinct set of enabled body parts
         body_objs = [fcl.CollisionObject(_fcl_geometry(g), _transform(g.offset)) for g in self.arm.body_geoms]
         self._body_objs = body_objs
-        enabled: List[List[int]] = [[] for _ in geoms]
-        for i, j in self.arm.arm_body_pairs:
-            enabled[i].append(int(j))
-        cache: dict = {}
-        self._body_mgr: List = []
-        for i in range(len(geoms)):
-            key = tuple(enabled[i])
-            if not key:
-                self._body_mgr.append(None)
-                continue
-            if key not in cache:
-                mgr = fcl.DynamicAABBTreeCollisionManager()
-                mgr.registerObjects([body_objs[j] for j in key])
-                mgr.setup()
-                cache[key] = mgr
-            self._body_mgr.append(cache[key])
+        self._body_enabled = np.zeros((len(geoms), len(body_objs)), dtype=bool)  # SRDF-enabled (arm, body) pairs
+        if len(self.arm.arm_body_pairs):
+            self._body_enabled[self.arm.arm_body_pairs[:, 0], self.arm.arm_body_pairs[:, 1]] = True
         pairs = self.arm.arm_arm_pairs
         self._pairs = pairs
         rad = np.array([_bounding_radius(g) for g in geoms])
+        self._rad = rad
+        # per geometry: cylinders (radius, half length) and boxes (half sizes) for exact world AABBs
+        self._cyl = np.array([[g.params[0], g.params[1] / 2] if g.kind == "cylinder" else [0.0, 0.0] for g in geoms])
+        self._is_cyl = np.array([g.kind == "cylinder" for g in geoms])
+        self._half = np.array([g.params / 2 if g.kind == "box" else np.full(3, g.params[0] if g.kind == "sphere" else 0.0) for g in geoms])
+        # vectorised pre-filter: arm bounding spheres against each body part's AABB
+        boxes = np.stack([_aabb(g) for g in self.arm.body_geoms]) if body_objs else np.zeros((0, 2, 3))
+        self._body_lo, self._body_hi = boxes[:, 0], boxes[:, 1]  # [Nb, 3]
+        # spherical body parts (head): a tighter point-to-capsule test, the capsule holding the arm geometry
+        sph = [j for j, g in enumerate(self.arm.body_geoms) if g.kind == "sphere"]
+        self._bsph = np.asarray(sph, dtype=np.int64)
+        self._bsph_c = np.array([self.arm.body_geoms[j].offset[:3, 3] for j in sph]).reshape(-1, 3)
+        self._bsph_r = np.array([float(self.arm.body_geoms[j].params[0]) for j in sph])
+        self._cap_r = np.where(self._is_cyl, self._cyl[:, 0], rad)  # capsule radius (segment: cylinder axis)
         self._pair_reach = rad[pairs[:, 0]] + rad[pairs[:, 1]] if len(pairs) else np.zeros(0)
         self._req = fcl.CollisionRequest(num_max_contacts=1, enable_contact=False)
         self._obs_mgr = None
@@ -153,28 +170,80 @@ class FCLChecker:
         mgr.registerObjects(objs)
         mgr.setup()
         self._obs_objs, self._obs_mgr, self.scene = objs, mgr, scene
+        c, sn = np.abs(np.cos(scene.box_yaw)), np.abs(np.sin(scene.box_yaw))
+        h = np.asarray(scene.box_half, dtype=np.float64).reshape(-1, 3)
+        box_ext = np.stack([c * h[:, 0] + sn * h[:, 1], sn * h[:, 0] + c * h[:, 1], h[:, 2]], -1)
+        cyl_ext = np.stack([scene.cyl_radius, scene.cyl_radius, scene.cyl_half], -1).reshape(-1, 3)
+        ctr = np.concatenate([np.reshape(scene.box_center, (-1, 3)), np.reshape(scene.cyl_center, (-1, 3))])
+        ext = np.concatenate([box_ext, cyl_ext])
+        self._obs_lo, self._obs_hi = ctr - ext, ctr + ext  # [M, 3] obstacle AABBs
 
     # ------------------------------------------------------------------ checks
-    def _collides(self, poses: np.ndarray, self_cands: np.ndarray) -> bool:
-        for obj, T in zip(self._arm_objs, poses):
-            obj.setTransform(_transform(T))
+    def _extents(self, poses: np.ndarray) -> np.ndarray:
+        """Half extents ``[B, G, 3]`` of every arm geometry's world AABB.
+
+        A cylinder (radius :math:`r`, half length :math:`h`, axis :math:`a`) has
+        :math:`e_k = r \\sqrt{1 - a_k^2} + h |a_k|`; a box (half sizes :math:`s`, rotation :math:`R`)
+        :math:`e = |R| s`; a sphere :math:`e_k = r`.
+        """
+        R = poses[:, :, :3, :3]
+        e = np.einsum("bgkj,gj->bgk", np.abs(R), self._half)
+        a = np.abs(R[:, :, :, 2])  # [B, G, 3]
+        cyl = self._cyl[:, 0, None] * np.sqrt(np.clip(1 - a * a, 0, None)) + self._cyl[:, 1, None] * a
+        return np.where(self._is_cyl[None, :, None], cyl, e)
+
+    def _candidates(self, poses: np.ndarray):
+        """Vectorised broad phase: which arm geometries may touch an obstacle / a body part, which pairs may touch.
+
+        World AABBs of the arm geometries (:meth:`_extents`) are tested against the obstacles' and the
+        body parts' AABBs; a miss proves the pair free, so FCL only sees the overlapping ones.
+        """
+        ctr = poses[:, :, :3, 3]  # [B, G, 3]
+        ext = self._extents(poses)
+        lo, hi = (ctr - ext)[:, :, None], (ctr + ext)[:, :, None]
+        if self._obs_mgr is not None and len(self._obs_lo):
+            obs = ((lo <= self._obs_hi) & (hi >= self._obs_lo)).all(-1).any(-1)  # [B, G]
+        else:
+            obs = np.zeros(ctr.shape[:2], dtype=bool)
+        if self.self_collision:
+            body = ((lo <= self._body_hi) & (hi >= self._body_lo)).all(-1) & self._body_enabled  # [B, G, Nb]
+            if len(self._bsph):
+                axis = poses[:, :, :3, 2] * self._cyl[None, :, 1, None]  # half axis (0 for non-cylinders)
+                w = self._bsph_c - ctr[:, :, None]  # [B, G, Ns, 3]
+                s = np.clip((w * axis[:, :, None]).sum(-1) / np.maximum((axis * axis).sum(-1), 1e-12)[:, :, None], -1, 1)
+                d = np.linalg.norm(w - s[..., None] * axis[:, :, None], axis=-1)
+                body[:, :, self._bsph] &= d <= self._bsph_r + self._cap_r[:, None]
+            if len(self._pairs):
+                d = np.linalg.norm(ctr[:, self._pairs[:, 0]] - ctr[:, self._pairs[:, 1]], axis=-1)
+                near = d <= self._pair_reach
+            else:
+                near = np.zeros((len(ctr), 0), dtype=bool)
+        else:
+            body = np.zeros((*ctr.shape[:2], len(self._body_objs)), dtype=bool)
+            near = np.zeros((len(ctr), len(self._pairs)), dtype=bool)
+        return obs, body, near
+
+    def _collides(self, R: np.ndarray, t: np.ndarray, obs: np.ndarray, body: np.ndarray, near: np.ndarray) -> bool:
+        objs, pairs = self._arm_objs, self._pairs
+        cands = np.flatnonzero(near)
+        bg, bj = np.nonzero(body)
+        need = obs.copy()
+        need[bg] = True
+        need[pairs[cands].reshape(-1)] = True
+        for g in np.flatnonzero(need):  # only the geometries some test will look at get a transform
+            objs[g].setTransform(fcl.Transform(R[g], t[g]))
         cb = _FirstHit()
-        if self._obs_mgr is not None:
-            self._arm_mgr.update()
-            self._arm_mgr.collide(self._obs_mgr, None, cb.callback)
+        for g in np.flatnonzero(obs):
+            self._obs_mgr.collide(objs[g], None, cb.callback)
             if cb.hit:
                 return True
-        if not self.self_collision:
-            return False
-        for obj, mgr in zip(self._arm_objs, self._body_mgr):
-            if mgr is not None:
-                mgr.collide(obj, None, cb.callback)
-                if cb.hit:
-                    return True
-        req = self._req
-        for k in self_cands:
-            i, j = self._pairs[k]
-            if fcl.collide(self._arm_objs[i], self._arm_objs[j], req, fcl.CollisionResult()):
+        req, bobjs = self._req, self._body_objs
+        for g, j in zip(bg, bj):
+            if fcl.collide(objs[g], bobjs[j], req, fcl.CollisionResult()):
+                return True
+        for k in cands:
+            i, j = pairs[k]
+            if fcl.collide(objs[i], objs[j], req, fcl.CollisionResult()):
                 return True
         return False
 
@@ -184,15 +253,12 @@ class FCLChecker:
         if q.ndim != 2 or q.shape[1] != 7:
             raise ValueError(f"q must have shape [B, 7], got {list(q.shape)}")
         poses = self.arm.geom_poses_numpy(q)
-        if len(self._pairs):
-            ctr = poses[:, :, :3, 3]
-            d = np.linalg.norm(ctr[:, self._pairs[:, 0]] - ctr[:, self._pairs[:, 1]], axis=-1)
-            near = d <= self._pair_reach
-        else:
-            near = np.zeros((len(q), 0), dtype=bool)
-        out = np.empty(len(q), dtype=bool)
-        for b in range(len(q)):
-            out[b] = self._collides(poses[b], np.flatnonzero(near[b]))
+        obs, body, near = self._candidates(poses)
+        R = np.ascontiguousarray(poses[:, :, :3, :3])
+        t = np.ascontiguousarray(poses[:, :, :3, 3])
+        out = np.zeros(len(q), dtype=bool)
+        for b in np.flatnonzero(obs.any(1) | body.any((1, 2)) | near.any(1)):
+            out[b] = self._collides(R[b], t[b], obs[b], body[b], near[b])
         return out
 
     def is_valid(self, q) -> bool:

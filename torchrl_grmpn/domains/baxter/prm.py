@@ -5,9 +5,9 @@
 
    .. math:: k = \\lceil e\\,(1 + 1/d)\\,\\log n \\rceil, \\qquad d = 7;
 
-3. validate all candidate edges together, coarse to fine: at level :math:`\\ell` every surviving edge
-   checks its states at :math:`t = (2i+1)/2^{\\ell+1}`, until the spacing is at most ``resolution`` of
-   every joint's range; an edge is dropped at its first colliding level.
+3. validate all candidate edges together, coarse to fine, at ``resolution`` of every joint's range
+   (the states OMPL's discrete motion validator checks): each level checks, in one batch, states of
+   every surviving edge at half the previous spacing; an edge is dropped at its first colliding level.
 
 Edge costs are joint-space Euclidean lengths :math:`\\|q_j - q_i\\|_2` (what OMPL's real vector space
 measures).
@@ -54,21 +54,34 @@ def _sample_free(checker, n: int, rng: np.random.Generator, max_rounds: int = 20
 
 
 def _validate_edges(checker, pos: torch.Tensor, pairs: torch.Tensor, resolution: float, joint_range: torch.Tensor) -> torch.Tensor:
-    """Boolean ``[E]``: the straight joint-space segment of each pair is collision-free."""
+    """Boolean ``[E]``: every checked state of each pair's straight joint-space segment is free.
+
+    An edge of ``n`` steps (the largest joint move over ``resolution`` of that joint's range, rounded
+    up) has the interior states :math:`q(i/n)`, :math:`0 < i < n`. With :math:`L = \\lfloor \\log_2 n \\rfloor`,
+    state :math:`i = o\\, 2^v` (:math:`o` odd) is checked at level :math:`L - v`, so level 0 holds one state
+    near the middle, each level halves the spacing, and every state is checked once. Each level checks
+    the states of all edges still alive in one batch; an edge is dropped at its first colliding level.
+    """
+    dev = pos.device
     a, b = pos[pairs[:, 0]], pos[pairs[:, 1]]
-    steps = ((b - a).abs() / (resolution * joint_range)).amax(-1).ceil().clamp_min(1)
-    levels = torch.ceil(torch.log2(steps)).long()  # 2**levels >= steps
-    alive = torch.ones(len(pairs), dtype=torch.bool, device=pos.device)
-    max_level = int(levels.max()) if len(pairs) else 0
-    for lvl in range(max_level):
-        idx = torch.nonzero(alive & (levels > lvl)).squeeze(-1)
+    n = ((b - a).abs() / (resolution * joint_range)).amax(-1).ceil().clamp_min(1).long()  # [E] steps
+    top = torch.floor(torch.log2(n.to(torch.float64))).long()  # L per edge (n >= 2**L)
+    alive = torch.ones(len(pairs), dtype=torch.bool, device=dev)
+    max_level = int(top.max()) if len(pairs) else -1
+    for lvl in range(max_level + 1):
+        idx = torch.nonzero(alive & (top >= lvl)).squeeze(-1)
         if idx.numel() == 0:
             break
-        m = 2**lvl
-        t = (2 * torch.arange(m, device=pos.device, dtype=pos.dtype) + 1) / (2 * m)  # [m]
-        states = a[idx, None] + t[None, :, None] * (b - a)[idx, None]  # [e, m, 7]
-        bad = checker.check(states.reshape(-1, 7)).reshape(len(idx), m).any(-1)
-        alive[idx[bad]] = False
+        odd = 2 * torch.arange(2**lvl, device=dev) + 1  # [m]: level 0 holds only i = 2**L
+        i = odd[None] * (2 ** (top[idx] - lvl))[:, None]  # [e, m]
+        ok = i < n[idx, None]
+        e, col = ok.nonzero(as_tuple=True)
+        if e.numel() == 0:
+            continue
+        t = (i[e, col].to(pos.dtype) / n[idx[e]].to(pos.dtype))[:, None]
+        states = a[idx[e]] + t * (b - a)[idx[e]]
+        bad = checker.check(states)
+        alive[idx[e[bad]]] = False
     return alive
 
 

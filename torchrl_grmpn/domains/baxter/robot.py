@@ -35,9 +35,9 @@ import io
 import logging
 import os
 import re
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
-from typing import Dict, List, Sequence, Tuple
+from typing import List, Sequence, Tuple
 
 import numpy as np
 import torch
@@ -295,6 +295,7 @@ class BaxterArm:
         return T.index_select(0, self._frame_idx.to(T.device)).transpose(0, 1)
 
     def _torch_chain(self, device: torch.device, dtype: torch.dtype):
+        """Per chain frame: ``W^T``, ``W = [t_o | R_o | R_o K | R_o K^2]`` (``[3, 10]``), and the joint index."""
         key = (device, dtype)
         cache = self.__dict__.setdefault("_tchain", {})
         if key not in cache:
@@ -302,39 +303,58 @@ class BaxterArm:
             for off, qi, axis in self._numpy_chain():
                 x, y, z = axis
                 K = np.array([[0, -z, y], [z, 0, -x], [-y, x, 0]])
-                t = lambda a: torch.as_tensor(a, dtype=dtype, device=device)  # noqa: E731
-                steps.append((t(off[:3, :3]), t(off[:3, 3]), qi, t(K), t(K @ K)))
+                Ro, to = off[:3, :3], off[:3, 3:]
+                W = np.concatenate([to, Ro, Ro @ K, Ro @ K @ K], 1) if qi >= 0 else np.concatenate([to, Ro], 1)
+                steps.append((torch.as_tensor(W.T.copy(), dtype=dtype, device=device), qi))
             cache[key] = steps
         return cache[key]
 
-    def fk(self, q: torch.Tensor) -> torch.Tensor:
-        """World (base-frame) poses ``[B, F, 4, 4]`` of :attr:`frames` for configurations ``q [B, 7]``.
+    def fk_stacked(self, q: torch.Tensor) -> torch.Tensor:
+        """World poses of :attr:`frames` in a GEMM-friendly layout ``[4F, 3B]``.
 
-        The chain (joint offsets :math:`O_i`, axes :math:`a_i`) is the one pytorch-kinematics parsed
-        from the URDF; the composition :math:`T_i = T_{i-1} O_i \\mathrm{Rot}(a_i, q_i)` is done on
-        rotation/translation blocks, which is several times faster on CPU than
-        ``forward_kinematics_tensor`` (:meth:`fk_pk`, equal to 1e-6).
+        Entry ``[4f + c, 3b + i]`` is :math:`[R \\,|\\, t]_{b,f}[i, c]`, so the world coordinates of local
+        homogeneous points stacked in a block matrix ``L [4F, n]`` are ``fk_stacked(q).T @ L`` (``[3B, n]``).
+        Each chain step :math:`T_i = T_{i-1} O_i \\mathrm{Rot}(a_i, q_i)` with Rodrigues'
+        :math:`\\mathrm{Rot}(a, q) = I + \\sin q\\, K_a + (1 - \\cos q) K_a^2` is one GEMM of the constant
+        ``[t_o | R_o | R_o K | R_o K^2]^T`` with the stacked columns of :math:`R_{i-1}`, then
+        :math:`R_i = A + \\sin q_i B + (1 - \\cos q_i) C` on contiguous rows (the offsets are the ones
+        pytorch-kinematics parsed from the URDF).
         """
         self._check_q(q)
         q = q.to(self.dtype)
         B = q.shape[0]
-        R = torch.eye(3, dtype=q.dtype, device=q.device).expand(B, 3, 3)
-        t = torch.zeros(B, 3, dtype=q.dtype, device=q.device)
+        Rt = torch.eye(3, dtype=q.dtype, device=q.device).repeat(1, B)  # [3 (col c), 3B (b, row i)]
+        t = torch.zeros(3 * B, dtype=q.dtype, device=q.device)
+        sq = torch.sin(q).t().repeat_interleave(3, 1)  # [7, 3B]
+        vq = (1 - torch.cos(q)).t().repeat_interleave(3, 1)
         out = {}
-        # every product is (rows of R) x (a constant 3x3): one GEMM over the [3B, 3] stacked rows
-        cq, sq = torch.cos(q)[:, :, None, None], torch.sin(q)[:, :, None, None]
-        for name, (Ro, to, qi, K, K2) in zip(self._chain_frames, self._torch_chain(q.device, q.dtype)):
-            rows = R.reshape(-1, 3)
-            t = t + (rows @ to).view(B, 3)
-            R = (rows @ Ro).view(B, 3, 3)
+        want = set(self.frames)
+        for name, (Wt, qi) in zip(self._chain_frames, self._torch_chain(q.device, q.dtype)):
+            Y = Wt @ Rt  # [10 or 4, 3B]
+            t = t + Y[0]
             if qi >= 0:
-                rows = R.reshape(-1, 3)
-                R = R + sq[:, qi] * (rows @ K).view(B, 3, 3) + (1 - cq[:, qi]) * (rows @ K2).view(B, 3, 3)
-            out[name] = (R, t)
-        Rs = torch.stack([out[f][0] for f in self.frames], 1)
-        ts = torch.stack([out[f][1] for f in self.frames], 1)
-        bottom = torch.tensor([0.0, 0.0, 0.0, 1.0], dtype=q.dtype, device=q.device).expand(B, len(self.frames), 1, 4)
-        return torch.cat([torch.cat([Rs, ts[..., None]], -1), bottom], -2)
+                Rt = Y[1:4] + sq[qi] * Y[4:7] + vq[qi] * Y[7:10]
+            else:
+                Rt = Y[1:4]
+            if name in want:
+                out[name] = torch.cat([Rt, t[None]])
+        return torch.cat([out[f] for f in self.frames])
+
+    def fk_rt(self, q: torch.Tensor) -> torch.Tensor:
+        """World poses of :attr:`frames` as ``[B, F, 3, 4]`` blocks ``[R | t]`` (see :meth:`fk_stacked`)."""
+        M = self.fk_stacked(q)  # [4F, 3B]
+        F, B = M.shape[0] // 4, M.shape[1] // 3
+        return M.view(F, 4, B, 3).permute(2, 0, 3, 1)
+
+    def fk(self, q: torch.Tensor) -> torch.Tensor:
+        """World (base-frame) poses ``[B, F, 4, 4]`` of :attr:`frames` for configurations ``q [B, 7]``.
+
+        Built on :meth:`fk_rt` (a fused GEMM per chain step), several times faster on CPU than
+        ``forward_kinematics_tensor`` (:meth:`fk_pk`, equal to 1e-6).
+        """
+        M = self.fk_rt(q)
+        bottom = torch.tensor([0.0, 0.0, 0.0, 1.0], dtype=M.dtype, device=M.device).expand(*M.shape[:2], 1, 4)
+        return torch.cat([M, bottom], -2)
 
     def _numpy_chain(self):
         if getattr(self, "_np_chain", None) is None:
