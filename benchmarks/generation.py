@@ -36,6 +36,7 @@ def _size_mb(path: Path) -> float:
 
 def main() -> None:
     import torchrl_grmpn as tg
+    import torchrl_grmpn.data  # noqa: F401  (import torchrl outside the timed regions)
 
     ap = argparse.ArgumentParser()
     ap.add_argument("--quick", action="store_true", help="10x fewer graphs")
