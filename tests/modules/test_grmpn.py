@@ -163,3 +163,15 @@ def test_q_readout_ranks_edges_of_different_cost():
     assert torch.isfinite(out["logits"][0, 0, 0]) and value_only.isfinite()
     with pytest.raises(ValueError, match="readout"):
         tg.modules.GrMPN(readout="max")
+
+
+def test_gat_slot_contraction_paths_agree():
+    """Few slots use a broadcast product, many slots a batched matmul: padding across the switch changes nothing."""
+    from torchrl_grmpn.modules.gat import _BROADCAST_MAX_SLOTS
+
+    g = tg.graphs.from_edge_list([[0, 1], [1, 2], [2, 3], [0, 3]], pos=[[0, 0], [1, 0], [1, 1], [0, 1]], goal=3,
+                                 directed=False)
+    net = tg.modules.GrMPN(variant="gat", steps=4, heads=2)
+    small = net(g.clone())
+    wide = net(tg.graphs.pad(g.clone(), 4, _BROADCAST_MAX_SLOTS + 3))
+    torch.testing.assert_close(wide["values"], small["values"], atol=1e-6, rtol=1e-6)

@@ -36,6 +36,10 @@ from torchrl_grmpn.modules.ops import gather_nodes, masked_softmax
 
 __all__ = ["GATStep"]
 
+#: up to this many slots the per-head sums use a broadcast product (measured on the CPU: faster than
+#: ``bmm`` over ``B*N`` tiny blocks for K <= 8, several times slower and memory-bound for K ~ 45)
+_BROADCAST_MAX_SLOTS = 8
+
 
 class GATStep(nn.Module):
     """One shared-weight GrMPN-GAT step.
@@ -116,9 +120,11 @@ class GATStep(nn.Module):
         s = nn.functional.leaky_relu(sc[..., :A].unsqueeze(2) + nb[..., H:] + se, self.negative_slope)
         alpha = masked_softmax(s, mask.unsqueeze(-1), dim=2)  # [B, N, K, A]
         # per-head attention-weighted sums of the backups and edge encodings: [B*N, A, 2H]
-        # (a broadcast product summed over K beats a batched matmul of tiny [A, K] @ [K, 2H] blocks)
         x = torch.cat([nb[..., :H], e_hat], -1)  # [B, N, K, 2H]
-        z = (alpha.unsqueeze(-1) * x.unsqueeze(3)).sum(2)  # [B, N, A, 2H]
+        if Kk <= _BROADCAST_MAX_SLOTS:  # few slots (lattices): a broadcast product summed over K is fastest
+            z = (alpha.unsqueeze(-1) * x.unsqueeze(3)).sum(2)  # [B, N, A, 2H]
+        else:  # many slots (roadmaps): contract K in a batched matmul, never building [B, N, K, A, 2H]
+            z = torch.bmm(alpha.reshape(B * N, Kk, A).transpose(1, 2), x.reshape(B * N, Kk, 2 * H))
         W_all = torch.cat([W, self.lin_edge.weight.view(A, H, H)], 2)  # [a, out, 2*in]
         m = z.reshape(B * N, A * 2 * H) @ W_all.permute(0, 2, 1).reshape(A * 2 * H, H)
         m = m + alpha.sum(2).reshape(B * N, A) @ c  # bias c^a weighted by the attention mass
