@@ -1,0 +1,32 @@
+"""The shipped checkpoints load (weights only) and plan on a graph of their domain."""
+import json
+
+import numpy as np
+import pytest
+import torch
+
+import torchrl_grmpn as tg
+from torchrl_grmpn.pretrained import PRETRAINED_DIR
+
+
+def test_index_lists_every_shipped_checkpoint():
+    names = tg.list_pretrained()
+    index = json.loads((PRETRAINED_DIR / "index.json").read_text()) if names else {}
+    assert sorted(index) == names
+    for entry in index.values():
+        assert entry["trained_by"].startswith("grmpn train trainer=")
+
+
+@pytest.mark.parametrize("name", [n for n in tg.list_pretrained() if "maze" in n])
+def test_maze_checkpoints_beat_random_on_a_fresh_maze(name):
+    from torchrl_grmpn.domains import get_generator
+
+    size = int(name.rsplit("maze", 1)[1])
+    samples = [get_generator("maze")(np.random.default_rng(100 + i), size=size) for i in range(4)]
+    gb = tg.graphs.with_expert(tg.graphs.stack([
+        tg.graphs.from_edge_list(s.edges, len(s.pos), goal=s.goal, cost=s.cost, pos=s.pos) for s in samples]))
+    net = tg.load_pretrained(name)
+    assert not net.training
+    with torch.no_grad():
+        metrics = tg.metrics.evaluate(net, gb, threshold=3.0)
+    assert metrics["acc"] > 0.75
