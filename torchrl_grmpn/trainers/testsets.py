@@ -1,4 +1,4 @@
-"""Evaluation of a trained planner on extra test datasets (a config's ``test_sets``).
+r"""Evaluation of a trained planner on extra test datasets (a config's ``test_sets``).
 
 Table 4 of the paper evaluates models trained on one dataset (200-node roadmaps, or the Tree-like
 irregular graphs) on test sets of another (roadmaps of 200 and of 500 configurations), with a
