@@ -20,7 +20,7 @@ log = logging.getLogger(__name__)
 
 
 def run_demo(out: str | pathlib.Path = "demo_out", *, train: int = 300, val: int = 50, test: int = 200,
-             epochs: int = 40, batch_size: int = 16, seed: int = 0, workers: int = 1) -> dict:
+             epochs: int = 20, batch_size: int = 16, seed: int = 0, workers: int = 1) -> dict:
     """Run the demo pipeline into ``out``; returns ``{"metrics", "figure", "checkpoint", "seconds"}``."""
     import torch
 
@@ -58,7 +58,7 @@ def main(argv: Sequence[str] = ()) -> int:
     p = argparse.ArgumentParser(prog="grmpn demo", description=__doc__.splitlines()[0])
     p.add_argument("--out", default="demo_out")
     p.add_argument("--train", type=int, default=300)
-    p.add_argument("--epochs", type=int, default=40)
+    p.add_argument("--epochs", type=int, default=20)
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--workers", type=int, default=1)
     a = p.parse_args(list(argv))
