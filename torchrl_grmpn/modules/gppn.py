@@ -24,9 +24,7 @@ class GPPNCore(ImagePlannerCore):
     """GPPN on ``[B, 2, H, W]`` images (see :class:`GPPN`)."""
 
     def __init__(self, steps: int = 20, l_h: int = 150, kernel: int = 7, l_i: int = 1) -> None:
-        super().__init__(steps)
-        if kernel % 2 != 1:
-            raise ValueError(f"kernel must be odd, got {kernel}")
+        super().__init__(steps, kernel)
         self.l_h = l_h
         self.eta = nn.Conv2d(2, l_h, 3, padding=1)
         self.r = nn.Conv2d(l_h, 1, 1)

@@ -22,6 +22,11 @@ class ImagePlannerCore(PlannerCore):
 
     _trailing = (2, 1, 2, 2, 2, 0, 2)
 
+    def __init__(self, steps: int, kernel: int) -> None:
+        super().__init__(steps)
+        if isinstance(kernel, bool) or not isinstance(kernel, int) or kernel < 1 or kernel % 2 != 1:
+            raise ValueError(f"kernel must be a positive odd int, got {kernel!r}")
+
     def _image_plan(self, x: torch.Tensor, steps: int):  # pragma: no cover - abstract
         raise NotImplementedError
 

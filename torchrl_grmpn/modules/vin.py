@@ -23,9 +23,7 @@ class VINCore(ImagePlannerCore):
     """VIN on ``[B, 2, H, W]`` images (see :class:`VIN`)."""
 
     def __init__(self, steps: int = 40, l_h: int = 150, l_q: int = 10, kernel: int = 3) -> None:
-        super().__init__(steps)
-        if kernel % 2 != 1:
-            raise ValueError(f"kernel must be odd, got {kernel}")
+        super().__init__(steps, kernel)
         self.h = nn.Conv2d(2, l_h, 3, padding=1)
         self.r = nn.Conv2d(l_h, 1, 1, bias=False)
         self.q_r = nn.Conv2d(1, l_q, kernel, padding=kernel // 2, bias=False)
