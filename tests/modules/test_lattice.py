@@ -80,3 +80,10 @@ def test_lattice_models_share_labels_with_graph_models(lattices):
         logits = net(lattices.clone())["logits"]
         chosen = logits.gather(-1, act.clamp(min=0).unsqueeze(-1)).squeeze(-1)
         assert torch.isfinite(chosen[valid]).all()
+
+
+@pytest.mark.parametrize("make", [lambda k: tg.modules.VIN(kernel=k), lambda k: tg.modules.GPPN(kernel=k)])
+@pytest.mark.parametrize("kernel", [4, 0, 2.0])
+def test_image_planners_reject_bad_kernels(make, kernel):
+    with pytest.raises(ValueError, match="kernel must be a positive odd int"):
+        make(kernel)
