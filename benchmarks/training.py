@@ -1,6 +1,9 @@
 """Wall time to train GrMPN-GAT on 16x16 mazes (1000 training mazes) to validation Acc 95.7 (target <= 3 min, 2 cores).
 
-Usage: ``python benchmarks/training.py [--quick] [--threads 2]``. ``--quick`` uses 100 training mazes,
+Usage: ``python benchmarks/training.py [--quick] [--threads 2] [--recipe ours|paper] [--epochs 12]``.
+``--recipe ours`` (default) trains with the presets' recipe (residual node-state update, RMSProp 3e-3,
+cosine schedule over ``--epochs``); ``--recipe paper`` with the paper's (plain update, RMSProp 1e-3, no
+schedule). Training stops once validation Acc reaches the target. ``--quick`` uses 100 training mazes,
 2 epochs and no target, to check that the script runs. Dataset generation is not timed.
 """
 import argparse
@@ -12,13 +15,15 @@ if __name__ == "__main__":
     p = argparse.ArgumentParser()
     p.add_argument("--quick", action="store_true")
     p.add_argument("--threads", type=int, default=2)
-    p.add_argument("--epochs", type=int, default=100)
+    p.add_argument("--epochs", type=int, default=12)
+    p.add_argument("--recipe", choices=("ours", "paper"), default="ours")
     p.add_argument("--target", type=float, default=0.957)
     p.add_argument("--data", default=None, help="existing maze16 dataset (default: generate into a temp dir)")
     a = p.parse_args()
     import torch
 
     import torchrl_grmpn as tg
+    from torchrl_grmpn.report.paper_tables import GRMPN_RECIPE
     from torchrl_grmpn.objectives import GrMPNImitationLoss
     from torchrl_grmpn.trainers import ImitationTrainer
 
@@ -30,15 +35,17 @@ if __name__ == "__main__":
             tg.data.generate("maze", data, splits={"train": ntrain, "val": 100}, seed=0, workers=a.threads,
                              size=16, cost="gppn", num_demos=7, progress=False)
         ds = tg.data.load(data)
-        spec = {"_target_": "torchrl_grmpn.modules.GrMPN", "variant": "gat", "hidden": 16, "steps": 15}
+        recipe = GRMPN_RECIPE if a.recipe == "ours" else {"model": {}, "trainer": {}}
+        spec = {"_target_": "torchrl_grmpn.modules.GrMPN", "variant": "gat", "hidden": 16, "steps": 15,
+                **recipe["model"]}
         net = tg.trainers.build_model(spec)
         tr = ImitationTrainer(GrMPNImitationLoss(net, nodes="demo"), ds.split("train"), ds.split("val"),
-                              epochs=epochs, batch_size=32, lr=1e-3, logger="none", progress_bar=False,
-                              target=None if a.quick else a.target, seed=0)
+                              epochs=epochs, batch_size=32, **{"lr": 1e-3, **recipe["trainer"]}, logger="none",
+                              progress_bar=False, target=None if a.quick else a.target, seed=0)
         t0 = time.perf_counter()
         tr.train()
         dt = time.perf_counter() - t0
     best = tr.validation.best
     print(f"training.py: maze16 GrMPN-GAT train={ntrain} epochs_run={tr.epoch} best_val_acc={best:.4f} "
           f"target={'-' if a.quick else a.target} reached={best is not None and best >= a.target} "
-          f"wall={dt:.1f}s threads={a.threads} (target <= 180 s)")
+          f"recipe={a.recipe} wall={dt:.1f}s threads={a.threads} (target <= 180 s)")

@@ -14,6 +14,9 @@ GRAPH_MODELS = {
     ),
     "grmpn-gn": lambda: tg.modules.GrMPN(variant="gn", hidden=16, steps=6),
     "grmpn-gat-q-readout": lambda: tg.modules.GrMPN(variant="gat", hidden=16, steps=6, heads=2, readout="q"),
+    "grmpn-gat-residual": lambda: tg.modules.GrMPN(variant="gat", steps=6, heads=2, state_update="residual"),
+    "grmpn-gn-gru": lambda: tg.modules.GrMPN(variant="gn", steps=6, state_update="gru"),
+    "grmpn-gn-max-residual": lambda: tg.modules.GrMPN(variant="gn", steps=6, aggregate="max", state_update="residual"),
     "grmpn-gn-parity": lambda: tg.modules.GrMPN(variant="gn", steps=6, edge_parity=True, node_inputs="goal"),
     "gvin": lambda: tg.modules.GVIN(steps=6),
 }
@@ -163,6 +166,47 @@ def test_q_readout_ranks_edges_of_different_cost():
     assert torch.isfinite(out["logits"][0, 0, 0]) and value_only.isfinite()
     with pytest.raises(ValueError, match="readout"):
         tg.modules.GrMPN(readout="max")
+
+
+@pytest.mark.parametrize("state_update", ["residual", "gru"])
+def test_state_update_keeps_the_previous_state(state_update):
+    """A residual or gated update reads the previous node state: one step from a state differs from the plain update."""
+    g = tg.graphs.from_edge_list([[0, 1], [1, 2]], pos=[[0, 0], [1, 0], [2, 0]], goal=2, directed=False)
+    torch.manual_seed(0)
+    net = tg.modules.GrMPN(variant="gn", steps=3, state_update=state_update)
+    v_prev, update = torch.randn(1, 3, 16), torch.randn(1, 3, 16)
+    new = net.module._update_state(v_prev, update)
+    assert new.shape == v_prev.shape and not torch.allclose(new, update)
+    if state_update == "residual":
+        torch.testing.assert_close(new, v_prev + update)
+    assert net(g)["values"].shape == (1, 3, 3)
+    with pytest.raises(ValueError, match="state_update"):
+        tg.modules.GrMPN(state_update="lstm")
+
+
+def test_gn_max_aggregation_is_the_max_over_real_slots():
+    """``aggregate="max"`` takes the element-wise max over real out-neighbours; no neighbours give zeros."""
+    from torchrl_grmpn.modules.gn import GNStep
+    from torchrl_grmpn.modules.ops import flat_index
+
+    torch.manual_seed(0)
+    step = GNStep(4, aggregate="max")
+    nbr = torch.tensor([[[1, 2], [0, 0], [0, 0]]])
+    mask = torch.tensor([[[True, True], [True, False], [False, False]]])
+    x, e = torch.randn(1, 3, 4), torch.randn(1, 3, 2, 4)
+    backup = x[0][nbr[0]].unsqueeze(0)  # r = x, v = 0: the backup of slot k is x of its neighbour
+    edges = step.edge_update(torch.cat([backup, e, e], -1))
+    seen = {}
+    step.node_update.register_forward_hook(lambda mod, args, out: seen.setdefault("m", args[0][..., :4]))
+    step(x, x, torch.zeros_like(x), e, e, flat_index(nbr), mask, torch.tensor(0.99))
+    m = seen["m"][0]
+    torch.testing.assert_close(m[0], edges[0, 0].amax(0))
+    torch.testing.assert_close(m[1], edges[0, 1, 0])
+    assert torch.equal(m[2], torch.zeros(4))
+    with pytest.raises(ValueError, match="aggregate"):
+        GNStep(4, aggregate="mean")
+    with pytest.raises(ValueError, match="aggregate"):
+        tg.modules.GrMPN(variant="gat", aggregate="max")
 
 
 def test_gat_slot_contraction_paths_agree():

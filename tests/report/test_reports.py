@@ -2,7 +2,7 @@ import pytest
 
 import torchrl_grmpn as tg
 from torchrl_grmpn.report.figures import value_maps
-from torchrl_grmpn.report.paper_tables import preset_text, rows
+from torchrl_grmpn.report.paper_tables import GRMPN_RECIPE, preset_text, rows
 from torchrl_grmpn.trainers.config import CONFIG_DIR, compose
 
 
@@ -14,10 +14,15 @@ def test_every_row_has_a_shipped_preset_matching_the_spec():
 
 
 def test_preset_composes_with_paper_hyperparameters():
+    """Paper sizes and k everywhere; GrMPN rows add our recipe, the baselines keep RMSProp at 1e-3."""
     cfg = compose(["trainer=t1_grmpn_gn_1000_maze20"])
     assert (cfg.model.variant, cfg.model.hidden, cfg.model.steps) == ("gn", 32, 20)
-    assert (cfg.trainer.optimizer, cfg.trainer.lr) == ("rmsprop", 1e-3)
+    assert cfg.model.state_update == GRMPN_RECIPE["model"]["state_update"]
+    assert (cfg.trainer.optimizer, cfg.trainer.lr, cfg.trainer.lr_schedule) == (
+        "rmsprop", GRMPN_RECIPE["trainer"]["lr"], GRMPN_RECIPE["trainer"]["lr_schedule"])
     assert cfg.env.name == "maze20_1000" and cfg.paper.numbers["20x20"].acc == pytest.approx(96.07)
+    cfg = compose(["trainer=t1_vin_200_maze12"])
+    assert (cfg.trainer.optimizer, cfg.trainer.lr, cfg.trainer.lr_schedule) == ("rmsprop", 1e-3, "none")
 
 
 def test_value_maps_on_a_lattice(tmp_path):

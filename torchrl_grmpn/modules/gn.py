@@ -4,7 +4,7 @@ For every edge :math:`i \to j` (slot :math:`k` of node :math:`i`) and every node
 
 .. math::
     e^{(t)}_{ij} &= g^e\big(\,[\,r_j + \gamma\, v^{(t-1)}_j,\; e^{(t-1)}_{ij},\; \hat e_{ij}\,]\big) \\
-    m_i &= \sum_{j \in \mathcal N(i)} e^{(t)}_{ij} \\
+    m_i &= \bigoplus_{j \in \mathcal N(i)} e^{(t)}_{ij} \\
     v^{(t)}_i &= g^v\big([\,m_i,\; h_i\,]\big)
 
 :math:`r` is the reward embedding, :math:`h` the node encoding and :math:`\hat e` the edge encoding,
@@ -12,6 +12,9 @@ re-injected at every step (encode-process-decode). The edge state carries the Q-
 moving from :math:`i` to :math:`j`: the Bellman backup :math:`r_j + \gamma v_j` of the paper's
 :math:`g^e(r_j + \gamma e_{ij})`, together with its previous value. :math:`\mathcal N(i)` are the
 out-neighbours of :math:`i`: values flow from :math:`j` back to :math:`i`.
+
+:math:`\bigoplus` is the paper's sum (``aggregate="sum"``, a sum over actions as in GPPN) or an
+element-wise max over the real slots (``aggregate="max"``, the max over actions of value iteration).
 """
 from __future__ import annotations
 
@@ -31,6 +34,7 @@ class GNStep(nn.Module):
         hidden: latent width ``H``.
         layers: layers of the update MLPs :math:`g^e`, :math:`g^v`.
         activation: activation of the MLPs.
+        aggregate: ``"sum"`` (paper) or ``"max"`` over the out-neighbours.
 
     Shapes:
         - **r**, **h**, **v**: ``[B, N, H]``; **e**, **e_hat**: ``[B, N, K, H]``;
@@ -48,8 +52,11 @@ class GNStep(nn.Module):
         (torch.Size([1, 3, 8]), torch.Size([1, 3, 1, 8]))
     """
 
-    def __init__(self, hidden: int = 16, layers: int = 2, activation: str = "relu") -> None:
+    def __init__(self, hidden: int = 16, layers: int = 2, activation: str = "relu", aggregate: str = "sum") -> None:
         super().__init__()
+        if aggregate not in ("sum", "max"):
+            raise ValueError(f"aggregate must be 'sum' or 'max', got {aggregate!r}")
+        self.aggregate = aggregate
         self.edge_update = MLP(3 * hidden, hidden, hidden, layers, activation)
         self.node_update = MLP(2 * hidden, hidden, hidden, layers, activation)
 
@@ -59,7 +66,11 @@ class GNStep(nn.Module):
 
     def forward(self, r, h, v, e, e_hat, index, mask, gamma):
         backup = gather_nodes(r + gamma * v, index, mask.shape)
-        e = self.edge_update(torch.cat([backup, e, e_hat], -1)) * mask.unsqueeze(-1).to(v.dtype)
-        m = e.sum(2)
+        real = mask.unsqueeze(-1)
+        e = self.edge_update(torch.cat([backup, e, e_hat], -1)) * real.to(v.dtype)
+        if self.aggregate == "max":  # a node without out-neighbours aggregates zeros
+            m = e.masked_fill(~real, float("-inf")).amax(2).masked_fill(~real.any(2), 0.0)
+        else:
+            m = e.sum(2)
         v = self.node_update(torch.cat([m, h], -1))
         return v, e

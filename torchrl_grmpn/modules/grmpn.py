@@ -13,6 +13,12 @@ encoded edge): a node value alone cannot rank neighbours reached through edges o
 (on a graph with non-uniform costs the optimal move maximises :math:`-c_{ij} + V_j`, not :math:`V_j`).
 The paper's rule, ``readout="value"``, is the default.
 
+The step's output replaces the node state (``state_update="mlp"``, the paper's
+:math:`v_i = g^v(m_i)`), or updates it: ``"residual"`` adds it,
+:math:`v^{(t)} = v^{(t-1)} + \mathrm{Step}(\ldots)`, and ``"gru"`` gates it as GPPN gates its LSTM,
+:math:`v^{(t)} = \mathrm{GRU}\big(\mathrm{Step}(\ldots),\, v^{(t-1)}\big)`. Both let a node keep
+what it knows while the values of far nodes are still arriving.
+
 :math:`u` are the node inputs (:mod:`~torchrl_grmpn.modules.inputs`; with a node encoder
 :math:`f_v`, the configuration of the node and of the goal are embedded first), :math:`w` the edge
 inputs, and Step is :class:`~torchrl_grmpn.modules.gn.GNStep` (Algorithm 1) or
@@ -33,7 +39,10 @@ from torchrl_grmpn.modules.inputs import edge_input_dim, edge_inputs, node_input
 from torchrl_grmpn.modules.mlp import MLP
 from torchrl_grmpn.modules.ops import flat_index, gather_goal, goal_flag, slot_logits
 
-__all__ = ["GrMPNCore", "GrMPN"]
+__all__ = ["GrMPNCore", "GrMPN", "STATE_UPDATES"]
+
+#: how a step's output becomes the next node state (see the module docstring)
+STATE_UPDATES = ("mlp", "residual", "gru")
 
 
 class GrMPNCore(PlannerCore):
@@ -63,10 +72,14 @@ class GrMPNCore(PlannerCore):
         learn_gamma: bool = False,
         head_reduce: str = "sum",
         readout: str = "value",
+        state_update: str = "mlp",
+        aggregate: str = "sum",
     ) -> None:
         super().__init__(steps)
         if readout not in ("value", "q"):
             raise ValueError(f"readout must be 'value' or 'q', got {readout!r}")
+        if state_update not in STATE_UPDATES:
+            raise ValueError(f"state_update must be one of {STATE_UPDATES}, got {state_update!r}")
         if variant not in ("gat", "gn"):
             raise ValueError(f"variant must be 'gat' or 'gn', got {variant!r}")
         if isinstance(hidden, bool) or not isinstance(hidden, int) or hidden < 1:
@@ -90,13 +103,17 @@ class GrMPNCore(PlannerCore):
         self.encode_edge = MLP(edge_input_dim(self.edge_mode, pos_dim), hidden, hidden, layers, activation)
         self.reward = MLP(hidden + 1, hidden, hidden, layers, activation)
         if variant == "gn":
-            self.step = GNStep(hidden, layers, activation)
+            self.step = GNStep(hidden, layers, activation, aggregate)
+        elif aggregate != "sum":
+            raise ValueError(f"aggregate={aggregate!r} is a GrMPN-GN option; GrMPN-GAT aggregates by attention")
         else:
             self.step = GATStep(hidden, heads, layers, activation, head_reduce)
         self.gamma = Discount(gamma, learn_gamma)
         self.decode = MLP(hidden, 1, hidden, layers, activation)
         self.readout = readout
         self.edge_readout = nn.Linear(hidden, 1, bias=False) if readout == "q" else None
+        self.state_update = state_update
+        self.gru = nn.GRUCell(hidden, hidden) if state_update == "gru" else None
 
     def _node_features(self, pos: torch.Tensor, goal: torch.Tensor) -> torch.Tensor:
         if self.node_encoder is None:
@@ -104,6 +121,13 @@ class GrMPNCore(PlannerCore):
         flag = goal_flag(goal, pos.shape[1], pos.dtype).unsqueeze(-1)
         z = self.node_encoder(pos)
         return torch.cat([flag, z, gather_goal(z, goal).expand_as(z)], -1)
+
+    def _update_state(self, v: torch.Tensor, update: torch.Tensor) -> torch.Tensor:
+        if self.state_update == "residual":
+            return v + update
+        if self.gru is not None:
+            return self.gru(update.reshape(-1, update.shape[-1]), v.reshape(-1, v.shape[-1])).view_as(v)
+        return update
 
     def _plan(self, pos, node_mask, nbr, nbr_mask, edge_cost, goal, *, steps: int):
         if pos.shape[-1] != self.pos_dim:
@@ -122,7 +146,8 @@ class GrMPNCore(PlannerCore):
         node = node_mask.to(h.dtype)
         values = []
         for _ in range(steps):
-            v, e = self.step(r, h, v, e, edges, index, nbr_mask, gamma)
+            update, e = self.step(r, h, v, e, edges, index, nbr_mask, gamma)
+            v = self._update_state(v, update)
             values.append(self.decode(v).squeeze(-1) * node)
         values = torch.stack(values, 1)
         step_logits = slot_logits(values, nbr, nbr_mask)
@@ -158,6 +183,10 @@ class GrMPN(PlannerModule):
         head_reduce: GAT heads ``"sum"`` (paper) or ``"mean"`` (original code).
         readout: slot logits from the neighbour's value (``"value"``, paper) or from the value plus a
             learned term of the edge (``"q"``, see the module docstring).
+        state_update: the step's output replaces the node state (``"mlp"``, paper) or updates it
+            (``"residual"``, ``"gru"``; see the module docstring).
+        aggregate: GrMPN-GN's aggregation over out-neighbours, ``"sum"`` (paper) or ``"max"``
+            (:class:`~torchrl_grmpn.modules.gn.GNStep`).
 
     Examples:
         >>> import torchrl_grmpn as tg
@@ -188,9 +217,11 @@ class GrMPN(PlannerModule):
         learn_gamma: bool = False,
         head_reduce: str = "sum",
         readout: str = "value",
+        state_update: str = "mlp",
+        aggregate: str = "sum",
     ) -> None:
         core = GrMPNCore(
             variant, hidden, steps, heads, layers, activation, pos_dim, node_inputs, edge_inputs, edge_parity,
-            node_encoder, gamma, learn_gamma, head_reduce, readout,
+            node_encoder, gamma, learn_gamma, head_reduce, readout, state_update, aggregate,
         )
         super().__init__(core)

@@ -7,6 +7,13 @@ models (``train_from``) evaluated zero-shot. Table 5 (Baxter) varies GrMPN's nod
 7-joint chain (MLP, GCN, GN). The paper prints "GCN-GrMPN-GAT" twice in Table 5; the second is
 the GN-core row and is labelled ``GCN-GrMPN-GN`` here.
 
+GrMPN rows train with :data:`GRMPN_RECIPE` (a residual node-state update, RMSProp at lr 3e-3 with a
+cosine schedule, and for GrMPN-GN a max instead of a sum over out-neighbours) instead of the
+paper's plain update at lr 1e-3: on the 12x12 mazes it reaches in 30 epochs a validation Acc the
+paper's recipe does not reach in 60 (docs/design.md). The baselines keep their papers' settings,
+except that GVIN clips its gradients (:data:`BASELINE_TRAINER`): without it, it stalls at its first
+epochs' accuracy.
+
 Each row becomes a trainer preset ``torchrl_grmpn/configs/trainer/<preset>.yaml`` (see
 :func:`write_presets`); ``grmpn reproduce`` trains them and writes ours beside the paper's.
 Rates are percentages as printed in the paper.
@@ -16,7 +23,15 @@ from __future__ import annotations
 import pathlib
 from dataclasses import dataclass, field
 
-__all__ = ["Row", "TABLES", "rows", "write_presets", "preset_text", "columns"]
+__all__ = ["Row", "TABLES", "GRMPN_RECIPE", "BASELINE_TRAINER", "rows", "write_presets", "preset_text", "columns"]
+
+#: our training recipe for every GrMPN row: preset entries of the model (``"gn"``: GrMPN-GN only) and trainer
+GRMPN_RECIPE = {"model": {"state_update": "residual"}, "gn": {"aggregate": "max"},
+                "trainer": {"lr": 0.003, "lr_schedule": "cosine"}}
+#: trainer entries of the baselines' presets, by model preset
+BASELINE_TRAINER = {"gvin": {"clip_norm": 1.0}}
+_PAPER_TRAINER = {"optimizer": "rmsprop", "lr": 0.001, "lr_schedule": "none", "epochs": 100, "batch_size": 32,
+                  "patience": 20}
 
 
 @dataclass(frozen=True)
@@ -181,8 +196,14 @@ def preset_text(row: Row) -> str:
     paper = "\n".join(
         f"    {col!r}: {{{', '.join(f'{k}: {v}' for k, v in m.items())}}}" for col, m in row.paper.items()
     )
-    model = {"steps": row.steps, **({"hidden": row.hidden} if row.model.startswith("grmpn") else {}),
+    grmpn = row.model.startswith("grmpn")
+    model = {"steps": row.steps, **({"hidden": row.hidden} if grmpn else {}),
+             **(GRMPN_RECIPE["model"] if grmpn else {}), **(GRMPN_RECIPE["gn"] if row.model == "grmpn_gn" else {}),
              **row.model_params}
+    trainer = {**_PAPER_TRAINER, **(GRMPN_RECIPE["trainer"] if grmpn else BASELINE_TRAINER.get(row.model, {})),
+               "threshold": row.threshold,
+               "exp_name": row.preset, "log_dir": f"runs/{row.table}/{row.preset}/logs",
+               "checkpoint_dir": f"runs/{row.table}/{row.preset}"}
     sets = "".join(
         f"  {name}: {{{', '.join(f'{k}: {_yaml_value(v)}' for k, v in spec.items())}}}\n"
         for name, spec in row.test_sets.items()
@@ -202,15 +223,7 @@ def preset_text(row: Row) -> str:
         + "loss:\n"
         f"  nodes: {row.loss_nodes}\n"
         "trainer:\n"
-        "  optimizer: rmsprop\n"
-        "  lr: 0.001\n"
-        "  epochs: 100\n"
-        "  batch_size: 32\n"
-        "  patience: 20\n"
-        f"  threshold: {row.threshold}\n"
-        f"  exp_name: {row.preset}\n"
-        f"  log_dir: runs/{row.table}/{row.preset}/logs\n"
-        f"  checkpoint_dir: runs/{row.table}/{row.preset}\n"
+        + "".join(f"  {k}: {_yaml_value(v)}\n" for k, v in trainer.items())
         + (f"test_sets:\n{sets}" if sets else "")
         + "paper:\n"
         f"  table: {row.table}\n"

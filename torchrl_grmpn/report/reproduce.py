@@ -221,6 +221,27 @@ def _paper(nums: dict, metric: str) -> str:
     return "-" if v is None else str(v)
 
 
+def _recipe(res: dict) -> str:
+    """Optimiser, learning rate, schedule, clipping and (GrMPN) model options of a finished run.
+
+    Read from the run's protocol (a zero-shot row carries the protocol of the run that trained it),
+    else from its config (runs written before the protocol recorded them).
+    """
+    cfg = res.get("config", {})
+    t, m, p = cfg.get("trainer", {}), cfg.get("model", {}), res.get("protocol", {})
+    if not t and not p:
+        return "-"
+    get = lambda key, default: p.get(key, t.get(key, default))  # noqa: E731
+    text = f"{get('optimizer', '-')} {get('lr', '-')}, {get('lr_schedule', 'none')}"
+    if get("clip_norm", None) is not None:
+        text += f", clip {get('clip_norm', None)}"
+    if "GrMPN" in str(m.get("_target_", "")):
+        text += f"; {p.get('state_update') or m.get('state_update', 'mlp')} update"
+        if m.get("variant") == "gn":
+            text += f", {m.get('aggregate', 'sum')} aggregation"
+    return text
+
+
 def results_markdown(table: str, done: dict, *, quick: bool = False) -> str:
     """The markdown section of ``table``: every row, the paper's numbers beside ours, and the protocol.
 
@@ -274,14 +295,14 @@ def results_markdown(table: str, done: dict, *, quick: bool = False) -> str:
         lines.append("| " + " | ".join(cells) + " |")
     lines += ["", "Protocol of our runs:", "",
               "| row | preset | status | epochs run / budget | patience | train graphs | supervision | "
-              "best val epoch | k (train; per test set) | seed | wall time (s) |", "|" + "---|" * 11]
+              "recipe | best val epoch | k (train; per test set) | seed | wall time (s) |", "|" + "---|" * 12]
     for r in table_rows:
         res = done.get(r.preset)
         if res is None:
-            lines.append(f"| {r.label} | {r.preset} | not run | - | - | - | - | - | {r.steps} | - | - |")
+            lines.append(f"| {r.label} | {r.preset} | not run | - | - | - | - | - | - | {r.steps} | - | - |")
             continue
         if "error" in res:
-            lines.append(f"| {r.label} | {r.preset} | {res['error'][:80]} | - | - | - | - | - | {r.steps} | - | - |")
+            lines.append(f"| {r.label} | {r.preset} | {res['error'][:80]} | - | - | - | - | - | - | {r.steps} | - | - |")
             continue
         p = res.get("protocol", {})
         k = str(p.get("steps", r.steps)) + "".join(
@@ -292,7 +313,7 @@ def results_markdown(table: str, done: dict, *, quick: bool = False) -> str:
         lines.append(
             f"| {r.label} | {r.preset} | {status} | {p.get('epochs_run', res.get('epochs_run', '-'))} / "
             f"{p.get('epochs_budget', '-')} | {p.get('patience', '-')} | {p.get('train_size', '-')} | "
-            f"{p.get('supervision', '-')} | {p.get('best_epoch', res.get('best_epoch', '-'))} | "
+            f"{p.get('supervision', '-')} | {_recipe(res)} | {p.get('best_epoch', res.get('best_epoch', '-'))} | "
             f"{k} | {p.get('seed', '-')} | {p.get('wall_time_s', '-')} |"
         )
     lines += ["", "Model selection: the best validation Acc; the test sets are never used for selection."]

@@ -91,6 +91,8 @@ class GrMPNConfig:
     learn_gamma: bool = False
     head_reduce: str = "sum"
     readout: str = "value"
+    state_update: str = "mlp"
+    aggregate: str = "sum"
 
 
 @dataclass

@@ -205,7 +205,7 @@ class LRSchedulerHook(TrainerHookBase):
         >>> import torch
         >>> opt = torch.optim.SGD([torch.nn.Parameter(torch.zeros(1))], lr=1.0)
         >>> hook = LRSchedulerHook(torch.optim.lr_scheduler.StepLR(opt, step_size=1, gamma=0.5))
-        >>> hook(); opt.param_groups[0]["lr"]
+        >>> opt.step(); hook(); opt.param_groups[0]["lr"]
         0.5
     """
 

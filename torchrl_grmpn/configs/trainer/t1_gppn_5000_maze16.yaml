@@ -15,6 +15,7 @@ loss:
 trainer:
   optimizer: rmsprop
   lr: 0.001
+  lr_schedule: none
   epochs: 100
   batch_size: 32
   patience: 20

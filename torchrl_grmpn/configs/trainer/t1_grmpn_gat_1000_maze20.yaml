@@ -8,11 +8,13 @@ defaults:
 model:
   steps: 20
   hidden: 32
+  state_update: residual
 loss:
   nodes: demo
 trainer:
   optimizer: rmsprop
-  lr: 0.001
+  lr: 0.003
+  lr_schedule: cosine
   epochs: 100
   batch_size: 32
   patience: 20

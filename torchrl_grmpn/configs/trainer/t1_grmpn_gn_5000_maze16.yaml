@@ -8,11 +8,14 @@ defaults:
 model:
   steps: 15
   hidden: 16
+  state_update: residual
+  aggregate: max
 loss:
   nodes: demo
 trainer:
   optimizer: rmsprop
-  lr: 0.001
+  lr: 0.003
+  lr_schedule: cosine
   epochs: 100
   batch_size: 32
   patience: 20

@@ -8,6 +8,7 @@ defaults:
 model:
   steps: 20
   hidden: 32
+  state_update: residual
   node_inputs: config
   node_encoder: gcn
   pos_dim: 7
@@ -15,7 +16,8 @@ loss:
   nodes: demo
 trainer:
   optimizer: rmsprop
-  lr: 0.001
+  lr: 0.003
+  lr_schedule: cosine
   epochs: 100
   batch_size: 32
   patience: 20
