@@ -1,6 +1,10 @@
 """Baxter domain speed: collision checks per second (FCL and torch) and PRM* build times vs OMPL.
 
-    python benchmarks/baxter.py [--quick] [--device cuda] [--skip-ompl] [--threads 1 2] [--repeats 3]
+    python benchmarks/baxter.py [--quick] [--device cuda] [--skip-ompl | --ompl-sizes 300] [--threads 1 2]
+                                [--repeats 3]
+
+OMPL's PRM* is timed once per roadmap size in ``--ompl-sizes`` (default both; PRM*-1200 takes well over
+15 minutes on 2 cores).
 
 Every number is the median over ``--repeats`` runs, for each torch thread count in ``--threads``; the
 load average is printed first (the machine may be shared).
@@ -30,6 +34,7 @@ def main() -> None:
     ap.add_argument("--quick", action="store_true", help="fewer configurations, fewer repeats")
     ap.add_argument("--device", default="cpu")
     ap.add_argument("--skip-ompl", action="store_true")
+    ap.add_argument("--ompl-sizes", type=int, nargs="+", default=[300, 1200], help="roadmap sizes OMPL builds")
     ap.add_argument("--threads", type=int, nargs="+", default=[1, 2])
     ap.add_argument("--repeats", type=int, default=None)
     args = ap.parse_args()
@@ -64,7 +69,7 @@ def main() -> None:
             ours = _median_time(build, reps if n == 300 or not args.quick else 1)
             _, e, _ = batched_prm(tch, n, np.random.default_rng(0))
             line = f"[{th} thread(s)] PRM*-{n}: ours {ours:.2f} s ({len(e) // 2} edges)"
-            if not args.skip_ompl:
+            if not args.skip_ompl and n in args.ompl_sizes:
                 if n not in omp:
                     t = time.perf_counter()
                     _, e2, _ = ompl_prm_star(scene, n, seed=0, checker=fcl)

@@ -1,8 +1,9 @@
 """``grmpn demo`` / ``make demo``: 16x16 mazes -> GrMPN-GAT -> Acc/Succ/Diff table -> value-map figure.
 
 Generates a small 16x16 maze set (GPPN generator, 7 demonstrations per maze), trains GrMPN-GAT
-(16 hidden units, k = 15, RMSProp lr 1e-3 as in the paper) on the demonstration nodes, selects the
-best epoch on the validation split, evaluates it on the test split, writes the metrics table
+(16 hidden units, k = 15 as in the paper; our recipe: residual node state, RMSProp lr 3e-3 with a
+cosine schedule) on the demonstration nodes, selects the best epoch on the validation split,
+evaluates it on the test split, writes the metrics table
 (``<out>/metrics.md``) and the value maps of a test maze per processing step (``<out>/value_maps.png``).
 A few minutes on 2 CPU cores; a second run resumes from ``<out>/checkpoints``.
 """
@@ -26,6 +27,7 @@ def run_demo(out: str | pathlib.Path = "demo_out", *, train: int = 300, val: int
 
     from torchrl_grmpn import data
     from torchrl_grmpn.objectives import GrMPNImitationLoss
+    from torchrl_grmpn.report.paper_tables import GRMPN_RECIPE
     from torchrl_grmpn.report.figures import value_maps
     from torchrl_grmpn.trainers import ImitationTrainer, build_model, evaluate_planner, load_model
 
@@ -36,12 +38,13 @@ def run_demo(out: str | pathlib.Path = "demo_out", *, train: int = 300, val: int
         data.generate("maze", str(ds_path), splits={"train": train, "val": val, "test": test}, seed=seed,
                       workers=workers, size=16, cost="gppn", num_demos=7)
     ds = data.load(str(ds_path))
-    spec = {"_target_": "torchrl_grmpn.modules.GrMPN", "variant": "gat", "hidden": 16, "steps": 15}
+    spec = {"_target_": "torchrl_grmpn.modules.GrMPN", "variant": "gat", "hidden": 16, "steps": 15,
+            **GRMPN_RECIPE["model"]}
     torch.manual_seed(seed)
     net = build_model(spec)
     trainer = ImitationTrainer(
         GrMPNImitationLoss(net, nodes="demo"), ds.split("train"), ds.split("val"), epochs=epochs,
-        batch_size=batch_size, lr=1e-3, logger="csv", log_dir=out / "logs", exp_name="demo",
+        batch_size=batch_size, **GRMPN_RECIPE["trainer"], logger="csv", log_dir=out / "logs", exp_name="demo",
         checkpoint_dir=out / "checkpoints", model_spec=spec, seed=seed,
     )
     trainer.resume()

@@ -151,11 +151,12 @@ def reproduce(
     patience: int | None = None,
     workers: int = 1,
     collect_only: bool = False,
+    only_done: bool = False,
 ) -> dict:
     """Train the selected rows of ``table`` (skipping finished ones); return ``{preset: metrics}``.
 
     ``collect_only=True`` trains nothing: it writes the results of the rows already run (the other
-    rows show as "not run").
+    rows show as "not run", or are left out with ``only_done=True``).
 
     Rows that fail with an ``ImportError`` (an optional dependency) or a ``RuntimeError`` are
     recorded with their error and shown so in the results; the other rows still run.
@@ -180,15 +181,17 @@ def reproduce(
             log.warning("row %s failed: %s", row.preset, e)
             done[row.preset] = {"error": f"{type(e).__name__}: {e}"}
     if results:
-        write_results(results, table, done, quick=quick)
+        write_results(results, table, done, quick=quick, only_done=only_done)
     return done
 
 
-def write_results(results: str | pathlib.Path, table: str, done: dict, *, quick: bool = False) -> pathlib.Path:
+def write_results(
+    results: str | pathlib.Path, table: str, done: dict, *, quick: bool = False, only_done: bool = False
+) -> pathlib.Path:
     """Replace (or append) ``table``'s section of the markdown file ``results``, atomically."""
     path = pathlib.Path(results)
     path.parent.mkdir(parents=True, exist_ok=True)
-    section = results_markdown(table, done, quick=quick)
+    section = results_markdown(table, done, quick=quick, only_done=only_done)
     old = path.read_text() if path.exists() else "# Results: the paper vs ours\n"
     marker = f"<!-- {table}{'-quick' if quick else ''} -->"
     parts = old.split(marker)
@@ -242,7 +245,7 @@ def _recipe(res: dict) -> str:
     return text
 
 
-def results_markdown(table: str, done: dict, *, quick: bool = False) -> str:
+def results_markdown(table: str, done: dict, *, quick: bool = False, only_done: bool = False) -> str:
     """The markdown section of ``table``: every row, the paper's numbers beside ours, and the protocol.
 
     Rates are percentages; "ours Diff" uses the GrMPN convention (total excess over successes,
@@ -252,8 +255,14 @@ def results_markdown(table: str, done: dict, *, quick: bool = False) -> str:
         >>> text = results_markdown("table7", {})
         >>> text.count("not run") >= 9, "| GrMPN-GAT | 88.2 | not run |" in text
         (True, True)
+        >>> done = {"t7_grmpn_gn_treelike": {"test": {"acc": 0.9, "succ": 0.95, "diff": 0.03}}}
+        >>> text = results_markdown("table7", done, only_done=True)
+        >>> "| GrMPN-GN | 87.1 | 90.00 |" in text, "GrMPN-GAT" in text
+        (True, False)
     """
     table_rows = rows(table)
+    if only_done:  # the rows that have a result, or the whole table when none has
+        table_rows = [r for r in table_rows if r.preset in done] or table_rows
     # one line per label (Table 1 spreads a label over the maze-size columns of three presets)
     groups: dict[str, list[Row]] = {}
     for r in table_rows:
@@ -330,12 +339,13 @@ def main(argv: Sequence[str]) -> int:
     p.add_argument("--patience", type=int, default=None, help="override the presets' early-stopping patience")
     p.add_argument("--workers", type=int, default=1, help="processes for dataset generation")
     p.add_argument("--collect", action="store_true", help="train nothing: write the results of the rows already run")
+    p.add_argument("--only-done", action="store_true", help="leave the rows without a result out of the tables")
     p.add_argument("--root", default="runs", help="where runs (checkpoints, metrics.json) go")
     p.add_argument("--data-root", default="data", help="datasets of --quick go under DATA_ROOT/quick")
     p.add_argument("--results", default="docs/results.md", help="markdown file to update ('' for none)")
     a = p.parse_args(list(argv))
     done = reproduce(a.table, quick=a.quick, root=a.root, data_root=a.data_root, results=a.results or None,
                      rows_pattern=a.rows, epochs=a.epochs, patience=a.patience, workers=a.workers,
-                     collect_only=a.collect)
-    print(results_markdown(a.table, done, quick=a.quick))
+                     collect_only=a.collect, only_done=a.only_done)
+    print(results_markdown(a.table, done, quick=a.quick, only_done=a.only_done))
     return 0
