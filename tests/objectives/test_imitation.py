@@ -91,7 +91,7 @@ def test_trains_grmpn_and_set_keys():
         opt.zero_grad()
         out["loss_imitation"].backward()
         opt.step()
-    assert float(out["loss_imitation"]) < first
+    assert float(out["loss_imitation"].detach()) < first
     loss.set_keys(demo_mask=("demo", "other"))
     assert ("demo", "other") not in loss.in_keys  # nodes="all" does not read the demo mask
     assert K.EXPERT_ACTION in loss.in_keys
