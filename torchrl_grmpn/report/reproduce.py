@@ -234,14 +234,18 @@ def _recipe(res: dict) -> str:
     t, m, p = cfg.get("trainer", {}), cfg.get("model", {}), res.get("protocol", {})
     if not t and not p:
         return "-"
-    get = lambda key, default: p.get(key, t.get(key, default))  # noqa: E731
+
+    def get(key: str, default):
+        value = p.get(key)
+        return value if value is not None else t.get(key, m.get(key, default))
+
     text = f"{get('optimizer', '-')} {get('lr', '-')}, {get('lr_schedule', 'none')}"
     if get("clip_norm", None) is not None:
         text += f", clip {get('clip_norm', None)}"
     if "GrMPN" in str(m.get("_target_", "")):
-        text += f"; {p.get('state_update') or m.get('state_update', 'mlp')} update"
+        text += f"; {get('state_update', 'mlp')} update"
         if m.get("variant") == "gn":
-            text += f", {m.get('aggregate', 'sum')} aggregation"
+            text += f", {get('aggregate', 'sum')} aggregation"
     return text
 
 

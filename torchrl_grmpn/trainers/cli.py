@@ -59,6 +59,7 @@ def protocol(cfg, trainer, *, train_size: int, val_size: int, wall_time_s: float
         "lr_schedule": str(t.get("lr_schedule", "none")),
         "clip_norm": t.get("clip_norm"),
         "state_update": cfg.model.get("state_update"),
+        "aggregate": cfg.model.get("aggregate"),
         "train_size": int(train_size),
         "val_size": int(val_size),
         "supervision": _supervision(str(cfg.loss.nodes)),
