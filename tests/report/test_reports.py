@@ -2,7 +2,7 @@ import pytest
 
 import torchrl_grmpn as tg
 from torchrl_grmpn.report.figures import value_maps
-from torchrl_grmpn.report.paper_tables import GRMPN_RECIPE, preset_text, rows
+from torchrl_grmpn.report.paper_tables import BASELINE_LOSS, BASELINE_TRAINER, GRMPN_RECIPE, preset_text, rows
 from torchrl_grmpn.trainers.config import CONFIG_DIR, compose
 
 
@@ -21,8 +21,11 @@ def test_preset_composes_with_paper_hyperparameters():
     assert (cfg.trainer.optimizer, cfg.trainer.lr, cfg.trainer.lr_schedule) == (
         "rmsprop", GRMPN_RECIPE["trainer"]["lr"], GRMPN_RECIPE["trainer"]["lr_schedule"])
     assert cfg.env.name == "maze20_1000" and cfg.paper.numbers["20x20"].acc == pytest.approx(96.07)
-    cfg = compose(["trainer=t1_vin_200_maze12"])
+    cfg = compose(["trainer=t1_gppn_200_maze12"])
     assert (cfg.trainer.optimizer, cfg.trainer.lr, cfg.trainer.lr_schedule) == ("rmsprop", 1e-3, "none")
+    cfg = compose(["trainer=t1_vin_200_maze12"])  # VIN: clipped, at 5e-3, on its last step (BASELINE_*)
+    assert (cfg.trainer.lr, cfg.trainer.clip_norm, cfg.loss.deep_supervision) == (
+        BASELINE_TRAINER["vin"]["lr"], BASELINE_TRAINER["vin"]["clip_norm"], BASELINE_LOSS["vin"]["deep_supervision"])
 
 
 def test_value_maps_on_a_lattice(tmp_path):

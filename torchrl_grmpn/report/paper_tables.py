@@ -11,8 +11,9 @@ GrMPN rows train with :data:`GRMPN_RECIPE` (a residual node-state update, RMSPro
 cosine schedule, and for GrMPN-GN a max instead of a sum over out-neighbours) instead of the
 paper's plain update at lr 1e-3: on the 12x12 mazes it reaches in 30 epochs a validation Acc the
 paper's recipe does not reach in 60 (docs/design.md). The baselines keep their papers' settings,
-except that GVIN clips its gradients (:data:`BASELINE_TRAINER`): without it, it stalls at its first
-epochs' accuracy.
+except that GVIN and VIN clip their gradients and VIN trains at lr 5e-3 on its final step's output
+(:data:`BASELINE_TRAINER`, :data:`BASELINE_LOSS`): without that both stall near their first epochs'
+accuracy.
 
 Each row becomes a trainer preset ``torchrl_grmpn/configs/trainer/<preset>.yaml`` (see
 :func:`write_presets`); ``grmpn reproduce`` trains them and writes ours beside the paper's.
@@ -23,13 +24,15 @@ from __future__ import annotations
 import pathlib
 from dataclasses import dataclass, field
 
-__all__ = ["Row", "TABLES", "GRMPN_RECIPE", "BASELINE_TRAINER", "rows", "write_presets", "preset_text", "columns"]
+__all__ = ["Row", "TABLES", "GRMPN_RECIPE", "BASELINE_TRAINER", "BASELINE_LOSS", "rows", "write_presets", "preset_text", "columns"]
 
 #: our training recipe for every GrMPN row: preset entries of the model (``"gn"``: GrMPN-GN only) and trainer
 GRMPN_RECIPE = {"model": {"state_update": "residual"}, "gn": {"aggregate": "max"},
                 "trainer": {"lr": 0.003, "lr_schedule": "cosine"}}
 #: trainer entries of the baselines' presets, by model preset
-BASELINE_TRAINER = {"gvin": {"clip_norm": 1.0}}
+BASELINE_TRAINER = {"gvin": {"clip_norm": 1.0}, "vin": {"lr": 0.005, "clip_norm": 1.0}}
+#: loss entries of the baselines' presets, by model preset (VIN supervises its last step, as VIN did)
+BASELINE_LOSS = {"vin": {"deep_supervision": False}}
 _PAPER_TRAINER = {"optimizer": "rmsprop", "lr": 0.001, "lr_schedule": "none", "epochs": 100, "batch_size": 32,
                   "patience": 20}
 
@@ -222,7 +225,8 @@ def preset_text(row: Row) -> str:
         + "".join(f"  {k}: {_yaml_value(v)}\n" for k, v in model.items())
         + "loss:\n"
         f"  nodes: {row.loss_nodes}\n"
-        "trainer:\n"
+        + "".join(f"  {k}: {_yaml_value(v)}\n" for k, v in BASELINE_LOSS.get(row.model, {}).items())
+        + "trainer:\n"
         + "".join(f"  {k}: {_yaml_value(v)}\n" for k, v in trainer.items())
         + (f"test_sets:\n{sets}" if sets else "")
         + "paper:\n"

@@ -225,7 +225,7 @@ def _paper(nums: dict, metric: str) -> str:
 
 
 def _recipe(res: dict) -> str:
-    """Optimiser, learning rate, schedule, clipping and (GrMPN) model options of a finished run.
+    """Optimiser, learning rate, schedule, clipping, loss steps and (GrMPN) model options of a finished run.
 
     Read from the run's protocol (a zero-shot row carries the protocol of the run that trained it),
     else from its config (runs written before the protocol recorded them).
@@ -242,6 +242,8 @@ def _recipe(res: dict) -> str:
     text = f"{get('optimizer', '-')} {get('lr', '-')}, {get('lr_schedule', 'none')}"
     if get("clip_norm", None) is not None:
         text += f", clip {get('clip_norm', None)}"
+    if p.get("deep_supervision") is False:
+        text += ", last-step loss"
     if "GrMPN" in str(m.get("_target_", "")):
         text += f"; {get('state_update', 'mlp')} update"
         if m.get("variant") == "gn":
