@@ -35,12 +35,12 @@ if __name__ == "__main__":
             tg.data.generate("maze", data, splits={"train": ntrain, "val": 100}, seed=0, workers=a.threads,
                              size=16, cost="gppn", num_demos=7, progress=False)
         ds = tg.data.load(data)
-        recipe = GRMPN_RECIPE if a.recipe == "ours" else {"model": {}, "trainer": {}}
+        recipe = GRMPN_RECIPE if a.recipe == "ours" else {"model": {}, "trainer": {"lr": 1e-3}}
         spec = {"_target_": "torchrl_grmpn.modules.GrMPN", "variant": "gat", "hidden": 16, "steps": 15,
                 **recipe["model"]}
         net = tg.trainers.build_model(spec)
         tr = ImitationTrainer(GrMPNImitationLoss(net, nodes="demo"), ds.split("train"), ds.split("val"),
-                              epochs=epochs, batch_size=32, **{"lr": 1e-3, **recipe["trainer"]}, logger="none",
+                              epochs=epochs, batch_size=32, **recipe["trainer"], logger="none",
                               progress_bar=False, target=None if a.quick else a.target, seed=0)
         t0 = time.perf_counter()
         tr.train()

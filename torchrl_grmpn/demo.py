@@ -27,8 +27,8 @@ def run_demo(out: str | pathlib.Path = "demo_out", *, train: int = 300, val: int
 
     from torchrl_grmpn import data
     from torchrl_grmpn.objectives import GrMPNImitationLoss
-    from torchrl_grmpn.report.paper_tables import GRMPN_RECIPE
     from torchrl_grmpn.report.figures import value_maps
+    from torchrl_grmpn.report.paper_tables import GRMPN_RECIPE
     from torchrl_grmpn.trainers import ImitationTrainer, build_model, evaluate_planner, load_model
 
     t0 = time.time()
