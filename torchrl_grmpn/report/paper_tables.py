@@ -24,7 +24,7 @@ from __future__ import annotations
 import pathlib
 from dataclasses import dataclass, field
 
-__all__ = ["Row", "TABLES", "GRMPN_RECIPE", "BASELINE_TRAINER", "BASELINE_LOSS", "rows", "write_presets", "preset_text", "columns"]
+__all__ = ["Row", "TABLES", "GRMPN_RECIPE", "BASELINE_TRAINER", "BASELINE_LOSS", "T1_BUDGET", "rows", "write_presets", "preset_text", "columns"]
 
 #: our training recipe for every GrMPN row: preset entries of the model (``"gn"``: GrMPN-GN only) and trainer
 GRMPN_RECIPE = {"model": {"state_update": "residual"}, "gn": {"aggregate": "max"},
@@ -33,8 +33,15 @@ GRMPN_RECIPE = {"model": {"state_update": "residual"}, "gn": {"aggregate": "max"
 BASELINE_TRAINER = {"gvin": {"clip_norm": 1.0}, "vin": {"lr": 0.005, "clip_norm": 1.0}}
 #: loss entries of the baselines' presets, by model preset (VIN supervises its last step, as VIN did)
 BASELINE_LOSS = {"vin": {"deep_supervision": False}}
-_PAPER_TRAINER = {"optimizer": "rmsprop", "lr": 0.001, "lr_schedule": "none", "epochs": 100, "batch_size": 32,
-                  "patience": 20}
+_PAPER_TRAINER = {"optimizer": "rmsprop", "lr": 0.001, "lr_schedule": "none", "batch_size": 32}
+#: epoch budget and early-stopping patience of Table 1's rows, by model family and training-set size: fewer
+#: epochs on more mazes (about the same number of updates), and GrMPN's patience equal to its budget so that
+#: early stopping never cuts its cosine schedule short (selection is on validation Acc either way)
+T1_BUDGET = {"grmpn": {200: (120, 120), 1000: (30, 30), 5000: (10, 10)},
+             "baseline": {200: (30, 10), 1000: (20, 10), 5000: (10, 5)}}
+#: budget of the irregular-graph rows (8571 training graphs; Tables 2, 3, 7), of Table 4's roadmap rows
+#: (2000 roadmaps of 200 nodes) and of Table 5's Baxter rows
+IRREGULAR_BUDGET, ROADMAP_BUDGET, BAXTER_BUDGET = (8, 8), (4, 4), (4, 4)
 
 
 @dataclass(frozen=True)
@@ -55,6 +62,8 @@ class Row:
     train_from: str | None = None  # the preset whose trained model this row evaluates (-T rows)
     extra: tuple = ()  # (column label, result key) evaluated by us, not in the paper
     metrics: tuple = ("acc", "succ", "diff")  # the columns the paper's table prints
+    epochs: int = IRREGULAR_BUDGET[0]  # the preset's epoch budget
+    patience: int = IRREGULAR_BUDGET[1]  # the preset's early-stopping patience (epochs without a better val Acc)
 
 
 _T1 = {  # label -> {maze: (acc, succ)}
@@ -109,10 +118,11 @@ def _table4() -> list[Row]:
         slug = _slug(base)
         if label.endswith("-T"):
             out.append(Row("table4", label, f"t4_{slug}_t", "treelike50", _MODEL[base], k, 16, 0.1, "demo", paper,
-                           splits, test_sets=sets, train_from=f"t7_{slug}_treelike", extra=extra))
+                           splits, test_sets=sets, train_from=f"t7_{slug}_treelike", extra=extra))  # Table 7's budget
         else:
             out.append(Row("table4", label, f"t4_{slug}_prm2d", "prm2d_200", _MODEL[base], k, 16, 0.1, "demo", paper,
-                           splits, test_sets=sets, extra=extra))
+                           splits, test_sets=sets, extra=extra, epochs=ROADMAP_BUDGET[0],
+                           patience=ROADMAP_BUDGET[1]))
     return out
 
 
@@ -123,7 +133,8 @@ def _table5() -> list[Row]:
         model = _MODEL[core]
         out.append(Row("table5", label, f"t5_{enc.lower()}_{_slug(core)}_baxter", "baxter", model, 20, 32, 0.1,
                        "demo", {"Baxter (~1200 configurations)": dict(zip(_MET, c))},
-                       model_params={"node_inputs": "config", "node_encoder": enc.lower(), "pos_dim": 7}))
+                       model_params={"node_inputs": "config", "node_encoder": enc.lower(), "pos_dim": 7},
+                       epochs=BAXTER_BUDGET[0], patience=BAXTER_BUDGET[1]))
     return out
 
 
@@ -137,10 +148,12 @@ def _build() -> dict[str, list[Row]]:
         for n, cols in by_n.items():
             for (acc, succ), size, k in zip(cols, (12, 16, 20), (10, 15, 20)):
                 baseline = not label.startswith("GrMPN")
+                epochs, patience = T1_BUDGET["baseline" if baseline else "grmpn"][n]
                 t1.append(Row("table1", f"{label}-{n}", f"t1_{_slug(label)}_{n}_maze{size}", f"maze{size}_{n}",
                               _MODEL[label], 40 if baseline else k, 32 if size == 20 else 16, 3.0,
                               "all" if label == "GPPN" else "demo", {f"{size}x{size}": {"acc": acc, "succ": succ}},
-                              model_params=_BASELINE.get(label, {}), metrics=("acc", "succ")))
+                              model_params=_BASELINE.get(label, {}), metrics=("acc", "succ"),
+                              epochs=epochs, patience=patience))
     # paper §4.2: on irregular graphs "the label for each graph is an optimal policy" (every node)
     t2 = [Row("table2", f"{label}-{n}", f"t2_{_slug(label)}_dense{n}", f"dense{n}", _MODEL[label],
               200 if label == "GVIN" else 20, 16, 0.1, "all",
@@ -167,8 +180,8 @@ def rows(table: str) -> list[Row]:
         [45, 6, 6, 6, 6, 3]
         >>> r = rows("table4")[1]; r.preset, r.train_from, r.test_sets["prm2d_500"]["steps"]
         ('t4_grmpn_gat_t', 't7_grmpn_gat_treelike', 40)
-        >>> r = rows("table1")[-1]; r.preset, r.steps, r.hidden
-        ('t1_grmpn_gn_5000_maze20', 20, 32)
+        >>> r = rows("table1")[-1]; r.preset, r.steps, r.hidden, r.epochs, r.patience
+        ('t1_grmpn_gn_5000_maze20', 20, 32, 10, 10)
     """
     if table not in TABLES:
         raise ValueError(f"table must be one of {sorted(TABLES)}, got {table!r}")
@@ -204,7 +217,7 @@ def preset_text(row: Row) -> str:
              **(GRMPN_RECIPE["model"] if grmpn else {}), **(GRMPN_RECIPE["gn"] if row.model == "grmpn_gn" else {}),
              **row.model_params}
     trainer = {**_PAPER_TRAINER, **(GRMPN_RECIPE["trainer"] if grmpn else BASELINE_TRAINER.get(row.model, {})),
-               "threshold": row.threshold,
+               "epochs": row.epochs, "patience": row.patience, "threshold": row.threshold,
                "exp_name": row.preset, "log_dir": f"runs/{row.table}/{row.preset}/logs",
                "checkpoint_dir": f"runs/{row.table}/{row.preset}"}
     sets = "".join(

@@ -10,7 +10,7 @@ Resumable: a row whose ``<checkpoint_dir>/metrics.json`` exists with the same ep
 budget is not trained again; a row interrupted mid-training resumes from its last checkpoint.
 Missing datasets are generated first (``--workers`` processes). ``--rows REGEX`` selects rows whose
 label or preset matches (``re.search``); ``--epochs`` / ``--patience`` override the presets'
-budget (100 epochs, patience 20: the paper's setting, more than a 2-core machine affords).
+budget (each row's, from :mod:`torchrl_grmpn.report.paper_tables`: the paper gives none).
 
 The results section lists every row of the table: the paper's numbers beside ours for each of the
 paper's columns and metrics (Table 1: Acc and Succ per maze size; Tables 2-5 and 7: Acc, Succ and

@@ -16,9 +16,9 @@ trainer:
   optimizer: rmsprop
   lr: 0.001
   lr_schedule: none
-  epochs: 100
   batch_size: 32
-  patience: 20
+  epochs: 10
+  patience: 5
   threshold: 3.0
   exp_name: t1_gppn_5000_maze12
   log_dir: runs/table1/t1_gppn_5000_maze12/logs

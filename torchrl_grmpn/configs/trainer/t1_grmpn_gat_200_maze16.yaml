@@ -15,9 +15,9 @@ trainer:
   optimizer: rmsprop
   lr: 0.003
   lr_schedule: cosine
-  epochs: 100
   batch_size: 32
-  patience: 20
+  epochs: 120
+  patience: 120
   threshold: 3.0
   exp_name: t1_grmpn_gat_200_maze16
   log_dir: runs/table1/t1_grmpn_gat_200_maze16/logs

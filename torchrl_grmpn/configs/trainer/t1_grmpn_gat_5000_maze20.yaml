@@ -15,9 +15,9 @@ trainer:
   optimizer: rmsprop
   lr: 0.003
   lr_schedule: cosine
-  epochs: 100
   batch_size: 32
-  patience: 20
+  epochs: 10
+  patience: 10
   threshold: 3.0
   exp_name: t1_grmpn_gat_5000_maze20
   log_dir: runs/table1/t1_grmpn_gat_5000_maze20/logs

@@ -15,10 +15,10 @@ trainer:
   optimizer: rmsprop
   lr: 0.001
   lr_schedule: none
-  epochs: 100
   batch_size: 32
-  patience: 20
   clip_norm: 1.0
+  epochs: 20
+  patience: 10
   threshold: 3.0
   exp_name: t1_gvin_1000_maze12
   log_dir: runs/table1/t1_gvin_1000_maze12/logs

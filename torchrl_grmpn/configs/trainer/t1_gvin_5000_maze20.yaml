@@ -15,10 +15,10 @@ trainer:
   optimizer: rmsprop
   lr: 0.001
   lr_schedule: none
-  epochs: 100
   batch_size: 32
-  patience: 20
   clip_norm: 1.0
+  epochs: 10
+  patience: 5
   threshold: 3.0
   exp_name: t1_gvin_5000_maze20
   log_dir: runs/table1/t1_gvin_5000_maze20/logs

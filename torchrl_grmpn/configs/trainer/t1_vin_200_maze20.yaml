@@ -17,10 +17,10 @@ trainer:
   optimizer: rmsprop
   lr: 0.005
   lr_schedule: none
-  epochs: 100
   batch_size: 32
-  patience: 20
   clip_norm: 1.0
+  epochs: 30
+  patience: 10
   threshold: 3.0
   exp_name: t1_vin_200_maze20
   log_dir: runs/table1/t1_vin_200_maze20/logs

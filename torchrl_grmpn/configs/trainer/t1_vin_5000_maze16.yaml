@@ -17,10 +17,10 @@ trainer:
   optimizer: rmsprop
   lr: 0.005
   lr_schedule: none
-  epochs: 100
   batch_size: 32
-  patience: 20
   clip_norm: 1.0
+  epochs: 10
+  patience: 5
   threshold: 3.0
   exp_name: t1_vin_5000_maze16
   log_dir: runs/table1/t1_vin_5000_maze16/logs

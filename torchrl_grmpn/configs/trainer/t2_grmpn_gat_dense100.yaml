@@ -15,9 +15,9 @@ trainer:
   optimizer: rmsprop
   lr: 0.003
   lr_schedule: cosine
-  epochs: 100
   batch_size: 32
-  patience: 20
+  epochs: 8
+  patience: 8
   threshold: 0.1
   exp_name: t2_grmpn_gat_dense100
   log_dir: runs/table2/t2_grmpn_gat_dense100/logs

@@ -16,9 +16,9 @@ trainer:
   optimizer: rmsprop
   lr: 0.003
   lr_schedule: cosine
-  epochs: 100
   batch_size: 32
-  patience: 20
+  epochs: 8
+  patience: 8
   threshold: 0.1
   exp_name: t3_grmpn_gn_sparse10
   log_dir: runs/table3/t3_grmpn_gn_sparse10/logs

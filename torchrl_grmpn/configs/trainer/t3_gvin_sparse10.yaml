@@ -13,10 +13,10 @@ trainer:
   optimizer: rmsprop
   lr: 0.001
   lr_schedule: none
-  epochs: 100
   batch_size: 32
-  patience: 20
   clip_norm: 1.0
+  epochs: 8
+  patience: 8
   threshold: 0.1
   exp_name: t3_gvin_sparse10
   log_dir: runs/table3/t3_gvin_sparse10/logs

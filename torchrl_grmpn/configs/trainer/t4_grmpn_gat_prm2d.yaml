@@ -15,9 +15,9 @@ trainer:
   optimizer: rmsprop
   lr: 0.003
   lr_schedule: cosine
-  epochs: 100
   batch_size: 32
-  patience: 20
+  epochs: 4
+  patience: 4
   threshold: 0.1
   exp_name: t4_grmpn_gat_prm2d
   log_dir: runs/table4/t4_grmpn_gat_prm2d/logs

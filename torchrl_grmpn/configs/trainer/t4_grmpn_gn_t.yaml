@@ -16,9 +16,9 @@ trainer:
   optimizer: rmsprop
   lr: 0.003
   lr_schedule: cosine
-  epochs: 100
   batch_size: 32
-  patience: 20
+  epochs: 8
+  patience: 8
   threshold: 0.1
   exp_name: t4_grmpn_gn_t
   log_dir: runs/table4/t4_grmpn_gn_t/logs

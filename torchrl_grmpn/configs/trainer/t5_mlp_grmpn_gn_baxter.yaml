@@ -19,9 +19,9 @@ trainer:
   optimizer: rmsprop
   lr: 0.003
   lr_schedule: cosine
-  epochs: 100
   batch_size: 32
-  patience: 20
+  epochs: 4
+  patience: 4
   threshold: 0.1
   exp_name: t5_mlp_grmpn_gn_baxter
   log_dir: runs/table5/t5_mlp_grmpn_gn_baxter/logs
