@@ -103,3 +103,29 @@ def test_bad_arguments():
     gb = maze_batch(2).exclude(K.DEMO_MASK)
     with pytest.raises(KeyError, match="demo"):
         GrMPNImitationLoss(_net(), nodes="demo")(gb)
+
+
+def test_train_steps_draws_each_calls_number_of_steps_from_the_range():
+    gb = maze_batch(2)
+    net = tg.modules.GrMPN(variant="gat", hidden=8, steps=3)
+    loss = GrMPNImitationLoss(net, nodes="all", train_steps=(2, 5))
+    seen = set()
+    for seed in range(12):
+        torch.manual_seed(seed)
+        out = loss(gb)
+        assert torch.isfinite(out["loss_imitation"])
+        torch.manual_seed(seed)
+        k = int(torch.randint(2, 6, ()))
+        seen.add(k)
+        want = GrMPNImitationLoss(net, nodes="all")
+        net.steps = k  # the same loss with the planner's k fixed at the drawn value
+        assert torch.allclose(out["loss_imitation"], want(gb)["loss_imitation"])
+        net.steps = 3
+    assert seen <= {2, 3, 4, 5} and len(seen) > 1
+    assert net.steps == 3  # the planner's own k is left as it was
+
+
+@pytest.mark.parametrize("bad, err", [((0, 3), ValueError), ((4, 2), ValueError), (5, TypeError), (("a", 2), TypeError)])
+def test_train_steps_rejects_bad_ranges(bad, err):
+    with pytest.raises(err, match="train_steps"):
+        GrMPNImitationLoss(_net(), train_steps=bad)

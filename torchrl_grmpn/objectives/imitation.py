@@ -57,6 +57,12 @@ class GrMPNImitationLoss(LossModule):
     last step's ``"logits"`` are used (:math:`k = 1`). The supervised set :math:`S` is pooled over
     the whole batch (not averaged per graph).
 
+    With ``train_steps=(lo, hi)``, each call draws :math:`k \sim \mathcal{U}\{lo, \dots, hi\}`
+    (torch's global generator, so a seeded run repeats) and runs the planner for :math:`k` steps:
+    weights shared across steps then learn an update that keeps improving past the default
+    :math:`k`, so that more steps at test time (for example from the graph's hop diameter) help
+    rather than hurt.
+
     The returned ``"accuracy"`` is the detached fraction of supervised nodes whose arg-max slot of
     the final logits is optimal (any slot of ``("expert", "optimal")`` when present, ties
     included; otherwise the slot ``("expert", "action")``). ``"num_targets"`` is :math:`|S|`.
@@ -70,6 +76,9 @@ class GrMPNImitationLoss(LossModule):
             ``"all"`` (every real node with an expert action, the full-policy protocol).
             Default ``"demo"``.
         deep_supervision (bool): average over every step output (default ``True``).
+        train_steps (tuple of two ints, optional): the range ``(lo, hi)`` the number of
+            processing steps of each call is drawn from; ``None`` (default) runs the planner's own
+            ``k``. Needs a planner whose call takes ``steps=`` (every planner of this package).
 
     Shapes:
         - **logits**: ``[B, N, K]``; **step_logits**: ``[B, k, N, K]``
@@ -136,6 +145,7 @@ class GrMPNImitationLoss(LossModule):
         *,
         nodes: Literal["demo", "all"] = "demo",
         deep_supervision: bool = True,
+        train_steps: tuple[int, int] | None = None,
     ) -> None:
         if not isinstance(actor_network, TensorDictModule) and not hasattr(actor_network, "in_keys"):
             raise TypeError(
@@ -143,7 +153,16 @@ class GrMPNImitationLoss(LossModule):
             )
         if nodes not in ("demo", "all"):
             raise ValueError(f"nodes must be 'demo' or 'all', got {nodes!r}")
+        if train_steps is not None:
+            try:
+                lo, hi = (int(v) for v in train_steps)
+            except (TypeError, ValueError):
+                raise TypeError(f"train_steps must be None or a pair (lo, hi) of ints, got {train_steps!r}") from None
+            if not 1 <= lo <= hi:
+                raise ValueError(f"train_steps must satisfy 1 <= lo <= hi, got {train_steps!r}")
+            train_steps = (lo, hi)
         super().__init__()
+        self.train_steps = train_steps
         self._in_keys = None
         self.nodes = nodes
         self.deep_supervision = bool(deep_supervision)
@@ -197,8 +216,12 @@ class GrMPNImitationLoss(LossModule):
         tensordict = tensordict.copy()
         action = tensordict.get(self.tensor_keys.expert_action)
         mask = self.target_mask(tensordict)
+        call = {}
+        if self.train_steps is not None:
+            lo, hi = self.train_steps
+            call["steps"] = int(torch.randint(lo, hi + 1, ()))
         with self.actor_network_params.to_module(self.actor_network, preserve_module_state=False):
-            tensordict = self.actor_network(tensordict)
+            tensordict = self.actor_network(tensordict, **call)
         logits = tensordict.get(self.tensor_keys.logits)
         step_logits = tensordict.get(self.tensor_keys.step_logits, default=None) if self.deep_supervision else None
         count = mask.sum()

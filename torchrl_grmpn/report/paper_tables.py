@@ -24,11 +24,16 @@ from __future__ import annotations
 import pathlib
 from dataclasses import dataclass, field
 
-__all__ = ["Row", "TABLES", "GRMPN_RECIPE", "BASELINE_TRAINER", "BASELINE_LOSS", "T1_BUDGET", "rows", "write_presets", "preset_text", "columns"]
+__all__ = ["Row", "TABLES", "GRMPN_RECIPE", "BASELINE_TRAINER", "BASELINE_LOSS", "T1_BUDGET", "LATTICE_STEPS_FACTOR", "rows", "write_presets", "preset_text", "columns"]
 
 #: our training recipe for every GrMPN row: preset entries of the model (``"gn"``: GrMPN-GN only) and trainer
 GRMPN_RECIPE = {"model": {"state_update": "residual"}, "gn": {"aggregate": "max"},
                 "trainer": {"lr": 0.003, "lr_schedule": "cosine"}}
+#: Table 1's GrMPN rows also train with k drawn from k..2k per batch and validate and test at 2k (k the
+#: paper's, 10/15/20 by maze size): on the 12x12 mazes this lifts test Acc / Succ from 94.6 / 89.0 to
+#: 96.9 / 95.6 in 30 epochs (docs/design.md), because nodes farther than k hops from the goal get the value
+#: information they lack at k steps
+LATTICE_STEPS_FACTOR = 2
 #: trainer entries of the baselines' presets, by model preset
 BASELINE_TRAINER = {"gvin": {"clip_norm": 1.0}, "vin": {"lr": 0.005, "clip_norm": 1.0}}
 #: loss entries of the baselines' presets, by model preset (VIN supervises its last step, as VIN did)
@@ -216,8 +221,13 @@ def preset_text(row: Row) -> str:
     model = {"steps": row.steps, **({"hidden": row.hidden} if grmpn else {}),
              **(GRMPN_RECIPE["model"] if grmpn else {}), **(GRMPN_RECIPE["gn"] if row.model == "grmpn_gn" else {}),
              **row.model_params}
+    loss = dict(BASELINE_LOSS.get(row.model, {}))
+    steps = {}
+    if grmpn and row.table == "table1":
+        loss["train_steps"] = f"[{row.steps}, {LATTICE_STEPS_FACTOR * row.steps}]"
+        steps["eval_steps"] = LATTICE_STEPS_FACTOR * row.steps
     trainer = {**_PAPER_TRAINER, **(GRMPN_RECIPE["trainer"] if grmpn else BASELINE_TRAINER.get(row.model, {})),
-               "epochs": row.epochs, "patience": row.patience, "threshold": row.threshold,
+               "epochs": row.epochs, "patience": row.patience, **steps, "threshold": row.threshold,
                "exp_name": row.preset, "log_dir": f"runs/{row.table}/{row.preset}/logs",
                "checkpoint_dir": f"runs/{row.table}/{row.preset}"}
     sets = "".join(
@@ -238,7 +248,7 @@ def preset_text(row: Row) -> str:
         + "".join(f"  {k}: {_yaml_value(v)}\n" for k, v in model.items())
         + "loss:\n"
         f"  nodes: {row.loss_nodes}\n"
-        + "".join(f"  {k}: {_yaml_value(v)}\n" for k, v in BASELINE_LOSS.get(row.model, {}).items())
+        + "".join(f"  {k}: {_yaml_value(v)}\n" for k, v in loss.items())
         + "trainer:\n"
         + "".join(f"  {k}: {_yaml_value(v)}\n" for k, v in trainer.items())
         + (f"test_sets:\n{sets}" if sets else "")

@@ -244,6 +244,9 @@ def _recipe(res: dict) -> str:
         text += f", clip {get('clip_norm', None)}"
     if p.get("deep_supervision") is False:
         text += ", last-step loss"
+    if p.get("train_steps"):
+        lo, hi = p["train_steps"]
+        text += f", k drawn from {lo}..{hi}"
     if "GrMPN" in str(m.get("_target_", "")):
         text += f"; {get('state_update', 'mlp')} update"
         if m.get("variant") == "gn":
@@ -320,7 +323,7 @@ def results_markdown(table: str, done: dict, *, quick: bool = False, only_done: 
             lines.append(f"| {r.label} | {r.preset} | {res['error'][:80]} | - | - | - | - | - | - | {r.steps} | - | - |")
             continue
         p = res.get("protocol", {})
-        k = str(p.get("steps", r.steps)) + "".join(
+        k = str(p.get("steps", r.steps)) + (f"; val/test: {p['eval_steps']}" if p.get("eval_steps") else "") + "".join(
             f"; {name}: {int(res[name]['steps'])}" for name in r.test_sets
             if isinstance(res.get(name), dict) and res[name].get("steps") == res[name].get("steps")
             and res[name].get("steps") is not None)

@@ -24,7 +24,7 @@ from __future__ import annotations
 
 import pathlib
 from dataclasses import dataclass, field
-from typing import Any, Optional, Sequence
+from typing import Any, List, Optional, Sequence
 
 from hydra.core.config_store import ConfigStore
 from omegaconf import MISSING, DictConfig, OmegaConf
@@ -142,6 +142,7 @@ class ImitationLossConfig:
     _partial_: bool = True
     nodes: str = "demo"
     deep_supervision: bool = True
+    train_steps: Optional[List[int]] = None  # [lo, hi]: draw each batch's number of steps from lo..hi
 
 
 @dataclass

@@ -11,6 +11,7 @@ model:
   state_update: residual
 loss:
   nodes: demo
+  train_steps: [15, 30]
 trainer:
   optimizer: rmsprop
   lr: 0.003
@@ -18,6 +19,7 @@ trainer:
   batch_size: 32
   epochs: 120
   patience: 120
+  eval_steps: 30
   threshold: 3.0
   exp_name: t1_grmpn_gat_200_maze16
   log_dir: runs/table1/t1_grmpn_gat_200_maze16/logs

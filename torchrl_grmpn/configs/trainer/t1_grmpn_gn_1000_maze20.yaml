@@ -12,6 +12,7 @@ model:
   aggregate: max
 loss:
   nodes: demo
+  train_steps: [20, 40]
 trainer:
   optimizer: rmsprop
   lr: 0.003
@@ -19,6 +20,7 @@ trainer:
   batch_size: 32
   epochs: 30
   patience: 30
+  eval_steps: 40
   threshold: 3.0
   exp_name: t1_grmpn_gn_1000_maze20
   log_dir: runs/table1/t1_grmpn_gn_1000_maze20/logs

@@ -12,6 +12,7 @@ model:
   aggregate: max
 loss:
   nodes: demo
+  train_steps: [10, 20]
 trainer:
   optimizer: rmsprop
   lr: 0.003
@@ -19,6 +20,7 @@ trainer:
   batch_size: 32
   epochs: 10
   patience: 10
+  eval_steps: 20
   threshold: 3.0
   exp_name: t1_grmpn_gn_5000_maze12
   log_dir: runs/table1/t1_grmpn_gn_5000_maze12/logs
