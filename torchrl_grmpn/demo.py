@@ -1,9 +1,9 @@
 """``grmpn demo`` / ``make demo``: 16x16 mazes -> GrMPN-GAT -> Acc/Succ/Diff table -> value-map figure.
 
 Generates a small 16x16 maze set (GPPN generator, 7 demonstrations per maze), trains GrMPN-GAT
-(16 hidden units, k = 15 as in the paper; our recipe: residual node state, RMSProp lr 3e-3 with a
-cosine schedule) on the demonstration nodes, selects the best epoch on the validation split,
-evaluates it on the test split, writes the metrics table
+(16 hidden units, the paper's k = 15; our recipe: residual node state, RMSProp lr 3e-3 with a
+cosine schedule, k drawn from 15..30 per batch) on the demonstration nodes, selects the best epoch
+on the validation split at k = 30, evaluates it on the test split at k = 30, writes the metrics table
 (``<out>/metrics.md``) and the value maps of a test maze per processing step (``<out>/value_maps.png``).
 A few minutes on 2 CPU cores; a second run resumes from ``<out>/checkpoints``.
 """
@@ -28,7 +28,7 @@ def run_demo(out: str | pathlib.Path = "demo_out", *, train: int = 300, val: int
     from torchrl_grmpn import data
     from torchrl_grmpn.objectives import GrMPNImitationLoss
     from torchrl_grmpn.report.figures import value_maps
-    from torchrl_grmpn.report.paper_tables import GRMPN_RECIPE
+    from torchrl_grmpn.report.paper_tables import GRMPN_RECIPE, LATTICE_STEPS_FACTOR
     from torchrl_grmpn.trainers import ImitationTrainer, build_model, evaluate_planner, load_model
 
     t0 = time.time()
@@ -38,21 +38,24 @@ def run_demo(out: str | pathlib.Path = "demo_out", *, train: int = 300, val: int
         data.generate("maze", str(ds_path), splits={"train": train, "val": val, "test": test}, seed=seed,
                       workers=workers, size=16, cost="gppn", num_demos=7)
     ds = data.load(str(ds_path))
-    spec = {"_target_": "torchrl_grmpn.modules.GrMPN", "variant": "gat", "hidden": 16, "steps": 15,
+    k = 15
+    spec = {"_target_": "torchrl_grmpn.modules.GrMPN", "variant": "gat", "hidden": 16, "steps": k,
             **GRMPN_RECIPE["model"]}
     torch.manual_seed(seed)
     net = build_model(spec)
+    test_k = LATTICE_STEPS_FACTOR * k
     trainer = ImitationTrainer(
-        GrMPNImitationLoss(net, nodes="demo"), ds.split("train"), ds.split("val"), epochs=epochs,
-        batch_size=batch_size, **GRMPN_RECIPE["trainer"], logger="csv", log_dir=out / "logs", exp_name="demo",
-        checkpoint_dir=out / "checkpoints", model_spec=spec, seed=seed,
+        GrMPNImitationLoss(net, nodes="demo", train_steps=(k, test_k)), ds.split("train"), ds.split("val"),
+        epochs=epochs, batch_size=batch_size, **GRMPN_RECIPE["trainer"], eval_kwargs={"steps": test_k},
+        logger="csv", log_dir=out / "logs", exp_name="demo", checkpoint_dir=out / "checkpoints",
+        model_spec=spec, seed=seed,
     )
     trainer.resume()
     trainer.train()
     best = load_model(out / "checkpoints" / "best.pt")
     test_gb = ds.split("test")[0 : len(ds.split("test"))]
-    metrics = evaluate_planner(best, test_gb, threshold=3.0)
-    fig = value_maps(best, test_gb[:1], out / "value_maps.png", title="GrMPN-GAT, 16x16 maze")
+    metrics = evaluate_planner(best, test_gb, threshold=3.0, steps=test_k)
+    fig = value_maps(best, test_gb[:1], out / "value_maps.png", steps=test_k, title="GrMPN-GAT, 16x16 maze")
     return {"metrics": metrics, "figure": fig, "checkpoint": out / "checkpoints" / "best.pt",
             "seconds": time.time() - t0}
 
