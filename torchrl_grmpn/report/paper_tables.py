@@ -24,7 +24,7 @@ from __future__ import annotations
 import pathlib
 from dataclasses import dataclass, field
 
-__all__ = ["Row", "TABLES", "GRMPN_RECIPE", "BASELINE_TRAINER", "BASELINE_LOSS", "T1_BUDGET", "LATTICE_STEPS_FACTOR", "rows", "write_presets", "preset_text", "columns"]
+__all__ = ["Row", "TABLES", "GRMPN_RECIPE", "BASELINE_TRAINER", "BASELINE_LOSS", "T1_BUDGET", "LATTICE_STEPS_FACTOR", "BAXTER_TRAINER", "rows", "write_presets", "preset_text", "columns"]
 
 #: our training recipe for every GrMPN row: preset entries of the model (``"gn"``: GrMPN-GN only) and trainer
 GRMPN_RECIPE = {"model": {"state_update": "residual"}, "gn": {"aggregate": "max"},
@@ -46,7 +46,10 @@ T1_BUDGET = {"grmpn": {200: (120, 120), 1000: (30, 30), 5000: (10, 10)},
              "baseline": {200: (30, 10), 1000: (20, 10), 5000: (10, 5)}}
 #: budget of the irregular-graph rows (8571 training graphs; Tables 2, 3, 7), of Table 4's roadmap rows
 #: (2000 roadmaps of 200 nodes) and of Table 5's Baxter rows
-IRREGULAR_BUDGET, ROADMAP_BUDGET, BAXTER_BUDGET = (8, 8), (4, 4), (4, 4)
+IRREGULAR_BUDGET, ROADMAP_BUDGET, BAXTER_BUDGET = (8, 8), (4, 4), (8, 8)
+#: Table 5's GrMPN rows train at lr 1e-3 with gradients clipped to norm 1 (cosine schedule and residual update
+#: kept): at 3e-3 GN-GrMPN-GAT's loss stays at ln K (uniform over the ~20 slots) and its value head collapses
+BAXTER_TRAINER = {"lr": 0.001, "clip_norm": 1.0}
 
 
 @dataclass(frozen=True)
@@ -227,6 +230,7 @@ def preset_text(row: Row) -> str:
         loss["train_steps"] = f"[{row.steps}, {LATTICE_STEPS_FACTOR * row.steps}]"
         steps["eval_steps"] = LATTICE_STEPS_FACTOR * row.steps
     trainer = {**_PAPER_TRAINER, **(GRMPN_RECIPE["trainer"] if grmpn else BASELINE_TRAINER.get(row.model, {})),
+               **(BAXTER_TRAINER if grmpn and row.table == "table5" else {}),
                "epochs": row.epochs, "patience": row.patience, **steps, "threshold": row.threshold,
                "exp_name": row.preset, "log_dir": f"runs/{row.table}/{row.preset}/logs",
                "checkpoint_dir": f"runs/{row.table}/{row.preset}"}

@@ -17,11 +17,12 @@ loss:
   nodes: demo
 trainer:
   optimizer: rmsprop
-  lr: 0.003
+  lr: 0.001
   lr_schedule: cosine
   batch_size: 32
-  epochs: 4
-  patience: 4
+  clip_norm: 1.0
+  epochs: 8
+  patience: 8
   threshold: 0.1
   exp_name: t5_gcn_grmpn_gn_baxter
   log_dir: runs/table5/t5_gcn_grmpn_gn_baxter/logs
