@@ -3,8 +3,8 @@
     python benchmarks/baxter.py [--quick] [--device cuda] [--skip-ompl | --ompl-sizes 300] [--threads 1 2]
                                 [--repeats 3]
 
-OMPL's PRM* is timed once per roadmap size in ``--ompl-sizes`` (default both; PRM*-1200 takes well over
-15 minutes on 2 cores).
+OMPL's PRM* is timed once per roadmap size in ``--ompl-sizes`` (default both; PRM*-1200 took 952 s on one
+loaded core, docs/benchmarks.md).
 
 Every number is the median over ``--repeats`` runs, for each torch thread count in ``--threads``; the
 load average is printed first (the machine may be shared).
