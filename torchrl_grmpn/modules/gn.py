@@ -24,7 +24,10 @@ from torch import nn
 from torchrl_grmpn.modules.mlp import MLP
 from torchrl_grmpn.modules.ops import gather_nodes
 
-__all__ = ["GNStep"]
+__all__ = ["GNStep", "AGGREGATES"]
+
+#: GrMPN-GN's aggregations over out-neighbours
+AGGREGATES = ("sum", "max")
 
 
 class GNStep(nn.Module):
@@ -54,8 +57,8 @@ class GNStep(nn.Module):
 
     def __init__(self, hidden: int = 16, layers: int = 2, activation: str = "relu", aggregate: str = "sum") -> None:
         super().__init__()
-        if aggregate not in ("sum", "max"):
-            raise ValueError(f"aggregate must be 'sum' or 'max', got {aggregate!r}")
+        if aggregate not in AGGREGATES:
+            raise ValueError(f"aggregate must be one of {AGGREGATES}, got {aggregate!r}")
         self.aggregate = aggregate
         self.edge_update = MLP(3 * hidden, hidden, hidden, layers, activation)
         self.node_update = MLP(2 * hidden, hidden, hidden, layers, activation)
