@@ -30,3 +30,12 @@ def test_maze_checkpoints_beat_random_on_a_fresh_maze(name):
     with torch.no_grad():
         metrics = tg.metrics.evaluate(net, gb, threshold=3.0)
     assert metrics["acc"] > 0.75
+
+
+def test_index_steps_become_the_loaded_default_k():
+    """A model tested at more steps than it was built with loads with that k."""
+    index = json.loads((PRETRAINED_DIR / "index.json").read_text()) if tg.list_pretrained() else {}
+    with_steps = {name: e["steps"] for name, e in index.items() if "steps" in e}
+    assert with_steps, "the maze checkpoints trained over a range of k record the k they were tested at"
+    for name, steps in with_steps.items():
+        assert tg.load_pretrained(name).steps == steps

@@ -3,7 +3,10 @@
 Each checkpoint is a small :func:`~torchrl_grmpn.trainers.checkpoints.save_model` file
 ``torchrl_grmpn/pretrained/<name>.pt`` (weights + the model config), loaded with
 ``torch.load(weights_only=True)``. ``grmpn reproduce`` writes the rows' best models; copying one
-into that directory ships it.
+into that directory ships it. ``pretrained/index.json`` says where each came from; its ``steps``
+entry, when present, is the number of processing steps the model was validated and tested at (a
+model trained over a range of k, see ``GrMPNImitationLoss(train_steps=...)``), and becomes the
+loaded planner's default ``k``.
 """
 from __future__ import annotations
 
@@ -32,7 +35,7 @@ def list_pretrained() -> list[str]:
 
 
 def load_pretrained(name: str) -> nn.Module:
-    """Build and load the shipped planner ``name`` (in eval mode).
+    """Build and load the shipped planner ``name`` (in eval mode, its default k the one it was tested at).
 
     Raises:
         ValueError: ``name`` is not a shipped checkpoint (the message lists those that are).
@@ -48,6 +51,13 @@ def load_pretrained(name: str) -> nn.Module:
     names = list_pretrained()
     if name not in names:
         raise ValueError(f"unknown pretrained model {name!r}; available: {names or 'none shipped'}")
+    import json
+
     from torchrl_grmpn.trainers.checkpoints import load_model
 
-    return load_model(PRETRAINED_DIR / f"{name}.pt")
+    net = load_model(PRETRAINED_DIR / f"{name}.pt")
+    index = PRETRAINED_DIR / "index.json"
+    steps = json.loads(index.read_text()).get(name, {}).get("steps") if index.is_file() else None
+    if steps is not None:
+        net.steps = int(steps)
+    return net
