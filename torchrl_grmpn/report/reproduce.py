@@ -264,6 +264,8 @@ def results_markdown(table: str, done: dict, *, quick: bool = False, only_done: 
         >>> text = results_markdown("table7", {})
         >>> text.count("not run") >= 9, "| GrMPN-GAT | 88.2 | not run |" in text
         (True, True)
+        >>> "| GrMPN-GAT | t7_grmpn_gat_treelike | not run | - / 8 | 8 |" in text  # the preset's budget
+        True
         >>> done = {"t7_grmpn_gn_treelike": {"test": {"acc": 0.9, "succ": 0.95, "diff": 0.03}}}
         >>> text = results_markdown("table7", done, only_done=True)
         >>> "| GrMPN-GN | 87.1 | 90.00 |" in text, "GrMPN-GAT" in text
@@ -317,10 +319,11 @@ def results_markdown(table: str, done: dict, *, quick: bool = False, only_done: 
     for r in table_rows:
         res = done.get(r.preset)
         if res is None:
-            lines.append(f"| {r.label} | {r.preset} | not run | - | - | - | - | - | - | {r.steps} | - | - |")
+            lines.append(f"| {r.label} | {r.preset} | not run | - / {r.epochs} | {r.patience} | - | - | - | - | {r.steps} | - | - |")
             continue
         if "error" in res:
-            lines.append(f"| {r.label} | {r.preset} | {res['error'][:80]} | - | - | - | - | - | - | {r.steps} | - | - |")
+            lines.append(f"| {r.label} | {r.preset} | {res['error'][:80]} | - / {r.epochs} | {r.patience} | - | - | - | - | "
+                         f"{r.steps} | - | - |")
             continue
         p = res.get("protocol", {})
         k = str(p.get("steps", r.steps)) + (f"; val/test: {p['eval_steps']}" if p.get("eval_steps") else "") + "".join(
