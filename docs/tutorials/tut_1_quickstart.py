@@ -50,13 +50,15 @@ print("a test batch:", test.batch_size, "graphs,", tuple(test["graph", "nbr"].sh
 # :class:`~torchrl_grmpn.trainers.ImitationTrainer` is a TorchRL :class:`~torchrl.trainers.Trainer`:
 # minibatches of graphs, the :class:`~torchrl_grmpn.objectives.GrMPNImitationLoss` on the
 # demonstration nodes, validation after every epoch, the best model (on the validation split) in
-# ``best.pt``.
+# ``best.pt``. ``train_steps=(k, 2k)`` draws each minibatch's number of processing steps from
+# :math:`k..2k`, so that the shared step learns to keep improving when run longer (see the last cell).
 
 model = {"_target_": "torchrl_grmpn.modules.GrMPN", "variant": "gat", "hidden": 16, "steps": STEPS,
          "node_inputs": "goal", "edge_inputs": "cost"}
 net = tg.trainers.build_model(model)
 trainer = tg.trainers.ImitationTrainer(
-    tg.objectives.GrMPNImitationLoss(net, nodes="demo"), ds.split("train"), ds.split("val"),
+    tg.objectives.GrMPNImitationLoss(net, nodes="demo", train_steps=(STEPS, 2 * STEPS)), ds.split("train"),
+    ds.split("val"),
     epochs=EPOCHS, batch_size=16, optimizer="adam", lr=3e-3, logger="none",
     checkpoint_dir=f"{workdir}/checkpoints", model_spec=model, progress_bar=False, seed=0,
 )
@@ -103,8 +105,9 @@ fig.suptitle("GrMPN-GAT value map of a test maze (goal: red star)")
 fig.tight_layout()
 
 # %%
-# The same network runs more steps than it was trained with: ``net(g, steps=...)``. Longer
-# propagation helps on larger graphs (the paper's generalisation experiments).
+# The same network runs any number of steps: ``net(g, steps=...)``. Trained over a range of
+# :math:`k`, it gets better with more of them: value information from the goal reaches nodes
+# farther than :math:`k` hops away (docs/design.md measures this on the paper's mazes).
 
 with torch.no_grad():
     for k in (STEPS, 2 * STEPS):
