@@ -24,15 +24,15 @@ from __future__ import annotations
 import pathlib
 from dataclasses import dataclass, field
 
-__all__ = ["Row", "TABLES", "GRMPN_RECIPE", "BASELINE_TRAINER", "BASELINE_LOSS", "T1_BUDGET", "LATTICE_STEPS_FACTOR", "BAXTER_TRAINER", "rows", "write_presets", "preset_text", "columns"]
+__all__ = ["Row", "TABLES", "GRMPN_RECIPE", "BASELINE_TRAINER", "BASELINE_LOSS", "BAXTER_TRAINER", "T1_BUDGET",
+           "LATTICE_STEPS_FACTOR", "rows", "write_presets", "preset_text", "columns"]
 
 #: our training recipe for every GrMPN row: preset entries of the model (``"gn"``: GrMPN-GN only) and trainer
 GRMPN_RECIPE = {"model": {"state_update": "residual"}, "gn": {"aggregate": "max"},
                 "trainer": {"lr": 0.003, "lr_schedule": "cosine"}}
 #: Table 1's GrMPN rows also train with k drawn from k..2k per batch and validate and test at 2k (k the
-#: paper's, 10/15/20 by maze size): on the 12x12 mazes this lifts test Acc / Succ from 94.6 / 89.0 to
-#: 96.9 / 95.6 in 30 epochs (docs/design.md), because nodes farther than k hops from the goal get the value
-#: information they lack at k steps
+#: paper's, 10/15/20 by maze size), so that nodes farther than k hops from the goal receive value
+#: information; docs/design.md measures the effect per row
 LATTICE_STEPS_FACTOR = 2
 #: trainer entries of the baselines' presets, by model preset
 BASELINE_TRAINER = {"gvin": {"clip_norm": 1.0}, "vin": {"lr": 0.005, "clip_norm": 1.0}}
