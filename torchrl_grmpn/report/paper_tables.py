@@ -10,7 +10,10 @@ the GN-core row and is labelled ``GCN-GrMPN-GN`` here.
 GrMPN rows train with :data:`GRMPN_RECIPE` (a residual node-state update, RMSProp at lr 3e-3 with a
 cosine schedule, and for GrMPN-GN a max instead of a sum over out-neighbours) instead of the
 paper's plain update at lr 1e-3: on the 12x12 mazes it reaches in 30 epochs a validation Acc the
-paper's recipe does not reach in 60 (docs/design.md). The baselines keep their papers' settings,
+paper's recipe does not reach in 60 (docs/design.md). Table 1's GrMPN rows also train with k drawn
+from k..2k and validate and test at 2k (:data:`LATTICE_STEPS_FACTOR`); Table 5's train at lr 1e-3,
+clipped (:data:`BAXTER_TRAINER`). Each row carries its epoch budget and patience (:data:`T1_BUDGET`
+and its neighbours: the paper states none). The baselines keep their papers' settings,
 except that GVIN and VIN clip their gradients and VIN trains at lr 5e-3 on its final step's output
 (:data:`BASELINE_TRAINER`, :data:`BASELINE_LOSS`): without that both stall near their first epochs'
 accuracy.
