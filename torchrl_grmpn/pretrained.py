@@ -10,6 +10,7 @@ loaded planner's default ``k``.
 """
 from __future__ import annotations
 
+import json
 import pathlib
 import re
 
@@ -51,8 +52,6 @@ def load_pretrained(name: str) -> nn.Module:
     names = list_pretrained()
     if name not in names:
         raise ValueError(f"unknown pretrained model {name!r}; available: {names or 'none shipped'}")
-    import json
-
     from torchrl_grmpn.trainers.checkpoints import load_model
 
     net = load_model(PRETRAINED_DIR / f"{name}.pt")

@@ -73,6 +73,8 @@ class Row:
     train_from: str | None = None  # the preset whose trained model this row evaluates (-T rows)
     extra: tuple = ()  # (column label, result key) evaluated by us, not in the paper
     metrics: tuple = ("acc", "succ", "diff")  # the columns the paper's table prints
+    loss_params: dict = field(default_factory=dict)  # extra loss keys of the preset
+    trainer_params: dict = field(default_factory=dict)  # extra trainer keys of the preset
     epochs: int = IRREGULAR_BUDGET[0]  # the preset's epoch budget
     patience: int = IRREGULAR_BUDGET[1]  # the preset's early-stopping patience (epochs without a better val Acc)
 
@@ -145,7 +147,7 @@ def _table5() -> list[Row]:
         out.append(Row("table5", label, f"t5_{enc.lower()}_{_slug(core)}_baxter", "baxter", model, 20, 32, 0.1,
                        "demo", {"Baxter (~1200 configurations)": dict(zip(_MET, c))},
                        model_params={"node_inputs": "config", "node_encoder": enc.lower(), "pos_dim": 7},
-                       epochs=BAXTER_BUDGET[0], patience=BAXTER_BUDGET[1]))
+                       trainer_params=BAXTER_TRAINER, epochs=BAXTER_BUDGET[0], patience=BAXTER_BUDGET[1]))
     return out
 
 
@@ -160,10 +162,13 @@ def _build() -> dict[str, list[Row]]:
             for (acc, succ), size, k in zip(cols, (12, 16, 20), (10, 15, 20)):
                 baseline = not label.startswith("GrMPN")
                 epochs, patience = T1_BUDGET["baseline" if baseline else "grmpn"][n]
+                test_k = k * LATTICE_STEPS_FACTOR
                 t1.append(Row("table1", f"{label}-{n}", f"t1_{_slug(label)}_{n}_maze{size}", f"maze{size}_{n}",
                               _MODEL[label], 40 if baseline else k, 32 if size == 20 else 16, 3.0,
                               "all" if label == "GPPN" else "demo", {f"{size}x{size}": {"acc": acc, "succ": succ}},
                               model_params=_BASELINE.get(label, {}), metrics=("acc", "succ"),
+                              loss_params={} if baseline else {"train_steps": [k, test_k]},
+                              trainer_params={} if baseline else {"eval_steps": test_k},
                               epochs=epochs, patience=patience))
     # paper §4.2: on irregular graphs "the label for each graph is an optimal policy" (every node)
     t2 = [Row("table2", f"{label}-{n}", f"t2_{_slug(label)}_dense{n}", f"dense{n}", _MODEL[label],
@@ -215,6 +220,8 @@ def _yaml_value(v) -> str:
         return "null"
     if isinstance(v, bool):
         return "true" if v else "false"
+    if isinstance(v, (list, tuple)):
+        return f"[{', '.join(_yaml_value(x) for x in v)}]"
     return str(v)
 
 
@@ -227,14 +234,9 @@ def preset_text(row: Row) -> str:
     model = {"steps": row.steps, **({"hidden": row.hidden} if grmpn else {}),
              **(GRMPN_RECIPE["model"] if grmpn else {}), **(GRMPN_RECIPE["gn"] if row.model == "grmpn_gn" else {}),
              **row.model_params}
-    loss = dict(BASELINE_LOSS.get(row.model, {}))
-    steps = {}
-    if grmpn and row.table == "table1":
-        loss["train_steps"] = f"[{row.steps}, {LATTICE_STEPS_FACTOR * row.steps}]"
-        steps["eval_steps"] = LATTICE_STEPS_FACTOR * row.steps
+    loss = {**BASELINE_LOSS.get(row.model, {}), **row.loss_params}
     trainer = {**_PAPER_TRAINER, **(GRMPN_RECIPE["trainer"] if grmpn else BASELINE_TRAINER.get(row.model, {})),
-               **(BAXTER_TRAINER if grmpn and row.table == "table5" else {}),
-               "epochs": row.epochs, "patience": row.patience, **steps, "threshold": row.threshold,
+               **row.trainer_params, "epochs": row.epochs, "patience": row.patience, "threshold": row.threshold,
                "exp_name": row.preset, "log_dir": f"runs/{row.table}/{row.preset}/logs",
                "checkpoint_dir": f"runs/{row.table}/{row.preset}"}
     sets = "".join(

@@ -17,9 +17,9 @@ trainer:
   lr: 0.003
   lr_schedule: cosine
   batch_size: 32
+  eval_steps: 20
   epochs: 10
   patience: 10
-  eval_steps: 20
   threshold: 3.0
   exp_name: t1_grmpn_gat_5000_maze12
   log_dir: runs/table1/t1_grmpn_gat_5000_maze12/logs

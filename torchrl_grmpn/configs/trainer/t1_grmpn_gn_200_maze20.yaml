@@ -18,9 +18,9 @@ trainer:
   lr: 0.003
   lr_schedule: cosine
   batch_size: 32
+  eval_steps: 40
   epochs: 120
   patience: 120
-  eval_steps: 40
   threshold: 3.0
   exp_name: t1_grmpn_gn_200_maze20
   log_dir: runs/table1/t1_grmpn_gn_200_maze20/logs

@@ -18,9 +18,9 @@ trainer:
   lr: 0.003
   lr_schedule: cosine
   batch_size: 32
+  eval_steps: 30
   epochs: 10
   patience: 10
-  eval_steps: 30
   threshold: 3.0
   exp_name: t1_grmpn_gn_5000_maze16
   log_dir: runs/table1/t1_grmpn_gn_5000_maze16/logs
