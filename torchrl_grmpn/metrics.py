@@ -56,7 +56,7 @@ from torchrl_grmpn.graphs import keys as K
 from torchrl_grmpn.graphs.expert import cost_to_go, optimal_slots
 from torchrl_grmpn.graphs.validation import check_graph_batch
 
-__all__ = ["evaluate", "values_to_logits", "greedy_rollout", "accuracy", "THRESHOLDS", "OPT_RTOL"]
+__all__ = ["evaluate", "values_to_logits", "greedy_rollout", "accuracy", "optimal_moves", "THRESHOLDS", "OPT_RTOL"]
 
 logger = logging.getLogger(__name__)
 
@@ -142,10 +142,38 @@ def accuracy(logits: torch.Tensor, optimal: torch.Tensor, mask: torch.Tensor) ->
         >>> accuracy(logits, optimal, torch.tensor([[True, True]]))
         (1, 2)
     """
-    pred = logits.argmax(-1, keepdim=True)
-    # a node whose slots are all -inf has no prediction: it counts as wrong
-    hit = torch.gather(optimal, -1, pred).squeeze(-1) & torch.isfinite(logits.max(-1).values)
+    hit = _hits(logits, optimal)
     return int((hit & mask).sum()), int(mask.sum())
+
+
+def _hits(logits: torch.Tensor, optimal: torch.Tensor) -> torch.Tensor:
+    """``[B, N]``: the argmax slot is optimal (a node whose slots are all -inf has no prediction: wrong)."""
+    pred = logits.argmax(-1, keepdim=True)
+    return torch.gather(optimal, -1, pred).squeeze(-1) & torch.isfinite(logits.max(-1).values)
+
+
+def optimal_moves(policy_or_logits: Callable[..., Any] | torch.Tensor, gb: TensorDictBase,
+                  **call_kwargs: Any) -> tuple[torch.Tensor, torch.Tensor]:
+    """Per node: is the planner's greedy move optimal, and does the node count for Acc.
+
+    The per-node form of :func:`evaluate`'s Acc (pooling ``hit & counted`` over ``counted`` gives
+    it), for breaking Acc down by any node property (hops to the goal, degree, ...).
+
+    Returns:
+        ``(hit, counted)``, both ``[B, N]`` bool: the argmax slot is among the optimal ones, and the
+        node is real, not the goal and can reach it.
+
+    Examples:
+        >>> import torch, torchrl_grmpn as tg
+        >>> g = tg.graphs.from_edge_list([[0, 1], [1, 2], [0, 2]], cost=[1.0, 1.0, 3.0], goal=2)
+        >>> hit, counted = optimal_moves(torch.tensor([[0.0, -1.0, 0.0]]), g)
+        >>> hit.tolist(), counted.tolist()
+        ([[False, True, False]], [[True, True, False]])
+    """
+    gb = check_graph_batch(gb, "gb")
+    logits = _logits_of(policy_or_logits, gb, call_kwargs)
+    dist = cost_to_go(gb)
+    return _hits(logits, optimal_slots(gb, dist)), _starts(gb, dist)
 
 
 def greedy_rollout(

@@ -1,0 +1,127 @@
+r"""Where a planner's Acc comes from: Acc by hops to the goal, and how close the runner-up moves are.
+
+Two measurements quoted in docs/design.md and docs/results.md:
+
+* :func:`accuracy_by_hops` splits Acc by the fewest hops :math:`h(s)` from node :math:`s` to its
+  goal. Value information moves about one hop per processing step, so nodes with :math:`h(s) > k`
+  show what the planner does without it.
+* :func:`neighbour_gaps` measures how much exact Acc asks of a planner: for each counted node, the
+  relative gap between the best and the second-best out-neighbour,
+
+  .. math::
+      g(s) = \frac{q_{(2)}(s) - q_{(1)}(s)}{q_{(1)}(s)}, \qquad q_j(s) = c_{sj} + d(j),
+
+  with :math:`q_{(1)} \le q_{(2)}` the two smallest costs-to-go through a neighbour. Dense roadmaps
+  have many nodes with :math:`g(s)` near 0, where a near-optimal move still counts as wrong.
+
+Usage::
+
+    python -m torchrl_grmpn.report.analysis hops --checkpoint runs/table1/<preset>/best.pt --data data/maze20_200 [--steps 30]
+    python -m torchrl_grmpn.report.analysis gaps --data data/prm2d_200
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+from typing import Any, Sequence
+
+import torch
+from tensordict import TensorDictBase
+
+from torchrl_grmpn.graphs import keys as K
+from torchrl_grmpn.graphs.expert import cost_to_go
+from torchrl_grmpn.graphs.validation import check_graph_batch
+from torchrl_grmpn.metrics import optimal_moves
+
+__all__ = ["accuracy_by_hops", "neighbour_gaps", "main"]
+
+HOP_EDGES = (10, 15, 20, 25, 30)
+
+
+def accuracy_by_hops(net: Any, gb: TensorDictBase, edges: Sequence[int] = HOP_EDGES,
+                     steps: int | None = None) -> list[dict[str, float]]:
+    """Acc of ``net`` on ``gb`` per band of fewest hops to the goal: ``1..e_1``, ``e_1+1..e_2``, ..., ``> e_last``.
+
+    Returns:
+        one ``{"lo", "hi", "fraction", "acc"}`` per band (``hi`` is ``inf`` for the last; ``fraction``
+        of the counted nodes; ``acc`` is ``nan`` for an empty band).
+
+    Examples:
+        >>> import torch, torchrl_grmpn as tg
+        >>> g = tg.graphs.from_edge_list([[0, 1], [1, 2], [0, 2]], cost=[1.0, 1.0, 3.0], goal=2)
+        >>> [(b["lo"], b["fraction"], b["acc"]) for b in accuracy_by_hops(torch.tensor([[0.0, -1.0, 0.0]]), g, [1])]
+        [(1, 1.0, 0.5), (2, 0.0, nan)]
+    """
+    from torchrl_grmpn.domains.prm2d import goal_hops
+
+    edges = [int(e) for e in edges]
+    if not edges or edges != sorted(edges) or edges[0] < 1:
+        raise ValueError(f"edges must be increasing positive hop counts, got {edges}")
+    hit, counted = optimal_moves(net, gb, **({} if steps is None else {"steps": int(steps)}))
+    hops = goal_hops(gb, "fewest")
+    total = int(counted.sum())
+    out = []
+    for lo, hi in zip([1] + [e + 1 for e in edges], edges + [math.inf]):
+        band = counted & (hops >= lo) & (hops <= hi)
+        n = int(band.sum())
+        out.append({"lo": lo, "hi": hi, "fraction": n / total if total else math.nan,
+                    "acc": int((hit & band).sum()) / n if n else math.nan})
+    return out
+
+
+def neighbour_gaps(gb: TensorDictBase, thresholds: Sequence[float] = (0.01, 0.02, 0.05)) -> dict[str, float]:
+    """Mean out-degree of the counted nodes and the fraction whose runner-up move is within each relative gap.
+
+    A node with a single out-neighbour has no runner-up and counts as far from a tie.
+
+    Examples:
+        >>> import torchrl_grmpn as tg
+        >>> g = tg.graphs.from_edge_list([[0, 1], [1, 2], [0, 2]], cost=[1.0, 1.0, 2.01], goal=2)
+        >>> neighbour_gaps(g, [0.01])
+        {'out_degree': 1.5, 'within_0.01': 0.5}
+    """
+    gb = check_graph_batch(gb, "gb")
+    dist = cost_to_go(gb)
+    nbr, mask = gb.get(K.NBR), gb.get(K.NBR_MASK)
+    through = (gb.get(K.EDGE_COST) + dist.gather(1, nbr.flatten(1)).view(nbr.shape)).masked_fill(~mask, math.inf)
+    best2 = through.topk(min(2, through.shape[-1]), dim=-1, largest=False).values
+    gap = (best2[..., -1] - best2[..., 0]) / best2[..., 0].clamp_min(1e-12) if best2.shape[-1] > 1 else None
+    goal = torch.arange(dist.shape[1]).unsqueeze(0) == gb.get(K.GOAL).unsqueeze(1)
+    counted = gb.get(K.NODE_MASK) & torch.isfinite(dist) & ~goal
+    out = {"out_degree": float(mask.sum(-1)[counted].double().mean())}
+    for t in thresholds:
+        near = torch.zeros_like(counted) if gap is None else torch.nan_to_num(gap, nan=math.inf) <= float(t)
+        out[f"within_{t:g}"] = float((near & counted).sum()) / max(int(counted.sum()), 1)
+    return out
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """``python -m torchrl_grmpn.report.analysis hops|gaps ...``: print the measurement as JSON."""
+    from torchrl_grmpn import data
+    from torchrl_grmpn.trainers.imitation import as_graph_batch
+
+    p = argparse.ArgumentParser(prog="python -m torchrl_grmpn.report.analysis", description=__doc__.splitlines()[0])
+    p.add_argument("what", choices=["hops", "gaps"])
+    p.add_argument("--data", required=True, help="dataset directory")
+    p.add_argument("--split", default="test")
+    p.add_argument("--graphs", type=int, default=200, help="the first N graphs of the split")
+    p.add_argument("--checkpoint", help="model file (hops)")
+    p.add_argument("--steps", type=int, default=None, help="processing steps at test time (hops)")
+    a = p.parse_args(argv)
+    split = data.load(a.data).split(a.split)
+    gb = as_graph_batch(split[: min(a.graphs, len(split))], a.split)
+    if a.what == "hops":
+        if a.checkpoint is None:
+            p.error("hops needs --checkpoint")
+        from torchrl_grmpn.trainers.checkpoints import load_model
+
+        result: Any = accuracy_by_hops(load_model(a.checkpoint).eval(), gb, steps=a.steps)
+    else:
+        result = neighbour_gaps(gb)
+    print(json.dumps(result, indent=1))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
