@@ -26,6 +26,8 @@ steps. :math:`C_s` is the cost walked until the goal is first reached and
     \qquad \mathrm{Succ} = \frac{1}{|\mathcal{S}|} \sum_{s \in \mathcal{S}} \mathrm{succ}(s),
 
 with threshold :math:`\tau` (3.0 on lattices, 0.1 on irregular graphs in the original evaluation).
+With ``starts="demo"`` :math:`\mathcal{S}` keeps only the nodes of the demonstration paths (a test
+set labelled by one expert path per graph, as the paper's Table 4).
 A failed start contributes :math:`f_s`, the excess when its rollout was abandoned: the walked cost
 minus :math:`d(s)` at the first step where it exceeded :math:`\tau` (so :math:`f_s > \tau`), or, for a
 rollout that never exceeded it (stuck or out of steps), :math:`\max(C^{\text{end}}_s - d(s), 0)`.
@@ -183,6 +185,7 @@ def greedy_rollout(
     *,
     threshold: float = math.inf,
     max_steps: int | None = None,
+    starts: torch.Tensor | None = None,
 ) -> dict[str, torch.Tensor]:
     r"""Follow the argmax slot from every node of every graph at once.
 
@@ -190,9 +193,10 @@ def greedy_rollout(
     steps stops early once every rollout has stopped.
 
     Returns a dict of ``[B, N]`` tensors: ``start`` (the rollout counts: real, reachable, not the
-    goal), ``reached`` (goal reached within ``max_steps``), ``cost`` (walked cost when the goal was
-    first reached, or at the end), ``excess`` (``cost - d``), ``abandon`` (the failure excess
-    :math:`f_s` of the module docstring) and ``steps``.
+    goal, and in ``starts`` when that ``[B, N]`` bool mask is given), ``reached`` (goal reached
+    within ``max_steps``), ``cost`` (walked cost when the goal was first reached, or at the end),
+    ``excess`` (``cost - d``), ``abandon`` (the failure excess :math:`f_s` of the module docstring)
+    and ``steps``.
 
     Shapes:
         - **logits**: [B, N, K]; **dist**: [B, N]; every output: [B, N].
@@ -220,6 +224,12 @@ def greedy_rollout(
     step_cost = torch.gather(cost, -1, pred).squeeze(-1)
     goal = gb.get(K.GOAL).unsqueeze(1)
     start = _starts(gb, dist)
+    if starts is not None:
+        if not isinstance(starts, torch.Tensor) or starts.dtype != torch.bool:
+            raise TypeError(f"starts must be a bool tensor, got {getattr(starts, 'dtype', type(starts).__name__)}")
+        if starts.shape != start.shape:
+            raise ValueError(f"starts must have shape {tuple(start.shape)} (B, N), got {tuple(starts.shape)}")
+        start = start & starts
     d0 = torch.where(start, dist, torch.zeros_like(dist))
     cur = torch.arange(N).expand(B, N).clone()
     walked = torch.zeros(B, N, dtype=torch.float64)
@@ -254,6 +264,7 @@ def evaluate(
     threshold: float = 3.0,
     nodes: str = "all",
     *,
+    starts: str = "all",
     max_steps: int | None = None,
     **call_kwargs: Any,
 ) -> dict[str, float]:
@@ -268,8 +279,10 @@ def evaluate(
             ``"diff_grmpn"``/``"diff_gvin"``).
         threshold: Succ threshold on the excess cost (3.0 lattices, 0.1 irregular graphs).
         nodes: the nodes Acc is computed on: ``"all"`` reachable non-goal nodes, or ``"demo"``, the
-            nodes of ``("demo","mask")`` among them. Succ and Diff always roll out from every
-            reachable start.
+            nodes of ``("demo","mask")`` among them.
+        starts: the nodes Succ, Diff and %Opt roll out from: ``"all"`` reachable non-goal nodes, or
+            ``"demo"``, the demonstration-path nodes among them. ``nodes="demo", starts="demo"`` is
+            the protocol of a test set labelled by one expert path per graph (the paper's Table 4).
         max_steps: rollout step cap (default ``N``).
         **call_kwargs: passed to the policy (e.g. ``steps=40``).
 
@@ -289,20 +302,20 @@ def evaluate(
         raise ValueError(f"convention must be one of {_CONVENTIONS}, got {convention!r}")
     if nodes not in ("all", "demo"):
         raise ValueError(f"nodes must be 'all' or 'demo', got {nodes!r}")
+    if starts not in ("all", "demo"):
+        raise ValueError(f"starts must be 'all' or 'demo', got {starts!r}")
+    if "demo" in (nodes, starts) and K.DEMO_MASK not in gb.keys(include_nested=True):
+        raise ValueError(f"nodes='demo' or starts='demo' needs the {K.DEMO_MASK!r} entry in gb")
     if not isinstance(threshold, (int, float)) or threshold < 0 or math.isnan(threshold):
         raise ValueError(f"threshold must be a number >= 0, got {threshold!r}")
     logits = _logits_of(policy_or_logits, gb, call_kwargs)
     dist = cost_to_go(gb)
     optimal = optimal_slots(gb, dist)
-    starts = _starts(gb, dist)
-    if nodes == "demo":
-        if K.DEMO_MASK not in gb.keys(include_nested=True):
-            raise ValueError(f"nodes='demo' needs the {K.DEMO_MASK!r} entry in gb")
-        acc_mask = starts & gb.get(K.DEMO_MASK)
-    else:
-        acc_mask = starts
-    hits, num_nodes = accuracy(logits, optimal, acc_mask)
-    roll = greedy_rollout(logits, gb, dist, threshold=float(threshold), max_steps=max_steps)
+    counted = _starts(gb, dist)
+    demo = gb.get(K.DEMO_MASK) if "demo" in (nodes, starts) else None
+    hits, num_nodes = accuracy(logits, optimal, counted & demo if nodes == "demo" else counted)
+    roll = greedy_rollout(logits, gb, dist, threshold=float(threshold), max_steps=max_steps,
+                          starts=demo if starts == "demo" else None)
     excess, start = roll["excess"], roll["start"]
     success = start & roll["reached"] & (excess <= threshold + 1e-9 * torch.clamp(dist.abs(), min=1.0))
     optimal_path = start & roll["reached"] & (excess <= OPT_RTOL * torch.clamp(dist.abs(), min=1.0))

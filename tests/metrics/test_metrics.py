@@ -128,6 +128,27 @@ def test_demo_nodes_option():
         tg.metrics.evaluate(LOGITS_A, graph_a(), nodes="demo")
 
 
+def test_demo_starts_option_rolls_out_from_the_demonstration_path_only():
+    g = graph_a()
+    g.set(K.DEMO_MASK, torch.tensor([[True, True, False, False, True]]))  # the path 0 -> 1 -> 4
+    m = tg.metrics.evaluate(LOGITS_A, g, nodes="demo", starts="demo", threshold=3.0, max_steps=20)
+    assert m["num_nodes"] == 2 and m["acc"] == 0.5  # node 1 right, node 0 wrong
+    assert m["num_starts"] == 2 and m["succ"] == 1.0  # start 0: excess 3 <= 3; start 1: optimal
+    assert m["diff_gvin"] == 1.5 and m["diff_grmpn"] == 1.5 and m["opt"] == 0.5
+    every = tg.metrics.evaluate(LOGITS_A, g, nodes="demo", threshold=3.0, max_steps=20)
+    assert every["acc"] == m["acc"] and every["num_starts"] == 4 and every["succ"] == 0.5
+    roll = tg.metrics.greedy_rollout(LOGITS_A, g, starts=g.get(K.DEMO_MASK), max_steps=20)
+    assert roll["start"].tolist() == [[True, True, False, False, False]]  # the goal never starts
+    with pytest.raises(ValueError, match="needs the"):
+        tg.metrics.evaluate(LOGITS_A, graph_a(), starts="demo")
+    with pytest.raises(ValueError, match="starts must be 'all' or 'demo'"):
+        tg.metrics.evaluate(LOGITS_A, g, starts="path")
+    with pytest.raises(TypeError, match="starts must be a bool tensor"):
+        tg.metrics.greedy_rollout(LOGITS_A, g, starts=torch.ones(1, 5))
+    with pytest.raises(ValueError, match=r"starts must have shape \(1, 5\)"):
+        tg.metrics.greedy_rollout(LOGITS_A, g, starts=torch.ones(1, 4, dtype=torch.bool))
+
+
 def test_ties_count_as_correct_and_unreachable_nodes_are_skipped():
     g = tg.graphs.from_edge_list([[0, 1], [0, 2], [1, 3], [2, 3], [4, 0]], num_nodes=6,
                                  cost=[1.0, 1.0, 1.0, 1.0, 1.0], goal=3)

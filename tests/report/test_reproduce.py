@@ -47,6 +47,10 @@ def test_table4_and_5_rows_carry_the_papers_numbers_and_test_sets():
     t4 = {r.label: r for r in rows("table4")}
     assert t4["GrMPN-GAT"].paper["200 configurations"] == {"acc": 82.2, "succ": 84.4, "diff": 0.164}
     assert t4["GrMPN-GAT-T"].paper["500 configurations"] == {"acc": 61.3, "succ": 72.5, "diff": 0.523}
+    assert t4["GrMPN-GAT"].test_splits == ("prm2d_200", "prm2d_500")
+    # ours only: the one expert path that labels each roadmap
+    assert t4["GrMPN-GAT"].test_sets["prm2d_200_path"] == {"env": "prm2d_200", "split": "test", "steps": 20,
+                                                          "nodes": "demo", "starts": "demo"}
     assert t4["GrMPN-GN-T"].train_from == "t7_grmpn_gn_treelike" and t4["GVIN"].steps == 200
     assert t4["GrMPN-GN"].test_sets["prm2d_500"]["steps"] == 40
     assert t4["GrMPN-GN"].test_sets["prm2d_500_auto"]["steps"] == "auto"
@@ -67,4 +71,25 @@ def test_results_markdown_both_diff_conventions_and_missing_rows():
     assert line.startswith("| GrMPN-GAT | 82.2 | 90.00 | 84.4 | 80.00 | 0.164 | 0.2000 | 0.0500 | 62.3 | 70.00 |")
     assert "| GrMPN-GN | 82.7 | not run |" in text
     assert "20; prm2d_200: 20; prm2d_500: 40" in text and "| 3 / 5 |" in text
-    assert [c[1] for c in columns(r)] == ["prm2d_200", "prm2d_500", "prm2d_500_auto"]
+    assert [c[1] for c in columns(r)] == ["prm2d_200", "prm2d_500", "prm2d_200_path", "prm2d_500_path",
+                                          "prm2d_500_auto"]
+    head = next(ln for ln in text.splitlines() if ln.startswith("| row |"))  # the paper's columns come first
+    assert head.index("500 configurations Acc (paper)") < head.index("200 configurations, expert-path nodes")
+
+
+def test_a_done_row_gains_the_test_sets_added_to_its_preset_without_retraining(tmp_path):
+    args = ["table4", "--quick", "--rows", "^GrMPN-GAT-T$", "--root", str(tmp_path / "runs"),
+            "--data-root", str(tmp_path / "data"), "--results", str(tmp_path / "results.md")]
+    assert main(args) == 0
+    zero_shot = tmp_path / "runs" / "quick" / "table4" / "t4_grmpn_gat_t" / "metrics.json"
+    trained = tmp_path / "runs" / "quick" / "table7" / "t7_grmpn_gat_treelike" / "metrics.json"
+    first, source = json.loads(zero_shot.read_text()), trained.read_text()
+    assert first["prm2d_200_path"]["num_starts"] < first["prm2d_200"]["num_starts"]  # the expert path's nodes only
+    assert first["protocol"]["trained_by"] == "t7_grmpn_gat_treelike"
+    # a results file written before the preset had the path test sets
+    zero_shot.write_text(json.dumps({k: v for k, v in first.items() if not k.endswith("_path")}))
+    assert main(args) == 0
+    again = json.loads(zero_shot.read_text())
+    assert again["prm2d_200_path"] == first["prm2d_200_path"] and again["prm2d_500"] == first["prm2d_500"]
+    assert trained.read_text() == source  # the Tree-like model was not trained again
+    assert "| GrMPN-GAT-T | 82.2 | " in (tmp_path / "results.md").read_text()

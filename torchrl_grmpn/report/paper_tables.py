@@ -1,9 +1,11 @@
 """The rows of the paper's Tables 1, 2, 3, 4, 5 and 7: their settings and the paper's numbers.
 
 Table 4 (2D navigation on PRM* roadmaps) evaluates every model on the 200- and 500-configuration
-test sets (``test_sets`` of the preset; k = 20 and k = 40, plus a column with k chosen per test set
-by :func:`torchrl_grmpn.domains.prm2d.suggest_steps`); its ``-T`` rows are Table 7's Tree-like
-models (``train_from``) evaluated zero-shot. Table 5 (Baxter) varies GrMPN's node encoder over the
+test sets (``test_sets`` of the preset; k = 20 and k = 40), scoring every reachable node as in the
+other tables. Ours-only columns score the nodes of the one Dijkstra path between a random start and
+goal that labels each roadmap (Acc on them, Succ and Diff rolled out from them), and on 500 nodes
+choose k per test set (:func:`torchrl_grmpn.domains.prm2d.suggest_steps`). Its ``-T`` rows are
+Table 7's Tree-like models (``train_from``) evaluated zero-shot. Table 5 (Baxter) varies GrMPN's node encoder over the
 7-joint chain (MLP, GCN, GN). The paper prints "GCN-GrMPN-GAT" twice in Table 5; the second is
 the GN-core row and is labelled ``GCN-GrMPN-GN`` here.
 
@@ -118,16 +120,21 @@ def _table4() -> list[Row]:
         base = label[:-2] if label.endswith("-T") else label
         gvin = base == "GVIN"
         k = 200 if gvin else 20
+        # ours only: the nodes of the one expert path per test roadmap (Acc on them, rollouts from them)
+        path = {"nodes": "demo", "starts": "demo"}
         paper = {"200 configurations": dict(zip(_MET, c200))}
-        sets = {"prm2d_200": {"env": "prm2d_200", "split": "test", "steps": k}}
+        sets = {"prm2d_200": {"env": "prm2d_200", "split": "test", "steps": k},
+                "prm2d_200_path": {"env": "prm2d_200", "split": "test", "steps": k, **path}}
         splits: tuple = ("prm2d_200",)
-        extra: tuple = ()
+        extra: tuple = (("200 configurations, expert-path nodes (ours only)", "prm2d_200_path"),)
         if c500 is not None:
             paper["500 configurations"] = dict(zip(_MET, c500))
             sets["prm2d_500"] = {"env": "prm2d_500", "split": "test", "steps": 40}
+            sets["prm2d_500_path"] = {"env": "prm2d_500", "split": "test", "steps": 40, **path}
             sets["prm2d_500_auto"] = {"env": "prm2d_500", "split": "test", "steps": "auto"}
             splits += ("prm2d_500",)
-            extra = (("500 configurations, k auto (ours only)", "prm2d_500_auto"),)
+            extra += (("500 configurations, expert-path nodes (ours only)", "prm2d_500_path"),
+                      ("500 configurations, k auto (ours only)", "prm2d_500_auto"))
         slug = _slug(base)
         if label.endswith("-T"):
             out.append(Row("table4", label, f"t4_{slug}_t", "treelike50", _MODEL[base], k, 16, 0.1, "demo", paper,

@@ -113,30 +113,41 @@ def _finished(cfg) -> dict | None:
     return res
 
 
+def _selected_model(cfg):
+    from torchrl_grmpn.trainers.checkpoints import load_model
+
+    ck = pathlib.Path(cfg.trainer.checkpoint_dir)
+    return load_model(ck / "best.pt" if (ck / "best.pt").exists() else ck / "final.pt")
+
+
 def _run_row(row: Row, *, workers: int, **kw) -> dict:
+    """Train (or, for a zero-shot row, evaluate) a row unless done; a done row gains its preset's new test sets.
+
+    A finished row whose metrics.json lacks some of the preset's ``test_sets`` (added after it was
+    trained) has the selected model evaluated on those only, so that a new column needs no retraining.
+    """
     from omegaconf import OmegaConf
 
-    from torchrl_grmpn.trainers.checkpoints import load_model
     from torchrl_grmpn.trainers.cli import run_training, write_json
     from torchrl_grmpn.trainers.testsets import evaluate_test_sets
 
     cfg = _config(row, **kw)
+    src_cfg = None if row.train_from is None else _config(_find_row(row.train_from), **kw)
     res = _finished(cfg)
-    if res is not None:
-        return res
-    if row.train_from is None:
+    if res is None and row.train_from is None:
         return run_training(cfg, workers=workers)
-    # zero-shot row: the model trained by another row (e.g. Table 7's Tree-like), on this row's test sets
-    src_row = _find_row(row.train_from)
-    src_cfg = _config(src_row, **kw)
-    src = _finished(src_cfg) or run_training(src_cfg, workers=workers)
-    ck = pathlib.Path(src_cfg.trainer.checkpoint_dir)
-    net = load_model(ck / "best.pt" if (ck / "best.pt").exists() else ck / "final.pt")
-    out = {"config": OmegaConf.to_container(cfg, resolve=True), **evaluate_test_sets(net, cfg, workers=workers),
-           "protocol": {**src.get("protocol", {}), "trained_by": src_row.preset,
-                        "evaluation": "zero-shot: the trained model of " + src_row.preset}}
-    write_json(pathlib.Path(cfg.trainer.checkpoint_dir) / "metrics.json", out)
-    return out
+    if res is None:  # zero-shot row: the model trained by another row (e.g. Table 7's Tree-like), on this row's sets
+        src = _finished(src_cfg) or run_training(src_cfg, workers=workers)
+        res = {"config": OmegaConf.to_container(cfg, resolve=True),
+               "protocol": {**src.get("protocol", {}), "trained_by": row.train_from,
+                            "evaluation": "zero-shot: the trained model of " + row.train_from}}
+    missing = [name for name in (cfg.get("test_sets") or {}) if name not in res]
+    if missing:
+        log.info("%s: evaluating test sets %s", row.preset, missing)
+        only = {"trainer": cfg.trainer, "test_sets": {name: cfg.test_sets[name] for name in missing}}
+        res = {**res, **evaluate_test_sets(_selected_model(src_cfg or cfg), only, workers=workers)}
+        write_json(pathlib.Path(cfg.trainer.checkpoint_dir) / "metrics.json", res)
+    return res
 
 
 def reproduce(
@@ -278,12 +289,13 @@ def results_markdown(table: str, done: dict, *, quick: bool = False, only_done: 
     groups: dict[str, list[Row]] = {}
     for r in table_rows:
         groups.setdefault(r.label, []).append(r)
-    cols: list[str] = []
+    cols: list[str] = []  # the paper's columns, then ours only, each in order of first appearance
     metrics: tuple = table_rows[0].metrics
-    for r in table_rows:
-        for c, _, _ in columns(r):
-            if c not in cols:
-                cols.append(c)
+    for ours_only in (False, True):
+        for r in table_rows:
+            for c, _, _ in columns(r)[len(r.paper):] if ours_only else columns(r)[:len(r.paper)]:
+                if c not in cols:
+                    cols.append(c)
     has_diff = "diff" in metrics
     head = ["row"]
     for c in cols:

@@ -46,6 +46,7 @@ def eval_kwargs(tcfg: Mapping[str, Any]) -> dict[str, Any]:
         "steps": tcfg.get("eval_steps"),
         "threshold": float(tcfg.get("threshold", 3.0)),
         "nodes": str(tcfg.get("eval_nodes", "all")),
+        "starts": str(tcfg.get("eval_starts", "all")),
     }
 
 

@@ -192,7 +192,10 @@ def eval_main(argv: Sequence[str]) -> int:
     p.add_argument("--split", default="test")
     p.add_argument("--threshold", type=float, default=3.0, help="Succ threshold: 3.0 lattices, 0.1 irregular")
     p.add_argument("--steps", type=int, default=None, help="processing steps at test time")
-    p.add_argument("--nodes", choices=("all", "demo"), default="all")
+    p.add_argument("--nodes", choices=("all", "demo"), default="all",
+                   help="Acc on every reachable node, or on the demonstration paths' nodes")
+    p.add_argument("--starts", choices=("all", "demo"), default="all",
+                   help="Succ / Diff rollouts from every reachable node, or from the demonstration paths' nodes")
     p.add_argument("--batch-size", type=int, default=64)
     p.add_argument("--json", action="store_true", help="print JSON instead of a table")
     a = p.parse_args(list(argv))
@@ -202,7 +205,8 @@ def eval_main(argv: Sequence[str]) -> int:
 
     net = _load_net(a.checkpoint)
     gb = as_graph_batch(data.load(a.data).split(a.split), a.split)
-    m = evaluate_planner(net, gb, batch_size=a.batch_size, steps=a.steps, threshold=a.threshold, nodes=a.nodes)
+    m = evaluate_planner(net, gb, batch_size=a.batch_size, steps=a.steps, threshold=a.threshold, nodes=a.nodes,
+                         starts=a.starts)
     print(json.dumps(m, indent=2) if a.json else format_metrics({pathlib.Path(a.checkpoint).name: m}))
     return 0
 

@@ -164,6 +164,7 @@ class ImitationTrainerConfig:
     eval_batch_size: int = 64
     eval_steps: Optional[int] = None
     eval_nodes: str = "all"
+    eval_starts: str = "all"
     threshold: float = 3.0
     patience: Optional[int] = None
     min_delta: float = 0.0

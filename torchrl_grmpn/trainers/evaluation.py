@@ -1,13 +1,11 @@
 """Evaluate a planner on a graph batch: Acc / Succ / Diff through :mod:`torchrl_grmpn.metrics`."""
 from __future__ import annotations
 
-import importlib.util
-from typing import Any
-
 import torch
 from tensordict import TensorDictBase
 from tensordict.nn import TensorDictModuleBase
 
+from torchrl_grmpn import metrics
 from torchrl_grmpn.graphs import keys as K
 
 __all__ = ["planner_logits", "evaluate_planner"]
@@ -53,17 +51,6 @@ def planner_logits(
             net.train()
 
 
-def _accuracy(logits: torch.Tensor, graphs: TensorDictBase, nodes: str) -> float:
-    action = graphs.get(K.EXPERT_ACTION)
-    mask = graphs.get(K.NODE_MASK) & (action >= 0)
-    if nodes == "demo":
-        mask = mask & graphs.get(K.DEMO_MASK)
-    pred = logits.argmax(-1)
-    optimal = graphs.get(K.EXPERT_OPTIMAL, default=None)
-    hit = optimal.gather(-1, pred.unsqueeze(-1)).squeeze(-1) if optimal is not None else pred == action
-    return float((hit & mask).sum()) / max(int(mask.sum()), 1)
-
-
 def evaluate_planner(
     net: TensorDictModuleBase,
     graphs: TensorDictBase,
@@ -73,12 +60,13 @@ def evaluate_planner(
     convention: str = "grmpn",
     threshold: float = 3.0,
     nodes: str = "all",
+    starts: str = "all",
 ) -> dict[str, float]:
     """Metrics of ``net`` on ``graphs``, pooled over every node of the batch.
 
-    Uses :func:`torchrl_grmpn.metrics.evaluate` (Acc, Succ, Diff under both conventions, ...)
-    when that module is installed; otherwise reports Acc alone (fraction of supervised nodes whose
-    arg-max slot is optimal, ties included). Rates are fractions in ``[0, 1]``.
+    The logits come from :func:`planner_logits`, the numbers from :func:`torchrl_grmpn.metrics.evaluate`
+    (Acc on ``nodes``, Succ / Diff under both conventions / %Opt from ``starts``). Rates are fractions
+    in ``[0, 1]``.
 
     Examples:
         >>> import torch
@@ -90,12 +78,9 @@ def evaluate_planner(
         >>> evaluate_planner(net, gb)["acc"]
         1.0
     """
-    if nodes not in ("all", "demo"):
-        raise ValueError(f"nodes must be 'all' or 'demo', got {nodes!r}")
+    for name, value in (("nodes", nodes), ("starts", starts)):
+        if value not in ("all", "demo"):
+            raise ValueError(f"{name} must be 'all' or 'demo', got {value!r}")
     logits = planner_logits(net, graphs, batch_size=batch_size, steps=steps)
-    if importlib.util.find_spec("torchrl_grmpn.metrics") is not None:
-        from torchrl_grmpn import metrics
-
-        out: dict[str, Any] = metrics.evaluate(logits, graphs, convention=convention, threshold=threshold, nodes=nodes)
-        return {k: float(v) for k, v in out.items() if isinstance(v, (int, float)) or torch.is_tensor(v) and v.numel() == 1}
-    return {"acc": _accuracy(logits, graphs, nodes)}
+    out = metrics.evaluate(logits, graphs, convention=convention, threshold=threshold, nodes=nodes, starts=starts)
+    return {k: float(v) for k, v in out.items()}

@@ -3,7 +3,7 @@ r"""Evaluation of a trained planner on extra test datasets (a config's ``test_se
 Table 4 of the paper evaluates models trained on one dataset (200-node roadmaps, or the Tree-like
 irregular graphs) on test sets of another (roadmaps of 200 and of 500 configurations), with a
 larger number of processing steps :math:`k` on the larger graphs. A config's ``test_sets`` maps
-a result name to ``{env, split, steps, threshold, nodes}``: ``env`` is an env preset name or an
+a result name to ``{env, split, steps, threshold, nodes, starts}``: ``env`` is an env preset name or an
 inline dataset config, ``steps`` an int, ``None`` (the model's own k) or ``"auto"``, in which case
 
 .. math::
@@ -90,7 +90,7 @@ def evaluate_test_sets(net, cfg: Any, *, generate: bool = True, workers: int = 1
 
             steps = suggest_steps(gb, minimum=int(getattr(net, "steps", 1)))  # never below the trained k
         kw = {**base, "steps": steps}
-        for key in ("threshold", "nodes"):
+        for key in ("threshold", "nodes", "starts"):
             if spec.get(key) is not None:
                 kw[key] = spec[key]
         log.info("test set %s: %d graphs, k=%s", name, gb.batch_size[0], steps)

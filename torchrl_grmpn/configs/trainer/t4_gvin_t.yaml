@@ -23,6 +23,7 @@ trainer:
   checkpoint_dir: runs/table4/t4_gvin_t
 test_sets:
   prm2d_200: {env: prm2d_200, split: test, steps: 200}
+  prm2d_200_path: {env: prm2d_200, split: test, steps: 200, nodes: demo, starts: demo}
 paper:
   table: table4
   row: GVIN-T
