@@ -7,7 +7,8 @@ Usage::
     grmpn reproduce table1 --quick    # pipeline check on tiny splits, one epoch
 
 Resumable: a row whose ``<checkpoint_dir>/metrics.json`` exists with the same epoch and patience
-budget is not trained again; a row interrupted mid-training resumes from its last checkpoint.
+budget is not trained again (test sets added to its preset since are evaluated with its selected
+model); a row interrupted mid-training resumes from its last checkpoint.
 Missing datasets are generated first (``--workers`` processes). ``--rows REGEX`` selects rows whose
 label or preset matches (``re.search``); ``--epochs`` / ``--patience`` override the presets'
 budget (each row's, from :mod:`torchrl_grmpn.report.paper_tables`: the paper gives none).
