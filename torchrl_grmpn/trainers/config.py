@@ -163,8 +163,8 @@ class ImitationTrainerConfig:
     eval_mode: str = "max"
     eval_batch_size: int = 64
     eval_steps: Optional[int] = None
-    eval_nodes: str = "all"
-    eval_starts: str = "all"
+    eval_nodes: str = "all"  # validation Acc on "all" reachable nodes or on the "demo" paths' nodes
+    eval_starts: str = "all"  # validation rollouts (Succ, Diff) from "all" reachable nodes or the "demo" paths
     threshold: float = 3.0
     patience: Optional[int] = None
     min_delta: float = 0.0
