@@ -19,6 +19,7 @@ GRAPH_MODELS = {
     "grmpn-gn-max-residual": lambda: tg.modules.GrMPN(variant="gn", steps=6, aggregate="max", state_update="residual"),
     "grmpn-gn-parity": lambda: tg.modules.GrMPN(variant="gn", steps=6, edge_parity=True, node_inputs="goal"),
     "gvin": lambda: tg.modules.GVIN(steps=6),
+    "gvin-degree-kernel": lambda: tg.modules.GVIN(steps=6, kernel_norm="degree"),
 }
 
 
@@ -219,3 +220,23 @@ def test_gat_slot_contraction_paths_agree():
     small = net(g.clone())
     wide = net(tg.graphs.pad(g.clone(), 4, _BROADCAST_MAX_SLOTS + 3))
     torch.testing.assert_close(wide["values"], small["values"], atol=1e-6, rtol=1e-6)
+
+
+def test_gvin_softmax_kernel_keeps_values_bounded_on_large_coordinates():
+    """The default kernel is a transition distribution: |V| <= |R| / (1 - gamma) after any number of steps."""
+    n = 20  # a 20x20 grid with raw (row, col) coordinates, as maze graphs have
+    cell = [(r, c) for r in range(n) for c in range(n)]
+    edges = [[i, r * n + c + 1] for i, (r, c) in enumerate(cell) if c + 1 < n]
+    edges += [[i, (r + 1) * n + c] for i, (r, c) in enumerate(cell) if r + 1 < n]
+    g = tg.graphs.from_edge_list(edges, pos=cell, goal=45, directed=False)
+    torch.manual_seed(0)
+    net = tg.modules.GVIN(steps=40)
+    with torch.no_grad():
+        net.module.kernel[-1].weight.mul_(50.0)  # large kernel scores
+    values = net(g.copy())["values"]
+    assert torch.isfinite(values).all() and values.abs().max() <= 1.0 / (1 - 0.99) + 1e-4
+    torch.manual_seed(0)
+    degree = tg.modules.GVIN(steps=40, kernel_norm="degree")(g.copy())["values"]  # already at initialisation
+    assert degree.abs().max() > 1e3
+    with pytest.raises(ValueError, match="kernel_norm must be one of"):
+        tg.modules.GVIN(kernel_norm="sum")

@@ -1,15 +1,23 @@
 r"""Generalized Value Iteration Network (Niu et al., 2018) with the embedding kernel, on any graph.
 
-For every edge :math:`i \to j` and channel :math:`a = 1..A`, with positions :math:`x`:
+For every edge :math:`i \to j` and channel :math:`a = 1..A`, with positions :math:`x` and the
+kernel score :math:`s^a_{ij} = \mathrm{MLP}^a\big([x_i, x_j, x_i - x_j, x_g]\big)`:
 
 .. math::
-    P^a_{ij} &= \frac{m_{ij}}{\max(\deg_i, 1)}\; \mathrm{MLP}^a\big([x_i, x_j, x_i - x_j, x_g]\big) \\
+    P^a_{ij} &= \frac{m_{ij} \exp s^a_{ij}}{\sum_{l} m_{il} \exp s^a_{il}}
+        \quad (\texttt{kernel_norm="softmax"}), \qquad
+    P^a_{ij} = \frac{m_{ij}}{\max(\deg_i, 1)}\, s^a_{ij} \quad (\texttt{"degree"}) \\
     Q^{a,(t)}_i &= \sum_j P^a_{ij}\big(\bar R_j + \gamma V^{(t-1)}_j\big), \qquad
     V^{(t)}_i = \max_a Q^{a,(t)}_i, \qquad V^{(0)} = 0 \\
     \ell^{(t)}_{ik} &= \bar R_j + \gamma V^{(t)}_j \quad (j = \mathrm{nbr}(i, k))
 
 with :math:`\bar R_i = w\, \mathbb 1_g(i) + b` (GVIN's reward is the goal indicator) and
-:math:`m_{ij}` the real-edge mask (the normalised adjacency masks the kernel).
+:math:`m_{ij}` the real-edge mask. With ``"softmax"`` (the default) each channel's kernel is a
+transition distribution over the out-neighbours, so the backup is a :math:`\gamma`-contraction and
+:math:`|V| \le |\bar R| / (1 - \gamma)` whatever the positions' scale. The ``"degree"`` kernel (an
+unbounded score on the degree-normalised adjacency) lets :math:`V` grow geometrically over the
+k = 40 steps: on maze coordinates its first losses reach 1e9 (12x12) to 1e21 (20x20), and on 20x20
+mazes it never recovers (docs/design.md).
 """
 from __future__ import annotations
 
@@ -19,9 +27,12 @@ from torch import nn
 from torchrl_grmpn.modules.base import PlannerCore, PlannerModule
 from torchrl_grmpn.modules.discount import Discount
 from torchrl_grmpn.modules.mlp import MLP
-from torchrl_grmpn.modules.ops import flat_index, gather_goal, gather_nodes, goal_flag, slot_logits
+from torchrl_grmpn.modules.ops import flat_index, gather_goal, gather_nodes, goal_flag, masked_softmax, slot_logits
 
-__all__ = ["GVINCore", "GVIN"]
+__all__ = ["GVINCore", "GVIN", "KERNEL_NORMS"]
+
+#: how the embedding kernel's scores become transition weights (see the module docstring)
+KERNEL_NORMS = ("softmax", "degree")
 
 
 class GVINCore(PlannerCore):
@@ -29,11 +40,14 @@ class GVINCore(PlannerCore):
 
     def __init__(
         self, steps: int = 20, channels: int = 8, hidden: int = 32, pos_dim: int = 2, gamma: float = 0.99,
-        learn_gamma: bool = False, activation: str = "relu",
+        learn_gamma: bool = False, activation: str = "relu", kernel_norm: str = "softmax",
     ) -> None:
         super().__init__(steps)
         if channels < 1:
             raise ValueError(f"channels must be >= 1, got {channels}")
+        if kernel_norm not in KERNEL_NORMS:
+            raise ValueError(f"kernel_norm must be one of {KERNEL_NORMS}, got {kernel_norm!r}")
+        self.kernel_norm = kernel_norm
         self.pos_dim = pos_dim
         self.kernel = MLP(4 * pos_dim, channels, hidden, 2, activation, layer_norm=False)
         self.reward = nn.Linear(1, 1)
@@ -51,9 +65,12 @@ class GVINCore(PlannerCore):
         xi = pos.unsqueeze(2).expand(B, N, Kk, -1)
         xj = gather_nodes(pos, index, nbr.shape)
         xg = gather_goal(pos, goal).unsqueeze(2).expand(B, N, Kk, -1)
-        m = nbr_mask.to(pos.dtype)
-        deg = m.sum(-1, keepdim=True).clamp(min=1.0)
-        P = self.kernel(torch.cat([xi, xj, xi - xj, xg], -1)) * (m / deg).unsqueeze(-1)  # [B, N, K, A]
+        score = self.kernel(torch.cat([xi, xj, xi - xj, xg], -1))  # [B, N, K, A]
+        if self.kernel_norm == "softmax":
+            P = masked_softmax(score, nbr_mask.unsqueeze(-1), dim=2)
+        else:
+            m = nbr_mask.to(pos.dtype)
+            P = score * (m / m.sum(-1, keepdim=True).clamp(min=1.0)).unsqueeze(-1)
         r = self.reward(goal_flag(goal, N, pos.dtype).unsqueeze(-1)).squeeze(-1)  # [B, N]
         gamma = self.gamma()
         node = node_mask.to(pos.dtype)
@@ -79,6 +96,9 @@ class GVIN(PlannerModule):
         hidden: width of the embedding-kernel MLP.
         pos_dim: width of ``("graph", "pos")``.
         gamma: discount; ``learn_gamma=True`` learns it.
+        activation: the kernel MLP's activation.
+        kernel_norm: ``"softmax"`` (a transition distribution per channel, bounded values) or
+            ``"degree"`` (the unbounded score on the degree-normalised adjacency).
 
     Shapes:
         - **input**: graph batch (design.md §3)
@@ -94,6 +114,6 @@ class GVIN(PlannerModule):
 
     def __init__(
         self, steps: int = 20, channels: int = 8, hidden: int = 32, pos_dim: int = 2, gamma: float = 0.99,
-        learn_gamma: bool = False, activation: str = "relu",
+        learn_gamma: bool = False, activation: str = "relu", kernel_norm: str = "softmax",
     ) -> None:
-        super().__init__(GVINCore(steps, channels, hidden, pos_dim, gamma, learn_gamma, activation))
+        super().__init__(GVINCore(steps, channels, hidden, pos_dim, gamma, learn_gamma, activation, kernel_norm))

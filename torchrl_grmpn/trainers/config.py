@@ -132,6 +132,7 @@ class GVINConfig:
     gamma: float = 0.99
     learn_gamma: bool = False
     activation: str = "relu"
+    kernel_norm: str = "softmax"
 
 
 @dataclass

@@ -9,3 +9,4 @@ pos_dim: 2
 gamma: 0.99
 learn_gamma: false
 activation: relu
+kernel_norm: softmax
