@@ -16,7 +16,7 @@ with :math:`\bar R_i = w\, \mathbb 1_g(i) + b` (GVIN's reward is the goal indica
 transition distribution over the out-neighbours, so the backup is a :math:`\gamma`-contraction and
 :math:`|V| \le |\bar R| / (1 - \gamma)` whatever the positions' scale. The ``"degree"`` kernel (an
 unbounded score on the degree-normalised adjacency) lets :math:`V` grow geometrically over the
-k = 40 steps: on maze coordinates its first losses reach 1e9 (12x12) to 1e21 (20x20), and on 20x20
+k = 40 steps: on maze coordinates its first losses reach 7e9 (12x12) to 2e21 (20x20), and on 20x20
 mazes it never recovers (docs/design.md).
 """
 from __future__ import annotations
