@@ -180,3 +180,52 @@ def test_bad_arguments():
         prm2d(0)
     with pytest.raises(ValueError, match="free space"):
         prm2d(rng, num_nodes=10, min_obstacles=1, max_obstacles=1, box_half_extent=(1.0, 1.0), kinds=("box",))
+
+
+def _lavalle_basic_prm(pos, free, k):
+    """LaValle (2006) Fig. 5.25 written out: insert in order, try the k nearest earlier milestones nearest
+    first, join across components only (union-find); ``free(i, j)`` is the local planner."""
+    parent = list(range(len(pos)))
+
+    def find(a):
+        while parent[a] != a:
+            parent[a] = parent[parent[a]]
+            a = parent[a]
+        return a
+
+    edges = set()
+    for i in range(1, len(pos)):
+        d = np.linalg.norm(pos[:i] - pos[i], axis=1)
+        for j in np.argsort(d, kind="stable")[:k]:
+            if find(i) != find(int(j)) and free(int(j), i):
+                parent[find(i)] = find(int(j))
+                edges.add((int(j), i))
+    return edges
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_forest_connection_is_lavalles_basic_prm(seed):
+    scene = random_scene(np.random.default_rng(seed))
+    n, k = 150, prm_star_k(150)
+    forest = build_roadmaps(scene.params, scene.kind, scene.mask, n, np.random.default_rng(seed), connection="forest")[0]
+    full = build_roadmaps(scene.params, scene.kind, scene.mask, n, np.random.default_rng(seed), k=n - 1)[0]
+    np.testing.assert_array_equal(forest.pos, full.pos)  # the same milestones
+    free = set(map(tuple, full.edges))  # every free pair: the local planner's answers
+    expected = _lavalle_basic_prm(forest.pos, lambda a, b: (a, b) in free, k)
+    got = {(int(a), int(b)) for a, b in forest.edges if a < b}
+    assert got == expected
+    adj = sp.coo_matrix((forest.cost, tuple(forest.edges.T)), shape=(n, n))
+    components, _ = connected_components(adj, directed=False)
+    assert len(got) == n - components  # a forest
+    np.testing.assert_allclose(forest.cost, np.linalg.norm(forest.pos[forest.edges[:, 1]] - forest.pos[forest.edges[:, 0]], axis=1))
+
+
+def test_forest_generator_reproducible_and_checked():
+    a = prm2d(np.random.default_rng(4), num_nodes=120, connection="forest")
+    b = prm2d(np.random.default_rng(4), num_nodes=120, connection="forest")
+    assert _bytes(a) == _bytes(b)
+    assert len(a.edges) // 2 < 120
+    with pytest.raises(ValueError, match="connection"):
+        prm2d(np.random.default_rng(0), connection="tree")
+    with pytest.raises(ValueError, match="connection"):
+        prm2d(np.random.default_rng(0), num_nodes=20, connection="forest", planner="ompl")

@@ -73,8 +73,15 @@ def test_results_markdown_both_diff_conventions_and_missing_rows():
     assert "20; prm2d_200: 20; prm2d_500: 40" in text and "| 3 / 5 |" in text
     assert [c[1] for c in columns(r)] == ["prm2d_200", "prm2d_500", "prm2d_200_path", "prm2d_500_path",
                                           "prm2d_500_auto"]
-    head = next(ln for ln in text.splitlines() if ln.startswith("| row |"))  # the paper's columns come first
-    assert head.index("500 configurations Acc (paper)") < head.index("200 configurations, expert-path nodes")
+    heads = [ln for ln in text.splitlines() if ln.startswith("| row |")]  # paper vs ours, ours only, protocol
+    assert "500 configurations Acc (paper)" in heads[0] and "expert-path" not in heads[0]
+    assert heads[1].startswith("| row | 200 configurations, expert-path nodes Acc | 200 configurations, expert-path")
+    assert "(paper)" not in heads[1] and "preset" in heads[2]
+    # the same rows on basic-PRM (forest) roadmaps, against the same paper numbers
+    forest = {x.label: x for x in rows("table4")}["GrMPN-GAT (basic PRM)"]
+    assert forest.paper == r.paper and forest.env == "prm2d_200_forest"
+    assert forest.test_splits == ("prm2d_200_forest", "prm2d_500_forest")
+    assert "| GrMPN-GAT (basic PRM) | 82.2 | not run |" in text
 
 
 def test_a_done_row_gains_the_test_sets_added_to_its_preset_without_retraining(tmp_path):

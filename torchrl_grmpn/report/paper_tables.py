@@ -1,10 +1,11 @@
 """The rows of the paper's Tables 1, 2, 3, 4, 5 and 7: their settings and the paper's numbers.
 
-Table 4 (2D navigation on PRM* roadmaps) evaluates every model on the 200- and 500-configuration
+Table 4 (2D navigation on PRM roadmaps) evaluates every model on the 200- and 500-configuration
 test sets (``test_sets`` of the preset; k = 20 and k = 40), scoring every reachable node as in the
-other tables. Ours-only columns score the nodes of the one Dijkstra path between a random start and
-goal that labels each roadmap (Acc on them, Succ and Diff rolled out from them), and on 500 nodes
-choose k per test set (:func:`torchrl_grmpn.domains.prm2d.suggest_steps`). Its ``-T`` rows are
+other tables, once on PRM* roadmaps and once on LaValle's basic PRM (forest roadmaps, rows labelled
+"(basic PRM)"; :data:`ROADMAPS`). Ours-only columns score the nodes of the one Dijkstra path between a
+random start and goal that labels each roadmap (Acc on them, Succ and Diff rolled out from them), and
+on 500 nodes choose k per test set (:func:`torchrl_grmpn.domains.prm2d.suggest_steps`). Its ``-T`` rows are
 Table 7's Tree-like models (``train_from``) evaluated zero-shot. Table 5 (Baxter) varies GrMPN's
 node encoder over the 7-joint chain (MLP, GCN, GN). The paper prints "GCN-GrMPN-GAT" twice in Table 5; the second is
 the GN-core row and is labelled ``GCN-GrMPN-GN`` here.
@@ -30,7 +31,7 @@ import pathlib
 from dataclasses import dataclass, field
 
 __all__ = ["Row", "TABLES", "GRMPN_RECIPE", "BASELINE_TRAINER", "BASELINE_LOSS", "BAXTER_TRAINER", "T1_BUDGET",
-           "LATTICE_STEPS_FACTOR", "rows", "write_presets", "preset_text", "columns"]
+           "LATTICE_STEPS_FACTOR", "ROADMAPS", "rows", "write_presets", "preset_text", "columns"]
 
 #: our training recipe for every GrMPN row: preset entries of the model (``"gn"``: GrMPN-GN only) and trainer
 GRMPN_RECIPE = {"model": {"state_update": "residual"}, "gn": {"aggregate": "max"},
@@ -114,36 +115,45 @@ _T5 = {"MLP-GrMPN-GAT": (78.5, 89.1, 0.466), "GCN-GrMPN-GAT": (70.4, 83.4, 0.875
 _MET = ("acc", "succ", "diff")
 
 
+#: Table 4's roadmaps: (label suffix, preset suffix, env suffix). The paper's "standard PRM" has no stated
+#: connection rule; every row runs on PRM* (every free edge to the k nearest) and on LaValle's basic PRM
+#: (joins across components only: forest roadmaps), the same scenes and milestones (docs/design.md)
+ROADMAPS = (("", "", ""), (" (basic PRM)", "_forest", "_forest"))
+
+
 def _table4() -> list[Row]:
     out = []
-    for label, (c200, c500) in _T4.items():
-        base = label[:-2] if label.endswith("-T") else label
-        gvin = base == "GVIN"
-        k = 200 if gvin else 20
-        # ours only: the nodes of the one expert path per test roadmap (Acc on them, rollouts from them)
-        path = {"nodes": "demo", "starts": "demo"}
-        paper = {"200 configurations": dict(zip(_MET, c200))}
-        sets = {"prm2d_200": {"env": "prm2d_200", "split": "test", "steps": k},
-                "prm2d_200_path": {"env": "prm2d_200", "split": "test", "steps": k, **path}}
-        splits: tuple = ("prm2d_200",)
-        extra: tuple = (("200 configurations, expert-path nodes (ours only)", "prm2d_200_path"),)
-        if c500 is not None:
-            paper["500 configurations"] = dict(zip(_MET, c500))
-            sets["prm2d_500"] = {"env": "prm2d_500", "split": "test", "steps": 40}
-            sets["prm2d_500_path"] = {"env": "prm2d_500", "split": "test", "steps": 40, **path}
-            sets["prm2d_500_auto"] = {"env": "prm2d_500", "split": "test", "steps": "auto"}
-            splits += ("prm2d_500",)
-            extra += (("500 configurations, expert-path nodes (ours only)", "prm2d_500_path"),
-                      ("500 configurations, k auto (ours only)", "prm2d_500_auto"))
-        slug = _slug(base)
-        if label.endswith("-T"):
-            out.append(Row("table4", label, f"t4_{slug}_t", "treelike50", _MODEL[base], k, 16, 0.1, "demo", paper,
-                           splits, test_sets=sets, train_from=f"t7_{slug}_treelike", extra=extra))  # Table 7's budget
-        else:
-            out.append(Row("table4", label, f"t4_{slug}_prm2d", "prm2d_200", _MODEL[base], k, 16, 0.1, "demo", paper,
-                           splits, test_sets=sets, extra=extra, epochs=ROADMAP_BUDGET[0],
-                           patience=ROADMAP_BUDGET[1]))
+    for suffix, preset_suffix, env_suffix in ROADMAPS:
+        for label, (c200, c500) in _T4.items():
+            out.append(_table4_row(label, c200, c500, suffix, preset_suffix, env_suffix))
     return out
+
+
+def _table4_row(label, c200, c500, suffix, preset_suffix, env_suffix) -> Row:
+    base = label[:-2] if label.endswith("-T") else label
+    k = 200 if base == "GVIN" else 20
+    e200, e500 = f"prm2d_200{env_suffix}", f"prm2d_500{env_suffix}"
+    # ours only: the nodes of the one expert path per test roadmap (Acc on them, rollouts from them)
+    path = {"nodes": "demo", "starts": "demo"}
+    paper = {"200 configurations": dict(zip(_MET, c200))}
+    sets = {e200: {"env": e200, "split": "test", "steps": k},
+            f"{e200}_path": {"env": e200, "split": "test", "steps": k, **path}}
+    splits: tuple = (e200,)
+    extra: tuple = (("200 configurations, expert-path nodes", f"{e200}_path"),)
+    if c500 is not None:
+        paper["500 configurations"] = dict(zip(_MET, c500))
+        sets[e500] = {"env": e500, "split": "test", "steps": 40}
+        sets[f"{e500}_path"] = {"env": e500, "split": "test", "steps": 40, **path}
+        sets[f"{e500}_auto"] = {"env": e500, "split": "test", "steps": "auto"}
+        splits += (e500,)
+        extra += (("500 configurations, expert-path nodes", f"{e500}_path"),
+                  ("500 configurations, k auto", f"{e500}_auto"))
+    slug = _slug(base)
+    if label.endswith("-T"):  # Table 7's model and budget
+        return Row("table4", label + suffix, f"t4_{slug}_t{preset_suffix}", "treelike50", _MODEL[base], k, 16, 0.1,
+                   "demo", paper, splits, test_sets=sets, train_from=f"t7_{slug}_treelike", extra=extra)
+    return Row("table4", label + suffix, f"t4_{slug}{preset_suffix or '_prm2d'}", e200, _MODEL[base], k, 16, 0.1,
+               "demo", paper, splits, test_sets=sets, extra=extra, epochs=ROADMAP_BUDGET[0], patience=ROADMAP_BUDGET[1])
 
 
 def _table5() -> list[Row]:
@@ -200,7 +210,7 @@ def rows(table: str) -> list[Row]:
 
     Examples:
         >>> [len(rows(t)) for t in ("table1", "table2", "table3", "table4", "table5", "table7")]
-        [45, 6, 6, 6, 6, 3]
+        [45, 6, 6, 12, 6, 3]
         >>> r = rows("table4")[1]; r.preset, r.train_from, r.test_sets["prm2d_500"]["steps"]
         ('t4_grmpn_gat_t', 't7_grmpn_gat_treelike', 40)
         >>> r = rows("table1")[-1]; r.preset, r.steps, r.hidden, r.epochs, r.patience

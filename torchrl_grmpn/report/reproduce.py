@@ -268,6 +268,35 @@ def _recipe(res: dict) -> str:
     return text
 
 
+def _metrics_table(groups: dict, cols: list, metrics: tuple, *, with_paper: bool, done: dict) -> list[str]:
+    """Markdown lines of one metrics table: a line per label, per column its metrics (paper beside ours)."""
+    has_diff = "diff" in metrics
+    head = ["row"]
+    for c in cols:
+        for m in metrics:
+            head += [f"{c} {_NAMES[m]} (paper)", f"{c} {_NAMES[m]} (ours)"] if with_paper else [f"{c} {_NAMES[m]}"]
+        if has_diff:
+            head.append(f"{c} Diff GVIN conv. (ours)" if with_paper else f"{c} Diff GVIN conv.")
+    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for label, grp in groups.items():
+        cells = [label]
+        for c in cols:
+            hit = next(((r, key, nums) for r in grp for cc, key, nums in columns(r) if cc == c), None)
+            res = None if hit is None else done.get(hit[0].preset)
+            for m in metrics:
+                if with_paper:
+                    cells.append("-" if hit is None else _paper(hit[2], m))
+                cells.append("-" if hit is None else _ours(res, hit[1], m))
+            if has_diff:
+                if hit is None or res is None or "error" in res or not isinstance(res.get(hit[1]), dict):
+                    cells.append("-" if hit is None else _ours(res, hit[1], "diff"))
+                else:
+                    v = res[hit[1]].get("diff_gvin")
+                    cells.append("-" if v is None or v != v else f"{v:.4f}")
+        lines.append("| " + " | ".join(cells) + " |")
+    return lines
+
+
 def results_markdown(table: str, done: dict, *, quick: bool = False, only_done: bool = False) -> str:
     """The markdown section of ``table``: every row, the paper's numbers beside ours, and the protocol.
 
@@ -292,42 +321,26 @@ def results_markdown(table: str, done: dict, *, quick: bool = False, only_done: 
     groups: dict[str, list[Row]] = {}
     for r in table_rows:
         groups.setdefault(r.label, []).append(r)
-    cols: list[str] = []  # the paper's columns, then ours only, each in order of first appearance
     metrics: tuple = table_rows[0].metrics
-    for ours_only in (False, True):
-        for r in table_rows:
-            for c, _, _ in columns(r)[len(r.paper):] if ours_only else columns(r)[:len(r.paper)]:
-                if c not in cols:
-                    cols.append(c)
     has_diff = "diff" in metrics
-    head = ["row"]
-    for c in cols:
-        for m in metrics:
-            head += [f"{c} {_NAMES[m]} (paper)", f"{c} {_NAMES[m]} (ours)"]
-        if has_diff:
-            head.append(f"{c} Diff GVIN conv. (ours)")
+    paper_cols: list[str] = []  # in order of first appearance
+    ours_cols: list[str] = []
+    for r in table_rows:
+        for i, (c, _, _) in enumerate(columns(r)):
+            cols = paper_cols if i < len(r.paper) else ours_cols
+            if c not in cols:
+                cols.append(c)
     title = f"## {table}{' (--quick: pipeline check, not a reproduction)' if quick else ''}"
     lines = [title, "",
              "Rates in %. Paper numbers from the paper's table; ours from the model selected on the "
              "validation split, metrics pooled over every node of each test set. "
              + ("Ours Diff: GrMPN convention (total excess cost over all starts / successes); the GVIN "
                 "convention (mean excess over successes) in its own column. " if has_diff else "")
-             + "'not run': no result yet; '-': not reported / not evaluated.", "",
-             "| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
-    for label, grp in groups.items():
-        cells = [label]
-        for c in cols:
-            hit = next(((r, key, nums) for r in grp for cc, key, nums in columns(r) if cc == c), None)
-            res = None if hit is None else done.get(hit[0].preset)
-            for m in metrics:
-                cells += ["-", "-"] if hit is None else [_paper(hit[2], m), _ours(res, hit[1], m)]
-            if has_diff:
-                if hit is None or res is None or "error" in res or not isinstance(res.get(hit[1]), dict):
-                    cells.append("-" if hit is None else _ours(res, hit[1], "diff"))
-                else:
-                    v = res[hit[1]].get("diff_gvin")
-                    cells.append("-" if v is None or v != v else f"{v:.4f}")
-        lines.append("| " + " | ".join(cells) + " |")
+             + "'not run': no result yet; '-': not reported / not evaluated.", ""]
+    lines += _metrics_table(groups, paper_cols, metrics, with_paper=True, done=done)
+    if ours_cols:
+        lines += ["", "Ours only (test sets the paper does not report):", ""]
+        lines += _metrics_table(groups, ours_cols, metrics, with_paper=False, done=done)
     lines += ["", "Protocol of our runs:", "",
               "| row | preset | status | epochs run / budget | patience | train graphs | supervision | "
               "recipe | best val epoch | k (train; per test set) | seed | wall time (s) |", "|" + "---|" * 12]

@@ -1,9 +1,10 @@
-"""2D mobile-robot navigation on PRM* roadmaps (paper §4.3, Table 4).
+"""2D mobile-robot navigation on PRM roadmaps (paper §4.3, Table 4).
 
 * :mod:`.scene` -- random workspaces: the unit square with boxes (axis-aligned, rotated) and discs;
 * :mod:`.collision` -- vectorised torch collision checks of a point or disc robot (validated against
   python-fcl in the tests);
-* :mod:`.prm` -- batched PRM* roadmaps in torch;
+* :mod:`.prm` -- batched roadmaps in torch: PRM* (every free edge to the k nearest) or LaValle's basic
+  PRM (edges across components only: a forest);
 * :mod:`.ompl_prm` -- the OMPL PRM* reference on the same scene;
 * :mod:`.generator` -- the ``"prm2d"`` dataset generator (registered on import);
 * :mod:`.steps` -- :func:`suggest_steps`, the number of processing steps from the graph.

@@ -1,4 +1,4 @@
-r"""The ``"prm2d"`` dataset generator: one random workspace, its PRM* roadmap and a start/goal pair.
+r"""The ``"prm2d"`` dataset generator: one random workspace, its PRM roadmap and a start/goal pair.
 
 Paper protocol (§4.3): each roadmap has its own obstacles; one random start/goal pair per roadmap
 gives the demonstration (``demo_starts = [start]``), and the dataset writer's Dijkstra expert labels
@@ -62,10 +62,11 @@ def prm2d(
     robot_radius: float = 0.0,
     resolution: float | None = 0.005,
     k: int | None = None,
+    connection: str = "all",
     planner: str = "batched",
     start_in_goal_component: bool = True,
 ) -> GraphSample:
-    """One 2D navigation problem on a PRM* roadmap (a :class:`~torchrl_grmpn.domains.GraphSample`).
+    """One 2D navigation problem on a PRM roadmap (a :class:`~torchrl_grmpn.domains.GraphSample`).
 
     Args:
         rng: the only random source (same state, same bytes).
@@ -75,6 +76,9 @@ def prm2d(
         robot_radius: disc robot radius (0: a holonomic point robot).
         resolution: edge-check spacing (``None``: exact swept-disc check).
         k: PRM neighbours (default :math:`\\lceil e (1 + 1/d) \\ln n \\rceil`; batched planner only).
+        connection: ``"all"`` (PRM*: every free edge to the k nearest) or ``"forest"`` (LaValle's basic
+            PRM: only edges that join two components, so one path per pair); batched planner only,
+            see :func:`.prm.build_roadmaps`.
         planner: ``"batched"`` (:func:`.prm.build_roadmaps`) or ``"ompl"`` (OMPL's PRM*,
             :func:`.ompl_prm.ompl_roadmap`).
         start_in_goal_component: draw the demonstration start from the goal's component.
@@ -103,11 +107,14 @@ def prm2d(
         if planner == "ompl":
             if k is not None:
                 raise ValueError("k is set by OMPL's PRM* itself; leave k=None with planner='ompl'")
+            if connection != "all":
+                raise ValueError(f"connection={connection!r} needs planner='batched' (OMPL's PRM* keeps every edge)")
             roadmap = ompl_roadmap(scene.params, scene.kind, scene.mask, num_nodes, rng,
                                    robot_radius=robot_radius, resolution=resolution)
         else:
             roadmap = build_roadmaps(scene.params, scene.kind, scene.mask, num_nodes, rng,
-                                     robot_radius=robot_radius, resolution=resolution, k=k)[0]
+                                     robot_radius=robot_radius, resolution=resolution, k=k,
+                                     connection=connection)[0]
     start, goal = pick_start_goal(roadmap, rng, start_in_goal_component)
     extra = {**scene.as_extra(), "robot_radius": np.array([robot_radius], dtype=np.float64)}
     return GraphSample(roadmap.edges, roadmap.cost, roadmap.pos, goal,
