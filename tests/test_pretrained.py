@@ -39,3 +39,18 @@ def test_index_steps_become_the_loaded_default_k():
     assert with_steps, "the maze checkpoints trained over a range of k record the k they were tested at"
     for name, steps in with_steps.items():
         assert tg.load_pretrained(name).steps == steps
+
+
+@pytest.mark.parametrize("name", [n for n in tg.list_pretrained() if "prm2d" in n])
+def test_roadmap_checkpoints_reach_the_goal_on_fresh_roadmaps(name):
+    from torchrl_grmpn.domains.prm2d import prm2d
+
+    connection = "forest" if name.endswith("-forest") else "all"
+    samples = [prm2d(np.random.default_rng([200, i]), num_nodes=120, connection=connection) for i in range(3)]
+    gb = tg.graphs.with_expert(tg.graphs.stack([
+        tg.graphs.from_edge_list(s.edges, len(s.pos), goal=s.goal, cost=s.cost, pos=s.pos) for s in samples]))
+    with torch.no_grad():
+        metrics = tg.metrics.evaluate(tg.load_pretrained(name), gb, threshold=0.1)
+    assert metrics["succ"] > 0.8  # 0.92 (PRM*) and 0.99 (forest) on the 1000 test roadmaps of index.json
+    if connection == "forest":
+        assert metrics["acc"] > 0.9

@@ -19,7 +19,8 @@ spanning forest of the free candidate edges: one shortest path per pair. Accepti
 it joins two components, in the order :math:`(i, \lVert q_i - q_j \rVert)`, is Kruskal's rule, so the
 forest is the minimum spanning forest for the edge weights :math:`w_{ij} = i + \lVert q_i - q_j \rVert / 2`
 (:math:`\lVert\cdot\rVert < \sqrt 2` in the unit square keeps that order), computed with
-:func:`scipy.sparse.csgraph.minimum_spanning_tree`.
+:func:`scipy.sparse.csgraph.minimum_spanning_tree`; only the current forest's edges are collision-checked
+(see :func:`_insertion_forest`).
 
 Randomness comes only from a :class:`numpy.random.Generator` (configurations are drawn with numpy and
 then checked in torch), so the same generator state gives the same roadmaps bit for bit.
