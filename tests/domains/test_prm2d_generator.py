@@ -203,21 +203,24 @@ def _lavalle_basic_prm(pos, free, k):
     return edges
 
 
-@pytest.mark.parametrize("seed", [0, 1])
-def test_forest_connection_is_lavalles_basic_prm(seed):
-    scene = random_scene(np.random.default_rng(seed))
+def test_forest_connection_is_lavalles_basic_prm():
+    rng = np.random.default_rng(0)
+    scenes = [random_scene(rng) for _ in range(3)]  # one batch: each roadmap its own forest
+    obstacles = [np.stack([getattr(s, a) for s in scenes]) for a in ("params", "kind", "mask")]
     n, k = 150, prm_star_k(150)
-    forest = build_roadmaps(scene.params, scene.kind, scene.mask, n, np.random.default_rng(seed), connection="forest")[0]
-    full = build_roadmaps(scene.params, scene.kind, scene.mask, n, np.random.default_rng(seed), k=n - 1)[0]
-    np.testing.assert_array_equal(forest.pos, full.pos)  # the same milestones
-    free = set(map(tuple, full.edges))  # every free pair: the local planner's answers
-    expected = _lavalle_basic_prm(forest.pos, lambda a, b: (a, b) in free, k)
-    got = {(int(a), int(b)) for a, b in forest.edges if a < b}
-    assert got == expected
-    adj = sp.coo_matrix((forest.cost, tuple(forest.edges.T)), shape=(n, n))
-    components, _ = connected_components(adj, directed=False)
-    assert len(got) == n - components  # a forest
-    np.testing.assert_allclose(forest.cost, np.linalg.norm(forest.pos[forest.edges[:, 1]] - forest.pos[forest.edges[:, 0]], axis=1))
+    forests = build_roadmaps(*obstacles, n, np.random.default_rng(1), connection="forest")
+    fulls = build_roadmaps(*obstacles, n, np.random.default_rng(1), k=n - 1)
+    for forest, full in zip(forests, fulls):
+        np.testing.assert_array_equal(forest.pos, full.pos)  # the same milestones
+        free = set(map(tuple, full.edges))  # every free pair: the local planner's answers
+        expected = _lavalle_basic_prm(forest.pos, lambda a, b: (a, b) in free, k)
+        got = {(int(a), int(b)) for a, b in forest.edges if a < b}
+        assert got == expected
+        adj = sp.coo_matrix((forest.cost, tuple(forest.edges.T)), shape=(n, n))
+        components, _ = connected_components(adj, directed=False)
+        assert len(got) == n - components  # a forest
+        length = np.linalg.norm(forest.pos[forest.edges[:, 1]] - forest.pos[forest.edges[:, 0]], axis=1)
+        np.testing.assert_allclose(forest.cost, length)
 
 
 def test_forest_generator_reproducible_and_checked():

@@ -15,7 +15,7 @@ length as cost. All scenes of a batch are processed together.
 are inserted in sample order, and milestone :math:`i` tries its :math:`k` nearest earlier milestones,
 nearest first, joining one only when it lies in another connected component (``same_component``, a
 union-find test) and the edge is free. Every accepted edge merges two components, so the roadmap is a
-spanning forest of the free candidate edges: one shortest path per pair. Accepting an edge exactly when
+spanning forest of the free candidate edges, with one path between any two milestones. Accepting an edge exactly when
 it joins two components, in the order :math:`(i, \lVert q_i - q_j \rVert)`, is Kruskal's rule, so the
 forest is the minimum spanning forest for the edge weights :math:`w_{ij} = i + \lVert q_i - q_j \rVert / 2`
 (:math:`\lVert\cdot\rVert < \sqrt 2` in the unit square keeps that order), computed with
