@@ -9,6 +9,11 @@ import torchrl_grmpn as tg
 from torchrl_grmpn.pretrained import PRETRAINED_DIR
 
 
+def _expert_batch(samples):
+    return tg.graphs.with_expert(tg.graphs.stack([
+        tg.graphs.from_edge_list(s.edges, len(s.pos), goal=s.goal, cost=s.cost, pos=s.pos) for s in samples]))
+
+
 def test_index_lists_every_shipped_checkpoint():
     names = tg.list_pretrained()
     index = json.loads((PRETRAINED_DIR / "index.json").read_text()) if names else {}
@@ -22,9 +27,7 @@ def test_maze_checkpoints_beat_random_on_a_fresh_maze(name):
     from torchrl_grmpn.domains import get_generator
 
     size = int(name.rsplit("maze", 1)[1])
-    samples = [get_generator("maze")(np.random.default_rng(100 + i), size=size) for i in range(4)]
-    gb = tg.graphs.with_expert(tg.graphs.stack([
-        tg.graphs.from_edge_list(s.edges, len(s.pos), goal=s.goal, cost=s.cost, pos=s.pos) for s in samples]))
+    gb = _expert_batch([get_generator("maze")(np.random.default_rng(100 + i), size=size) for i in range(4)])
     net = tg.load_pretrained(name)
     assert not net.training
     with torch.no_grad():
@@ -46,9 +49,7 @@ def test_roadmap_checkpoints_reach_the_goal_on_fresh_roadmaps(name):
     from torchrl_grmpn.domains.prm2d import prm2d
 
     connection = "forest" if name.endswith("-forest") else "all"
-    samples = [prm2d(np.random.default_rng([200, i]), num_nodes=120, connection=connection) for i in range(3)]
-    gb = tg.graphs.with_expert(tg.graphs.stack([
-        tg.graphs.from_edge_list(s.edges, len(s.pos), goal=s.goal, cost=s.cost, pos=s.pos) for s in samples]))
+    gb = _expert_batch([prm2d(np.random.default_rng([200, i]), num_nodes=120, connection=connection) for i in range(3)])
     with torch.no_grad():
         metrics = tg.metrics.evaluate(tg.load_pretrained(name), gb, threshold=0.1)
     assert metrics["succ"] > 0.8  # 0.92 (PRM*) and 0.99 (forest) on the 1000 test roadmaps of index.json

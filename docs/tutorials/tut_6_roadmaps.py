@@ -71,9 +71,9 @@ for c, g in graphs.items():
     net = tg.load_pretrained(names[c])
     start = int(samples[c].demo_starts[0])
     with torch.no_grad():
-        out = net(g.exclude("expert").clone())
-        metrics = tg.metrics.evaluate(net, g, threshold=0.1)
-    path, cost, reached = greedy_path(out["logits"], g, start)
+        logits = net(g.exclude("expert").clone())["logits"]
+    metrics = tg.metrics.evaluate(logits, g, threshold=0.1)  # the same forward pass, not a second one
+    path, cost, reached = greedy_path(logits, g, start)
     predicted[c] = path
     optimal = float(g["expert", "dist"][0, start])
     print(f"{c:>6}: reached={reached}, cost {cost:.3f} (Dijkstra {optimal:.3f}); "

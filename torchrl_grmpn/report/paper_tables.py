@@ -115,21 +115,19 @@ _T5 = {"MLP-GrMPN-GAT": (78.5, 89.1, 0.466), "GCN-GrMPN-GAT": (70.4, 83.4, 0.875
 _MET = ("acc", "succ", "diff")
 
 
-#: Table 4's roadmaps: (label suffix, preset suffix, env suffix). The paper's "standard PRM" has no stated
-#: connection rule; every row runs on PRM* (every free edge to the k nearest) and on LaValle's basic PRM
-#: (joins across components only: forest roadmaps), the same scenes and milestones (docs/design.md)
-ROADMAPS = (("", "", ""), (" (basic PRM)", "_forest", "_forest"))
+#: Table 4's roadmaps: (label suffix, env suffix, preset suffix of a trained row, of a zero-shot row). The
+#: paper's "standard PRM" has no stated connection rule; every row runs on PRM* (every free edge to the k
+#: nearest) and on LaValle's basic PRM (joins across components only: forest roadmaps), the same scenes and
+#: milestones (docs/design.md)
+ROADMAPS = (("", "", "_prm2d", "_t"), (" (basic PRM)", "_forest", "_forest", "_t_forest"))
 
 
 def _table4() -> list[Row]:
-    out = []
-    for suffix, preset_suffix, env_suffix in ROADMAPS:
-        for label, (c200, c500) in _T4.items():
-            out.append(_table4_row(label, c200, c500, suffix, preset_suffix, env_suffix))
-    return out
+    return [_table4_row(label, c200, c500, *roadmap) for roadmap in ROADMAPS for label, (c200, c500) in _T4.items()]
 
 
-def _table4_row(label, c200, c500, suffix, preset_suffix, env_suffix) -> Row:
+def _table4_row(label: str, c200: tuple, c500: tuple | None, suffix: str, env_suffix: str, trained_suffix: str,
+                zero_shot_suffix: str) -> Row:
     base = label[:-2] if label.endswith("-T") else label
     k = 200 if base == "GVIN" else 20
     e200, e500 = f"prm2d_200{env_suffix}", f"prm2d_500{env_suffix}"
@@ -150,9 +148,9 @@ def _table4_row(label, c200, c500, suffix, preset_suffix, env_suffix) -> Row:
                   ("500 configurations, k auto", f"{e500}_auto"))
     slug = _slug(base)
     if label.endswith("-T"):  # Table 7's model and budget
-        return Row("table4", label + suffix, f"t4_{slug}_t{preset_suffix}", "treelike50", _MODEL[base], k, 16, 0.1,
+        return Row("table4", label + suffix, f"t4_{slug}{zero_shot_suffix}", "treelike50", _MODEL[base], k, 16, 0.1,
                    "demo", paper, splits, test_sets=sets, train_from=f"t7_{slug}_treelike", extra=extra)
-    return Row("table4", label + suffix, f"t4_{slug}{preset_suffix or '_prm2d'}", e200, _MODEL[base], k, 16, 0.1,
+    return Row("table4", label + suffix, f"t4_{slug}{trained_suffix}", e200, _MODEL[base], k, 16, 0.1,
                "demo", paper, splits, test_sets=sets, extra=extra, epochs=ROADMAP_BUDGET[0], patience=ROADMAP_BUDGET[1])
 
 
