@@ -16,8 +16,8 @@ graphs from the same milestones:
 * ``connection="forest"`` (LaValle's basic PRM): each new milestone joins its nearest earlier ones only
   across connected components, so the roadmap is a forest with one path per pair.
 
-This tutorial builds both on one scene, measures how often the best move has a near-tied runner-up, and
-plans on each with the shipped GrMPN-GAT checkpoint trained on that kind of roadmap.
+This tutorial builds both on one scene, measures how often the best move has a near-tied runner-up and
+how much Acc a planner that ranks moves by its neighbours' values alone can reach, and plans on each with the shipped GrMPN-GAT checkpoint trained on that kind of roadmap.
 ``GRMPN_TUTORIAL_SCALE=tiny`` shrinks the roadmaps.
 """
 
@@ -33,7 +33,7 @@ import torch
 
 import torchrl_grmpn as tg
 from torchrl_grmpn.domains.prm2d import prm2d
-from torchrl_grmpn.report.analysis import neighbour_gaps
+from torchrl_grmpn.report.analysis import neighbour_gaps, value_readout_ceiling
 from torchrl_grmpn.report.prm2d_plot import plot_prm2d
 from torchrl_grmpn.trainers.planning import greedy_path
 
@@ -57,6 +57,18 @@ assert np.array_equal(samples["all"].pos, samples["forest"].pos)
 for c, g in graphs.items():
     gaps = neighbour_gaps(g)
     print(f"{c:>6}: mean out-degree {gaps['out_degree']:.1f}, runner-up within 1%: {gaps['within_0.01']:.1%}")
+
+# %%
+# What a value readout can reach
+# ------------------------------
+# The paper's GrMPN scores a move :math:`s \to j` by :math:`V_j` alone. Fed the exact value
+# :math:`V = -d`, that picks the neighbour nearest the goal, while the optimal move minimises
+# :math:`c_{sj} + d(j)`: on PRM* roadmaps the two often differ. On a forest there is one path, and they
+# agree. The shipped PRM* checkpoint therefore scores :math:`V_j + u^\top \hat e_{sj}`
+# (``readout="q"``, docs/design.md); the forest checkpoint keeps the value readout.
+
+for c, g in graphs.items():
+    print(f"{c:>6}: Acc of the value readout fed the exact cost-to-go: {value_readout_ceiling(g):.1%}")
 
 # %%
 # Planning with the shipped checkpoints

@@ -25,3 +25,26 @@ def test_hop_bands_cover_every_counted_node_and_a_perfect_planner_scores_one():
 def test_a_chain_has_no_runner_up_moves():
     out = neighbour_gaps(_path(5), [0.5])
     assert out == {"out_degree": 1.0, "within_0.5": 0.0}
+
+
+def _graphs(kind, num_nodes, n=4):
+    from torchrl_grmpn.data.collate import collate
+    from torchrl_grmpn.domains.irregular import irregular
+    import numpy as np
+
+    return collate([irregular(np.random.default_rng(i), num_nodes=num_nodes, kind=kind) for i in range(n)])
+
+
+def test_value_readout_ceiling_is_one_on_unit_costs_and_below_one_on_dense_euclidean_graphs():
+    from torchrl_grmpn.graphs.expert import cost_to_go
+    from torchrl_grmpn.metrics import optimal_moves
+    from torchrl_grmpn.report.analysis import value_readout_ceiling
+
+    assert value_readout_ceiling(_path(6)) == 1.0
+    dense = _graphs("dense", 60)
+    assert value_readout_ceiling(dense) < 0.8
+    # a Q readout fed the exact values, -(c_sj + d(j)), is right everywhere on the same graphs
+    nbr = dense["graph", "nbr"]
+    q = -(dense["graph", "edge_cost"] + cost_to_go(dense).gather(1, nbr.flatten(1)).view(nbr.shape))
+    hit, counted = optimal_moves(q.masked_fill(~dense["graph", "nbr_mask"], -math.inf), dense)
+    assert bool(hit[counted].all())

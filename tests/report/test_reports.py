@@ -2,7 +2,8 @@ import pytest
 
 import torchrl_grmpn as tg
 from torchrl_grmpn.report.figures import value_maps
-from torchrl_grmpn.report.paper_tables import BASELINE_LOSS, BASELINE_TRAINER, GRMPN_RECIPE, preset_text, rows
+from torchrl_grmpn.report.paper_tables import (BASELINE_LOSS, BASELINE_TRAINER, GRMPN_RECIPE, WEIGHTED_GRAPH_RECIPE,
+                                              preset_text, rows)
 from torchrl_grmpn.trainers.config import CONFIG_DIR, compose
 
 
@@ -21,6 +22,10 @@ def test_preset_composes_with_paper_hyperparameters():
     assert (cfg.trainer.optimizer, cfg.trainer.lr, cfg.trainer.lr_schedule) == (
         "rmsprop", GRMPN_RECIPE["trainer"]["lr"], GRMPN_RECIPE["trainer"]["lr_schedule"])
     assert cfg.env.name == "maze20_1000" and cfg.paper.numbers["20x20"].acc == pytest.approx(96.07)
+    assert cfg.model.readout == "value"  # unit-cost lattices: a neighbour's value ranks its move
+    for preset in ("t2_grmpn_gat_dense10", "t4_grmpn_gn_prm2d", "t5_mlp_grmpn_gat_baxter", "t7_grmpn_gn_treelike"):
+        assert compose([f"trainer={preset}"]).model.readout == WEIGHTED_GRAPH_RECIPE["readout"], preset
+    assert compose(["trainer=t2_gvin_dense10"]).model.get("readout") is None  # the baselines keep theirs
     cfg = compose(["trainer=t1_gppn_200_maze12"])
     assert (cfg.trainer.optimizer, cfg.trainer.lr, cfg.trainer.lr_schedule) == ("rmsprop", 1e-3, "none")
     cfg = compose(["trainer=t1_vin_200_maze12"])  # VIN: clipped, at 5e-3, on its last step (BASELINE_*)

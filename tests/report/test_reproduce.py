@@ -100,3 +100,14 @@ def test_a_done_row_gains_the_test_sets_added_to_its_preset_without_retraining(t
     assert again["prm2d_200_path"] == first["prm2d_200_path"] and again["prm2d_500"] == first["prm2d_500"]
     assert trained.read_text() == source  # the Tree-like model was not trained again
     assert "| GrMPN-GAT-T | 82.2 | " in (tmp_path / "results.md").read_text()
+    # the Tree-like row is retrained (here: its selected checkpoint changes): the zero-shot row follows it
+    import torch
+
+    best = trained.parent / "best.pt"
+    ck = torch.load(best, weights_only=True)
+    ck["state_dict"] = {k: v + 1.0 if v.is_floating_point() else v for k, v in ck["state_dict"].items()}
+    torch.save(ck, best)
+    assert main(args) == 0
+    third = json.loads(zero_shot.read_text())
+    assert third["protocol"]["checkpoint_sha256"] != again["protocol"]["checkpoint_sha256"]
+    assert third["prm2d_200"] != again["prm2d_200"]

@@ -1,6 +1,7 @@
-r"""Where a planner's Acc comes from: Acc by hops to the goal, and how close the runner-up moves are.
+r"""Where a planner's Acc comes from: Acc by hops to the goal, how close the runner-up moves are, and
+how much Acc a value readout can reach at all.
 
-Two measurements quoted in docs/design.md and docs/results.md:
+Three measurements quoted in docs/design.md and docs/results.md:
 
 * :func:`accuracy_by_hops` splits Acc by the fewest hops :math:`h(s)` from node :math:`s` to its
   goal. Value information moves about one hop per processing step, so nodes with :math:`h(s) > k`
@@ -13,11 +14,17 @@ Two measurements quoted in docs/design.md and docs/results.md:
 
   with :math:`q_{(1)} \le q_{(2)}` the two smallest costs-to-go through a neighbour. Dense roadmaps
   have many nodes with :math:`g(s)` near 0, where a near-optimal move still counts as wrong.
+* :func:`value_readout_ceiling` is the Acc of the value readout (``readout="value"``: the move is
+  :math:`\arg\max_j V_j` over the out-neighbours) fed the exact value :math:`V = -d`, against the
+  optimal move :math:`\arg\min_j c_{sj} + d(j)`. Where edge costs differ the two disagree: the
+  readout goes to the neighbour nearest the goal, not through the cheapest edge-plus-remainder. The
+  Q readout (``readout="q"``, :math:`V_j + u^\top \hat e_{sj}`) can express the optimal move.
 
 Usage::
 
     python -m torchrl_grmpn.report.analysis hops --checkpoint runs/table1/<preset>/best.pt --data data/maze20_200 [--steps 30]
     python -m torchrl_grmpn.report.analysis gaps --data data/prm2d_200
+    python -m torchrl_grmpn.report.analysis readout --data data/prm2d_200
 """
 from __future__ import annotations
 
@@ -34,7 +41,7 @@ from torchrl_grmpn.graphs.expert import cost_to_go
 from torchrl_grmpn.graphs.validation import check_graph_batch
 from torchrl_grmpn.metrics import optimal_moves
 
-__all__ = ["accuracy_by_hops", "neighbour_gaps", "main"]
+__all__ = ["accuracy_by_hops", "neighbour_gaps", "value_readout_ceiling", "main"]
 
 HOP_EDGES = (10, 15, 20, 25, 30)
 
@@ -96,13 +103,35 @@ def neighbour_gaps(gb: TensorDictBase, thresholds: Sequence[float] = (0.01, 0.02
     return out
 
 
+def value_readout_ceiling(gb: TensorDictBase) -> float:
+    r"""Acc of the value readout fed the exact value :math:`V = -d`: the move :math:`\arg\max_j V_j`.
+
+    The best Acc a planner whose slot logits are its neighbours' values alone can reach by learning the
+    cost-to-go (another learnt :math:`V` can do better on some graphs, none reaches 1 where the
+    optimal moves of two nodes ask for opposite orders of the same two neighbours).
+
+    Examples:
+        >>> import torchrl_grmpn as tg
+        >>> # from 0 the goal is cheaper through 1 (1 + 1) than directly (3), but the goal has the larger value
+        >>> g = tg.graphs.from_edge_list([[0, 1], [1, 2], [0, 2]], cost=[1.0, 1.0, 3.0], goal=2)
+        >>> value_readout_ceiling(g)  # node 1 moves right, node 0 does not
+        0.5
+        >>> g = tg.graphs.from_edge_list([[0, 1], [1, 2], [0, 2]], cost=[1.0, 1.0, 1.5], goal=2)
+        >>> value_readout_ceiling(g)  # now the direct edge is the optimal move from 0 too
+        1.0
+    """
+    gb = check_graph_batch(gb, "gb")
+    hit, counted = optimal_moves(-cost_to_go(gb), gb)
+    return int((hit & counted).sum()) / max(int(counted.sum()), 1)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
-    """``python -m torchrl_grmpn.report.analysis hops|gaps ...``: print the measurement as JSON."""
+    """``python -m torchrl_grmpn.report.analysis hops|gaps|readout ...``: print the measurement as JSON."""
     from torchrl_grmpn import data
     from torchrl_grmpn.trainers.imitation import as_graph_batch
 
     p = argparse.ArgumentParser(prog="python -m torchrl_grmpn.report.analysis", description=__doc__.splitlines()[0])
-    p.add_argument("what", choices=["hops", "gaps"])
+    p.add_argument("what", choices=["hops", "gaps", "readout"])
     p.add_argument("--data", required=True, help="dataset directory")
     p.add_argument("--split", default="test")
     p.add_argument("--graphs", type=int, default=200, help="the first N graphs of the split")
@@ -117,8 +146,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         from torchrl_grmpn.trainers.checkpoints import load_model
 
         result: Any = accuracy_by_hops(load_model(a.checkpoint).eval(), gb, steps=a.steps)
-    else:
+    elif a.what == "gaps":
         result = neighbour_gaps(gb)
+    else:
+        result = {"value_readout_ceiling": value_readout_ceiling(gb)}
     print(json.dumps(result, indent=1))
     return 0
 

@@ -13,7 +13,8 @@ the GN-core row and is labelled ``GCN-GrMPN-GN`` here.
 GrMPN rows train with :data:`GRMPN_RECIPE` (a residual node-state update, RMSProp at lr 3e-3 with a
 cosine schedule, and for GrMPN-GN a max instead of a sum over out-neighbours) instead of the
 paper's plain update at lr 1e-3: on the 12x12 mazes it reaches in 30 epochs a validation Acc the
-paper's recipe does not reach in 60 (docs/design.md). Table 1's GrMPN rows also train with k drawn
+paper's recipe does not reach in 60 (docs/design.md). On graphs with non-uniform edge costs (every table
+but Table 1) their slot logits also see the edge taken (:data:`WEIGHTED_GRAPH_RECIPE`). Table 1's GrMPN rows also train with k drawn
 from k..2k and validate and test at 2k (:data:`LATTICE_STEPS_FACTOR`); Table 5's train at lr 1e-3,
 clipped (:data:`BAXTER_TRAINER`). Each row carries its epoch budget and patience (:data:`T1_BUDGET`
 and its neighbours: the paper states none). The baselines keep their papers' settings,
@@ -30,12 +31,17 @@ from __future__ import annotations
 import pathlib
 from dataclasses import dataclass, field
 
-__all__ = ["Row", "TABLES", "GRMPN_RECIPE", "BASELINE_TRAINER", "BASELINE_LOSS", "BAXTER_TRAINER", "T1_BUDGET",
+__all__ = ["Row", "TABLES", "GRMPN_RECIPE", "WEIGHTED_GRAPH_RECIPE", "BASELINE_TRAINER", "BASELINE_LOSS", "BAXTER_TRAINER", "T1_BUDGET",
            "LATTICE_STEPS_FACTOR", "ROADMAPS", "rows", "write_presets", "preset_text", "columns"]
 
 #: our training recipe for every GrMPN row: preset entries of the model (``"gn"``: GrMPN-GN only) and trainer
 GRMPN_RECIPE = {"model": {"state_update": "residual"}, "gn": {"aggregate": "max"},
                 "trainer": {"lr": 0.003, "lr_schedule": "cosine"}}
+#: model entries of the GrMPN rows whose graphs have non-uniform edge costs (every table but Table 1): the
+#: slot logit also sees the edge it takes (``readout="q"``). With the value readout even the exact
+#: cost-to-go picks an optimal move on only 48% of the Dense test nodes and 42% of the PRM* roadmap nodes
+#: (``python -m torchrl_grmpn.report.analysis readout``; docs/design.md)
+WEIGHTED_GRAPH_RECIPE = {"readout": "q"}
 #: Table 1's GrMPN rows also train with k drawn from k..2k per batch and validate and test at 2k (k the
 #: paper's, 10/15/20 by maze size), so that nodes farther than k hops from the goal receive value
 #: information; docs/design.md measures the effect per row
@@ -248,7 +254,7 @@ def preset_text(row: Row) -> str:
     grmpn = row.model.startswith("grmpn")
     model = {"steps": row.steps, **({"hidden": row.hidden} if grmpn else {}),
              **(GRMPN_RECIPE["model"] if grmpn else {}), **(GRMPN_RECIPE["gn"] if row.model == "grmpn_gn" else {}),
-             **row.model_params}
+             **(WEIGHTED_GRAPH_RECIPE if grmpn and row.table != "table1" else {}), **row.model_params}
     loss = {**BASELINE_LOSS.get(row.model, {}), **row.loss_params}
     trainer = {**_PAPER_TRAINER, **(GRMPN_RECIPE["trainer"] if grmpn else BASELINE_TRAINER.get(row.model, {})),
                **row.trainer_params, "epochs": row.epochs, "patience": row.patience, "threshold": row.threshold,

@@ -114,11 +114,15 @@ def _finished(cfg) -> dict | None:
     return res
 
 
+def _selected_checkpoint(cfg) -> pathlib.Path:
+    ck = pathlib.Path(cfg.trainer.checkpoint_dir)
+    return ck / "best.pt" if (ck / "best.pt").exists() else ck / "final.pt"
+
+
 def _selected_model(cfg):
     from torchrl_grmpn.trainers.checkpoints import load_model
 
-    ck = pathlib.Path(cfg.trainer.checkpoint_dir)
-    return load_model(ck / "best.pt" if (ck / "best.pt").exists() else ck / "final.pt")
+    return load_model(_selected_checkpoint(cfg))
 
 
 def _run_row(row: Row, *, workers: int, **kw) -> dict:
@@ -126,9 +130,12 @@ def _run_row(row: Row, *, workers: int, **kw) -> dict:
 
     A finished row whose metrics.json lacks some of the preset's ``test_sets`` (added after it was
     trained) has the selected model evaluated on those only, so that a new column needs no retraining.
+    A zero-shot row records the SHA-256 of the checkpoint it evaluated and is evaluated again once its
+    source row has been retrained.
     """
     from omegaconf import OmegaConf
 
+    from torchrl_grmpn.data.manifest import sha256_file
     from torchrl_grmpn.trainers.cli import run_training, write_json
     from torchrl_grmpn.trainers.testsets import evaluate_test_sets
 
@@ -137,11 +144,16 @@ def _run_row(row: Row, *, workers: int, **kw) -> dict:
     res = _finished(cfg)
     if res is None and row.train_from is None:
         return run_training(cfg, workers=workers)
-    if res is None:  # zero-shot row: the model trained by another row (e.g. Table 7's Tree-like), on this row's sets
+    if src_cfg is not None:  # zero-shot row: the model trained by another row (e.g. Table 7's Tree-like)
         src = _finished(src_cfg) or run_training(src_cfg, workers=workers)
-        res = {"config": OmegaConf.to_container(cfg, resolve=True),
-               "protocol": {**src.get("protocol", {}), "trained_by": row.train_from,
-                            "evaluation": "zero-shot: the trained model of " + row.train_from}}
+        digest = sha256_file(_selected_checkpoint(src_cfg))
+        if res is not None and res.get("protocol", {}).get("checkpoint_sha256") != digest:
+            log.info("%s: %s was retrained, evaluating its new model", row.preset, row.train_from)
+            res = None
+        if res is None:
+            res = {"config": OmegaConf.to_container(cfg, resolve=True),
+                   "protocol": {**src.get("protocol", {}), "trained_by": row.train_from, "checkpoint_sha256": digest,
+                                "evaluation": "zero-shot: the trained model of " + row.train_from}}
     missing = [name for name in (cfg.get("test_sets") or {}) if name not in res]
     if missing:
         log.info("%s: evaluating test sets %s", row.preset, missing)
@@ -265,6 +277,8 @@ def _recipe(res: dict) -> str:
         text += f"; {get('state_update', 'mlp')} update"
         if m.get("variant") == "gn":
             text += f", {get('aggregate', 'sum')} aggregation"
+        if m.get("readout") == "q":
+            text += ", Q readout"
     return text
 
 

@@ -10,6 +10,7 @@ model:
   hidden: 32
   state_update: residual
   aggregate: max
+  readout: q
   node_inputs: config
   node_encoder: gcn
   pos_dim: 7

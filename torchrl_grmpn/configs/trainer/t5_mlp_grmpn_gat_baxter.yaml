@@ -9,6 +9,7 @@ model:
   steps: 20
   hidden: 32
   state_update: residual
+  readout: q
   node_inputs: config
   node_encoder: mlp
   pos_dim: 7

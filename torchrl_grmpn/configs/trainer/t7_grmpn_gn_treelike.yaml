@@ -10,6 +10,7 @@ model:
   hidden: 16
   state_update: residual
   aggregate: max
+  readout: q
 loss:
   nodes: all
 trainer:
