@@ -34,6 +34,14 @@ def test_quick_table1_writes_every_row_with_paper_beside_ours(tmp_path, capsys):
           str(tmp_path / "data"), "--results", str(results), "--epochs", "1"])
     assert json.loads((tmp_path / "runs" / "quick" / "table1" / "t1_grmpn_gat_200_maze12" / "metrics.json")
                       .read_text())["protocol"]["wall_time_s"] == proto["wall_time_s"]
+    # a run whose preset now builds another model is set aside and the row trains again
+    run = tmp_path / "runs" / "quick" / "table1" / "t1_grmpn_gat_200_maze12"
+    metrics["config"]["model"]["readout"] = "q"
+    (run / "metrics.json").write_text(json.dumps(metrics))
+    main(["table1", "--quick", "--rows", "GrMPN-GAT-200", "--root", str(tmp_path / "runs"), "--data-root",
+          str(tmp_path / "data"), "--results", str(results), "--epochs", "1"])
+    assert json.loads((run.parent / f"{run.name}.previous-1" / "metrics.json").read_text()) == metrics
+    assert json.loads((run / "metrics.json").read_text())["config"]["model"]["readout"] == "value"
 
 
 def test_row_selection():

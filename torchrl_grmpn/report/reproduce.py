@@ -100,12 +100,43 @@ def _config(row: Row, *, quick: bool, root: str, data_root: str, epochs: int | N
     return cfg
 
 
+def _model_changes(res: dict, cfg) -> list[str]:
+    """The model entries of a finished run that its row's preset now sets differently.
+
+    Only entries both record are compared: a run written before an option existed has no entry for it.
+    """
+    from omegaconf import OmegaConf
+
+    ran = res.get("config", {}).get("model")
+    if not ran:
+        return []
+    now = OmegaConf.to_container(cfg.model, resolve=True)
+    return sorted(k for k in set(ran) & set(now) if ran[k] != now[k])
+
+
+def _set_aside(directory: pathlib.Path) -> pathlib.Path:
+    """Rename a run directory to the first free ``<name>.previous-N`` (its checkpoints no longer fit)."""
+    n = 1
+    while directory.with_name(f"{directory.name}.previous-{n}").exists():
+        n += 1
+    return directory.rename(directory.with_name(f"{directory.name}.previous-{n}"))
+
+
 def _finished(cfg) -> dict | None:
-    """The row's metrics.json when it exists and was trained under the same epoch/patience budget."""
+    """The row's metrics.json when it exists and was trained under the same epoch/patience budget.
+
+    A run whose model its preset now builds differently (say another readout) is not finished: its
+    directory is set aside (``<dir>.previous-N``) and the row trains again from scratch.
+    """
     path = pathlib.Path(cfg.trainer.checkpoint_dir) / "metrics.json"
     if not path.exists():
         return None
     res = json.loads(path.read_text())
+    changed = _model_changes(res, cfg)
+    if changed:
+        moved = _set_aside(path.parent)
+        log.info("%s: the preset's model changed (%s); the old run is now %s", path.parent, ", ".join(changed), moved)
+        return None
     proto = res.get("protocol")
     if proto is not None and (proto.get("epochs_budget") != int(cfg.trainer.epochs)
                               or proto.get("patience") != cfg.trainer.patience):
