@@ -26,6 +26,8 @@ def test_preset_composes_with_paper_hyperparameters():
     for preset in ("t2_grmpn_gat_dense10", "t4_grmpn_gn_prm2d", "t5_mlp_grmpn_gat_baxter", "t7_grmpn_gn_treelike"):
         assert compose([f"trainer={preset}"]).model.readout == WEIGHTED_GRAPH_RECIPE["readout"], preset
     assert compose(["trainer=t2_gvin_dense10"]).model.get("readout") is None  # the baselines keep theirs
+    # a forest has one path per pair: the value readout is exact there (analysis.value_readout_ceiling)
+    assert compose(["trainer=t4_grmpn_gat_forest"]).model.readout == "value"
     cfg = compose(["trainer=t1_gppn_200_maze12"])
     assert (cfg.trainer.optimizer, cfg.trainer.lr, cfg.trainer.lr_schedule) == ("rmsprop", 1e-3, "none")
     cfg = compose(["trainer=t1_vin_200_maze12"])  # VIN: clipped, at 5e-3, on its last step (BASELINE_*)

@@ -13,8 +13,9 @@ the GN-core row and is labelled ``GCN-GrMPN-GN`` here.
 GrMPN rows train with :data:`GRMPN_RECIPE` (a residual node-state update, RMSProp at lr 3e-3 with a
 cosine schedule, and for GrMPN-GN a max instead of a sum over out-neighbours) instead of the
 paper's plain update at lr 1e-3: on the 12x12 mazes it reaches in 30 epochs a validation Acc the
-paper's recipe does not reach in 60 (docs/design.md). On graphs with non-uniform edge costs (every table
-but Table 1) their slot logits also see the edge taken (:data:`WEIGHTED_GRAPH_RECIPE`). Table 1's GrMPN rows also train with k drawn
+paper's recipe does not reach in 60 (docs/design.md). On graphs where a neighbour's value alone cannot rank
+the moves (all but the mazes and the basic-PRM forests) their slot logits also see the edge taken
+(:data:`WEIGHTED_GRAPH_RECIPE`). Table 1's GrMPN rows also train with k drawn
 from k..2k and validate and test at 2k (:data:`LATTICE_STEPS_FACTOR`); Table 5's train at lr 1e-3,
 clipped (:data:`BAXTER_TRAINER`). Each row carries its epoch budget and patience (:data:`T1_BUDGET`
 and its neighbours: the paper states none). The baselines keep their papers' settings,
@@ -37,11 +38,16 @@ __all__ = ["Row", "TABLES", "GRMPN_RECIPE", "WEIGHTED_GRAPH_RECIPE", "BASELINE_T
 #: our training recipe for every GrMPN row: preset entries of the model (``"gn"``: GrMPN-GN only) and trainer
 GRMPN_RECIPE = {"model": {"state_update": "residual"}, "gn": {"aggregate": "max"},
                 "trainer": {"lr": 0.003, "lr_schedule": "cosine"}}
-#: model entries of the GrMPN rows whose graphs have non-uniform edge costs (every table but Table 1): the
-#: slot logit also sees the edge it takes (``readout="q"``). With the value readout even the exact
-#: cost-to-go picks an optimal move on only 48% of the Dense test nodes and 42% of the PRM* roadmap nodes
+#: model entries of the GrMPN rows on graphs where a value readout cannot plan exactly (every row but Table 1's
+#: unit-cost lattices and the basic-PRM forests, which have one path per pair): the slot logit also sees the
+#: edge it takes (``readout="q"``). With the value readout even the exact cost-to-go picks an optimal move on
+#: only 48% of the Dense test nodes and 42% of the PRM* roadmap nodes, and on every node of a maze or a forest
 #: (``python -m torchrl_grmpn.report.analysis readout``; docs/design.md)
 WEIGHTED_GRAPH_RECIPE = {"readout": "q"}
+
+
+def _needs_q_readout(row: "Row") -> bool:
+    return row.model.startswith("grmpn") and row.table != "table1" and not row.env.endswith("_forest")
 #: Table 1's GrMPN rows also train with k drawn from k..2k per batch and validate and test at 2k (k the
 #: paper's, 10/15/20 by maze size), so that nodes farther than k hops from the goal receive value
 #: information; docs/design.md measures the effect per row
@@ -254,7 +260,7 @@ def preset_text(row: Row) -> str:
     grmpn = row.model.startswith("grmpn")
     model = {"steps": row.steps, **({"hidden": row.hidden} if grmpn else {}),
              **(GRMPN_RECIPE["model"] if grmpn else {}), **(GRMPN_RECIPE["gn"] if row.model == "grmpn_gn" else {}),
-             **(WEIGHTED_GRAPH_RECIPE if grmpn and row.table != "table1" else {}), **row.model_params}
+             **(WEIGHTED_GRAPH_RECIPE if _needs_q_readout(row) else {}), **row.model_params}
     loss = {**BASELINE_LOSS.get(row.model, {}), **row.loss_params}
     trainer = {**_PAPER_TRAINER, **(GRMPN_RECIPE["trainer"] if grmpn else BASELINE_TRAINER.get(row.model, {})),
                **row.trainer_params, "epochs": row.epochs, "patience": row.patience, "threshold": row.threshold,

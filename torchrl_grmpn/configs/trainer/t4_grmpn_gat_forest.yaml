@@ -9,7 +9,6 @@ model:
   steps: 20
   hidden: 16
   state_update: residual
-  readout: q
 loss:
   nodes: demo
 trainer:

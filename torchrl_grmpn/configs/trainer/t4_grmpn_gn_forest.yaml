@@ -10,7 +10,6 @@ model:
   hidden: 16
   state_update: residual
   aggregate: max
-  readout: q
 loss:
   nodes: demo
 trainer:
