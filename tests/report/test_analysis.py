@@ -1,5 +1,6 @@
 import math
 
+import numpy as np
 import pytest
 import torch
 
@@ -30,7 +31,6 @@ def test_a_chain_has_no_runner_up_moves():
 def _graphs(kind, num_nodes, n=4):
     from torchrl_grmpn.data.collate import collate
     from torchrl_grmpn.domains.irregular import irregular
-    import numpy as np
 
     return collate([irregular(np.random.default_rng(i), num_nodes=num_nodes, kind=kind) for i in range(n)])
 

@@ -32,8 +32,9 @@ from __future__ import annotations
 import pathlib
 from dataclasses import dataclass, field
 
-__all__ = ["Row", "TABLES", "GRMPN_RECIPE", "WEIGHTED_GRAPH_RECIPE", "BASELINE_TRAINER", "BASELINE_LOSS", "BAXTER_TRAINER", "T1_BUDGET",
-           "LATTICE_STEPS_FACTOR", "ROADMAPS", "rows", "write_presets", "preset_text", "columns"]
+__all__ = ["Row", "TABLES", "GRMPN_RECIPE", "WEIGHTED_GRAPH_RECIPE", "BASELINE_TRAINER", "BASELINE_LOSS",
+           "BAXTER_TRAINER", "T1_BUDGET", "LATTICE_STEPS_FACTOR", "ROADMAPS", "rows", "write_presets", "preset_text",
+           "columns"]
 
 #: our training recipe for every GrMPN row: preset entries of the model (``"gn"``: GrMPN-GN only) and trainer
 GRMPN_RECIPE = {"model": {"state_update": "residual"}, "gn": {"aggregate": "max"},
@@ -44,10 +45,6 @@ GRMPN_RECIPE = {"model": {"state_update": "residual"}, "gn": {"aggregate": "max"
 #: only 48% of the Dense test nodes and 42% of the PRM* roadmap nodes, and on every node of a maze or a forest
 #: (``python -m torchrl_grmpn.report.analysis readout``; docs/design.md)
 WEIGHTED_GRAPH_RECIPE = {"readout": "q"}
-
-
-def _needs_q_readout(row: "Row") -> bool:
-    return row.model.startswith("grmpn") and row.table != "table1" and not row.env.endswith("_forest")
 #: Table 1's GrMPN rows also train with k drawn from k..2k per batch and validate and test at 2k (k the
 #: paper's, 10/15/20 by maze size), so that nodes farther than k hops from the goal receive value
 #: information; docs/design.md measures the effect per row
@@ -250,6 +247,11 @@ def _yaml_value(v) -> str:
     if isinstance(v, (list, tuple)):
         return f"[{', '.join(_yaml_value(x) for x in v)}]"
     return str(v)
+
+
+def _needs_q_readout(row: Row) -> bool:
+    """A GrMPN row on graphs where a value readout cannot plan exactly (:data:`WEIGHTED_GRAPH_RECIPE`)."""
+    return row.model.startswith("grmpn") and row.table != "table1" and not row.env.endswith("_forest")
 
 
 def preset_text(row: Row) -> str:
