@@ -17,7 +17,8 @@ graphs from the same milestones:
   across connected components, so the roadmap is a forest with one path per pair.
 
 This tutorial builds both on one scene, measures how often the best move has a near-tied runner-up and
-how much Acc a planner that ranks moves by its neighbours' values alone can reach, and plans on each with the shipped GrMPN-GAT checkpoint trained on that kind of roadmap.
+how much Acc a planner that ranks moves by its neighbours' values alone can reach, and plans on each
+with the shipped GrMPN-GAT checkpoint trained on that kind of roadmap.
 ``GRMPN_TUTORIAL_SCALE=tiny`` shrinks the roadmaps.
 """
 
