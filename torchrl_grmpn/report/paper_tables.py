@@ -31,15 +31,17 @@ from __future__ import annotations
 
 import pathlib
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 __all__ = ["Row", "TABLES", "GRMPN_RECIPE", "WEIGHTED_GRAPH_RECIPE", "BASELINE_TRAINER", "BASELINE_LOSS",
-           "BAXTER_TRAINER", "T1_BUDGET", "LATTICE_STEPS_FACTOR", "ROADMAPS", "rows", "write_presets", "preset_text",
+           "BAXTER_TRAINER", "T1_BUDGET", "LATTICE_STEPS_FACTOR", "Roadmap", "ROADMAPS", "rows", "write_presets", "preset_text",
            "columns"]
 
 #: our training recipe for every GrMPN row: preset entries of the model (``"gn"``: GrMPN-GN only) and trainer
 GRMPN_RECIPE = {"model": {"state_update": "residual"}, "gn": {"aggregate": "max"},
                 "trainer": {"lr": 0.003, "lr_schedule": "cosine"}}
-#: model entries of the GrMPN rows on graphs where a value readout cannot plan exactly (every row but Table 1's
+#: model entries of the GrMPN rows on graphs where a value readout cannot plan exactly (``Row.value_ranks_moves``
+#: false: every row but Table 1's
 #: unit-cost lattices and the basic-PRM forests, which have one path per pair): the slot logit also sees the
 #: edge it takes (``readout="q"``). With the value readout even the exact cost-to-go picks an optimal move on
 #: only 48% of the Dense test nodes and 42% of the PRM* roadmap nodes, and on every node of a maze or a forest
@@ -89,6 +91,9 @@ class Row:
     trainer_params: dict = field(default_factory=dict)  # extra trainer keys of the preset
     epochs: int = IRREGULAR_BUDGET[0]  # the preset's epoch budget
     patience: int = IRREGULAR_BUDGET[1]  # the preset's early-stopping patience (epochs without a better val Acc)
+    #: a neighbour's exact value alone ranks the moves on the training graphs (unit-cost lattices, forests with one
+    #: path per pair); where it does not, GrMPN rows take :data:`WEIGHTED_GRAPH_RECIPE`
+    value_ranks_moves: bool = False
 
 
 _T1 = {  # label -> {maze: (acc, succ)}
@@ -124,22 +129,31 @@ _T5 = {"MLP-GrMPN-GAT": (78.5, 89.1, 0.466), "GCN-GrMPN-GAT": (70.4, 83.4, 0.875
 _MET = ("acc", "succ", "diff")
 
 
-#: Table 4's roadmaps: (label suffix, env suffix, preset suffix of a trained row, of a zero-shot row). The
-#: paper's "standard PRM" has no stated connection rule; every row runs on PRM* (every free edge to the k
-#: nearest) and on LaValle's basic PRM (joins across components only: forest roadmaps), the same scenes and
-#: milestones (docs/design.md)
-ROADMAPS = (("", "", "_prm2d", "_t"), (" (basic PRM)", "_forest", "_forest", "_t_forest"))
+class Roadmap(NamedTuple):
+    """One roadmap kind of Table 4: how its rows and presets are named, and whether a value readout is exact on it."""
+
+    label_suffix: str  # appended to the paper's row label
+    env_suffix: str  # appended to the env preset (prm2d_200<suffix>)
+    trained_suffix: str  # preset suffix of a row trained on these roadmaps
+    zero_shot_suffix: str  # preset suffix of a -T row (Table 7's model evaluated on these roadmaps)
+    value_ranks_moves: bool  # Row.value_ranks_moves of the rows trained on these roadmaps
+
+
+#: Table 4's roadmaps. The paper's "standard PRM" has no stated connection rule; every row runs on PRM* (every
+#: free edge to the k nearest) and on LaValle's basic PRM (joins across components only: forest roadmaps, one
+#: path per pair, so a value readout is exact), the same scenes and milestones (docs/design.md)
+ROADMAPS = (Roadmap("", "", "_prm2d", "_t", value_ranks_moves=False),
+            Roadmap(" (basic PRM)", "_forest", "_forest", "_t_forest", value_ranks_moves=True))
 
 
 def _table4() -> list[Row]:
-    return [_table4_row(label, c200, c500, *roadmap) for roadmap in ROADMAPS for label, (c200, c500) in _T4.items()]
+    return [_table4_row(label, c200, c500, roadmap) for roadmap in ROADMAPS for label, (c200, c500) in _T4.items()]
 
 
-def _table4_row(label: str, c200: tuple, c500: tuple | None, suffix: str, env_suffix: str, trained_suffix: str,
-                zero_shot_suffix: str) -> Row:
+def _table4_row(label: str, c200: tuple, c500: tuple | None, roadmap: Roadmap) -> Row:
     base = label[:-2] if label.endswith("-T") else label
     k = 200 if base == "GVIN" else 20
-    e200, e500 = f"prm2d_200{env_suffix}", f"prm2d_500{env_suffix}"
+    e200, e500 = f"prm2d_200{roadmap.env_suffix}", f"prm2d_500{roadmap.env_suffix}"
     # ours only: the nodes of the one expert path per test roadmap (Acc on them, rollouts from them)
     path = {"nodes": "demo", "starts": "demo"}
     paper = {"200 configurations": dict(zip(_MET, c200))}
@@ -156,11 +170,13 @@ def _table4_row(label: str, c200: tuple, c500: tuple | None, suffix: str, env_su
         extra += (("500 configurations, expert-path nodes", f"{e500}_path"),
                   ("500 configurations, k auto", f"{e500}_auto"))
     slug = _slug(base)
+    label_t4 = label + roadmap.label_suffix
     if label.endswith("-T"):  # Table 7's model and budget
-        return Row("table4", label + suffix, f"t4_{slug}{zero_shot_suffix}", "treelike50", _MODEL[base], k, 16, 0.1,
+        return Row("table4", label_t4, f"t4_{slug}{roadmap.zero_shot_suffix}", "treelike50", _MODEL[base], k, 16, 0.1,
                    "demo", paper, splits, test_sets=sets, train_from=f"t7_{slug}_treelike", extra=extra)
-    return Row("table4", label + suffix, f"t4_{slug}{trained_suffix}", e200, _MODEL[base], k, 16, 0.1,
-               "demo", paper, splits, test_sets=sets, extra=extra, epochs=ROADMAP_BUDGET[0], patience=ROADMAP_BUDGET[1])
+    return Row("table4", label_t4, f"t4_{slug}{roadmap.trained_suffix}", e200, _MODEL[base], k, 16, 0.1,
+               "demo", paper, splits, test_sets=sets, extra=extra, epochs=ROADMAP_BUDGET[0], patience=ROADMAP_BUDGET[1],
+               value_ranks_moves=roadmap.value_ranks_moves)
 
 
 def _table5() -> list[Row]:
@@ -193,7 +209,7 @@ def _build() -> dict[str, list[Row]]:
                               model_params=_BASELINE.get(label, {}), metrics=("acc", "succ"),
                               loss_params={} if baseline else {"train_steps": [k, test_k]},
                               trainer_params={} if baseline else {"eval_steps": test_k},
-                              epochs=epochs, patience=patience))
+                              epochs=epochs, patience=patience, value_ranks_moves=True))
     # paper §4.2: on irregular graphs "the label for each graph is an optimal policy" (every node)
     t2 = [Row("table2", f"{label}-{n}", f"t2_{_slug(label)}_dense{n}", f"dense{n}", _MODEL[label],
               200 if label == "GVIN" else 20, 16, 0.1, "all",
@@ -249,11 +265,6 @@ def _yaml_value(v) -> str:
     return str(v)
 
 
-def _needs_q_readout(row: Row) -> bool:
-    """A GrMPN row on graphs where a value readout cannot plan exactly (:data:`WEIGHTED_GRAPH_RECIPE`)."""
-    return row.model.startswith("grmpn") and row.table != "table1" and not row.env.endswith("_forest")
-
-
 def preset_text(row: Row) -> str:
     """The YAML of a row's trainer preset (selects env and model; paper hyper-parameters)."""
     paper = "\n".join(
@@ -262,7 +273,7 @@ def preset_text(row: Row) -> str:
     grmpn = row.model.startswith("grmpn")
     model = {"steps": row.steps, **({"hidden": row.hidden} if grmpn else {}),
              **(GRMPN_RECIPE["model"] if grmpn else {}), **(GRMPN_RECIPE["gn"] if row.model == "grmpn_gn" else {}),
-             **(WEIGHTED_GRAPH_RECIPE if _needs_q_readout(row) else {}), **row.model_params}
+             **(WEIGHTED_GRAPH_RECIPE if grmpn and not row.value_ranks_moves else {}), **row.model_params}
     loss = {**BASELINE_LOSS.get(row.model, {}), **row.loss_params}
     trainer = {**_PAPER_TRAINER, **(GRMPN_RECIPE["trainer"] if grmpn else BASELINE_TRAINER.get(row.model, {})),
                **row.trainer_params, "epochs": row.epochs, "patience": row.patience, "threshold": row.threshold,

@@ -24,6 +24,7 @@ for one epoch, under ``<root>/quick`` and ``<data-root>/quick``; its numbers are
 from __future__ import annotations
 
 import argparse
+import inspect
 import json
 import logging
 import pathlib
@@ -103,7 +104,16 @@ def _config(row: Row, *, quick: bool, root: str, data_root: str, epochs: int | N
 def _model_changes(res: dict, cfg) -> list[str]:
     """The model entries of a finished run that its row's preset now sets differently.
 
-    Only entries both record are compared: a run written before an option existed has no entry for it.
+    An entry the run did not record (it was written before the option existed) counts as the default of
+    the model's constructor, which built that run.
+
+    Examples:
+        >>> from omegaconf import OmegaConf
+        >>> ran = {"config": {"model": {"_target_": "torchrl_grmpn.modules.GrMPN", "hidden": 16}}}
+        >>> now = OmegaConf.create({"model": {"_target_": "torchrl_grmpn.modules.GrMPN", "hidden": 16,
+        ...                                   "readout": "value", "aggregate": "max"}})
+        >>> _model_changes(ran, now)
+        ['aggregate']
     """
     from omegaconf import OmegaConf
 
@@ -111,7 +121,19 @@ def _model_changes(res: dict, cfg) -> list[str]:
     if not ran:
         return []
     now = OmegaConf.to_container(cfg.model, resolve=True)
-    return sorted(k for k in set(ran) & set(now) if ran[k] != now[k])
+    changed = {k for k in set(ran) & set(now) if ran[k] != now[k]}
+    if ran.get("_target_") == now.get("_target_") and "_target_" in now:
+        defaults = _constructor_defaults(now["_target_"])
+        changed |= {k for k in set(now) - set(ran) if k in defaults and now[k] != defaults[k]}
+    return sorted(changed)
+
+
+def _constructor_defaults(target: str) -> dict:
+    """The keyword defaults of the class a config's ``_target_`` names."""
+    from hydra.utils import get_class
+
+    params = inspect.signature(get_class(target)).parameters.values()
+    return {p.name: p.default for p in params if p.default is not inspect.Parameter.empty}
 
 
 def _set_aside(directory: pathlib.Path) -> pathlib.Path:
