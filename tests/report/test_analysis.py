@@ -5,7 +5,7 @@ import pytest
 import torch
 
 import torchrl_grmpn as tg
-from torchrl_grmpn.report.analysis import accuracy_by_hops, neighbour_gaps
+from torchrl_grmpn.report.analysis import accuracy_by_hops, accuracy_under_scaling, neighbour_gaps
 
 
 def _path(n=8):
@@ -48,3 +48,16 @@ def test_value_readout_ceiling_is_one_on_unit_costs_and_below_one_on_dense_eucli
     q = -(dense["graph", "edge_cost"] + cost_to_go(dense).gather(1, nbr.flatten(1)).view(nbr.shape))
     hit, counted = optimal_moves(q.masked_fill(~dense["graph", "nbr_mask"], -math.inf), dense)
     assert bool(hit[counted].all())
+
+
+def test_scaling_leaves_exact_planners_exact_and_rejects_bad_factors():
+    g = tg.graphs.from_edge_list([[0, 1], [1, 2], [0, 2]], cost=[1.0, 1.0, 3.0], goal=2)
+    g["graph", "pos"] = torch.tensor([[[0.0, 0.0], [1.0, 0.0], [2.0, 0.0]]])
+    # a planner that reads absolute costs: right at scale 1, wrong once the edges are 10x longer
+    def cost_threshold(td):
+        first = td["graph", "edge_cost"][..., 0]  # cost of each node's first out-edge
+        return td.set("value", torch.where(first < 2.0, 1.0, -1.0) * torch.tensor([0.0, 1.0, 0.0]))
+    acc = accuracy_under_scaling(cost_threshold, g, [1.0, 10.0])
+    assert acc[1.0] == 1.0 and acc[10.0] < 1.0
+    with pytest.raises(ValueError, match="factors"):
+        accuracy_under_scaling(cost_threshold, g, [0.0])

@@ -1,7 +1,7 @@
-r"""Where a planner's Acc comes from: Acc by hops to the goal, how close the runner-up moves are, and
-how much Acc a value readout can reach at all.
+r"""Where a planner's Acc comes from: Acc by hops to the goal, how close the runner-up moves are, how
+much Acc a value readout can reach at all, and whether the planner depends on absolute lengths.
 
-Three measurements quoted in docs/design.md and docs/results.md:
+Four measurements quoted in docs/design.md and docs/results.md:
 
 * :func:`accuracy_by_hops` splits Acc by the fewest hops :math:`h(s)` from node :math:`s` to its
   goal. Value information moves about one hop per processing step, so nodes with :math:`h(s) > k`
@@ -19,12 +19,18 @@ Three measurements quoted in docs/design.md and docs/results.md:
   optimal move :math:`\arg\min_j c_{sj} + d(j)`. Where edge costs differ the two disagree: the
   readout goes to the neighbour nearest the goal, not through the cheapest edge-plus-remainder. The
   Q readout (``readout="q"``, :math:`V_j + u^\top \hat e_{sj}`) can express the optimal move.
+* :func:`accuracy_under_scaling` is the Acc of a planner on the same graphs with every position and
+  edge cost multiplied by :math:`c`. The optimal moves do not change
+  (:math:`\arg\min_j c\,(c_{sj} + d(j))` is :math:`\arg\min_j c_{sj} + d(j)`), so a planner whose Acc moves
+  with :math:`c` reads absolute lengths; a test set whose edges are shorter than the training edges
+  can then be brought to the training scale.
 
 Usage::
 
     python -m torchrl_grmpn.report.analysis hops --checkpoint runs/table1/<preset>/best.pt --data data/maze20_200 [--steps 30]
     python -m torchrl_grmpn.report.analysis gaps --data data/prm2d_200
     python -m torchrl_grmpn.report.analysis readout --data data/prm2d_200
+    python -m torchrl_grmpn.report.analysis scale --checkpoint <best.pt> --data data/treelike50 --factors 1,1.3,2
 """
 from __future__ import annotations
 
@@ -41,7 +47,7 @@ from torchrl_grmpn.graphs.expert import cost_to_go
 from torchrl_grmpn.graphs.validation import check_graph_batch
 from torchrl_grmpn.metrics import optimal_moves
 
-__all__ = ["accuracy_by_hops", "neighbour_gaps", "value_readout_ceiling", "main"]
+__all__ = ["accuracy_by_hops", "neighbour_gaps", "value_readout_ceiling", "accuracy_under_scaling", "main"]
 
 HOP_EDGES = (10, 15, 20, 25, 30)
 
@@ -125,27 +131,62 @@ def value_readout_ceiling(gb: TensorDictBase) -> float:
     return int((hit & counted).sum()) / max(int(counted.sum()), 1)
 
 
+def accuracy_under_scaling(net: Any, gb: TensorDictBase, factors: Sequence[float],
+                           steps: int | None = None) -> dict[float, float]:
+    """Acc of ``net`` on ``gb`` with every position and edge cost multiplied by each factor.
+
+    Examples:
+        >>> import torch, torchrl_grmpn as tg
+        >>> g = tg.graphs.from_edge_list([[0, 1], [1, 2], [0, 2]], cost=[1.0, 1.0, 3.0], goal=2)
+        >>> g["graph", "pos"] = torch.tensor([[[0.0, 0.0], [2.0, 0.0], [1.0, 0.0]]])
+        >>> by_x = lambda td: td.set("value", td["graph", "pos"][..., 0])  # a value read off the positions
+        >>> accuracy_under_scaling(by_x, g, [1.0, 10.0])  # its ranking of the neighbours ignores the scale
+        {1.0: 1.0, 10.0: 1.0}
+    """
+    gb = check_graph_batch(gb, "gb")
+    factors = [float(c) for c in factors]
+    if not factors or not all(math.isfinite(c) and c > 0 for c in factors):
+        raise ValueError(f"factors must be positive finite numbers, got {factors}")
+    out = {}
+    for c in factors:
+        scaled = gb.clone()
+        scaled.set(K.POS, gb.get(K.POS) * c)
+        scaled.set(K.EDGE_COST, gb.get(K.EDGE_COST) * c)
+        hit, counted = optimal_moves(net, scaled, **({} if steps is None else {"steps": int(steps)}))
+        out[c] = int((hit & counted).sum()) / max(int(counted.sum()), 1)
+    return out
+
+
 def main(argv: Sequence[str] | None = None) -> int:
-    """``python -m torchrl_grmpn.report.analysis hops|gaps|readout ...``: print the measurement as JSON."""
+    """``python -m torchrl_grmpn.report.analysis hops|gaps|readout|scale ...``: print the measurement as JSON."""
     from torchrl_grmpn import data
     from torchrl_grmpn.trainers.imitation import as_graph_batch
 
     p = argparse.ArgumentParser(prog="python -m torchrl_grmpn.report.analysis", description=__doc__.splitlines()[0])
-    p.add_argument("what", choices=["hops", "gaps", "readout"])
+    p.add_argument("what", choices=["hops", "gaps", "readout", "scale"])
     p.add_argument("--data", required=True, help="dataset directory")
     p.add_argument("--split", default="test")
     p.add_argument("--graphs", type=int, default=200, help="the first N graphs of the split")
-    p.add_argument("--checkpoint", help="model file (hops)")
-    p.add_argument("--steps", type=int, default=None, help="processing steps at test time (hops)")
+    p.add_argument("--checkpoint", help="model file (hops, scale)")
+    p.add_argument("--steps", type=int, default=None, help="processing steps at test time (hops, scale)")
+    p.add_argument("--factors", default="1,1.5,2", help="comma-separated length factors (scale)")
     a = p.parse_args(argv)
     split = data.load(a.data).split(a.split)
     gb = as_graph_batch(split[: min(a.graphs, len(split))], a.split)
-    if a.what == "hops":
+    if a.what in ("hops", "scale"):
         if a.checkpoint is None:
-            p.error("hops needs --checkpoint")
+            p.error(f"{a.what} needs --checkpoint")
         from torchrl_grmpn.trainers.checkpoints import load_model
 
-        result: Any = accuracy_by_hops(load_model(a.checkpoint).eval(), gb, steps=a.steps)
+        net = load_model(a.checkpoint).eval()
+        if a.what == "hops":
+            result: Any = accuracy_by_hops(net, gb, steps=a.steps)
+        else:
+            try:
+                factors = [float(c) for c in a.factors.split(",")]
+            except ValueError:
+                p.error(f"--factors must be comma-separated numbers, got {a.factors!r}")
+            result = {f"{c:g}": acc for c, acc in accuracy_under_scaling(net, gb, factors, steps=a.steps).items()}
     elif a.what == "gaps":
         result = neighbour_gaps(gb)
     else:
