@@ -5,7 +5,7 @@ import pytest
 import torch
 
 import torchrl_grmpn as tg
-from torchrl_grmpn.report.analysis import accuracy_by_hops, accuracy_under_scaling, neighbour_gaps
+from torchrl_grmpn.report.analysis import accuracy_by_gap, accuracy_by_hops, accuracy_under_scaling, neighbour_gaps
 
 
 def _path(n=8):
@@ -61,3 +61,15 @@ def test_scaling_leaves_exact_planners_exact_and_rejects_bad_factors():
     assert acc[1.0] == 1.0 and acc[10.0] < 1.0
     with pytest.raises(ValueError, match="factors"):
         accuracy_under_scaling(cost_threshold, g, [0.0])
+
+
+def test_gap_bands_cover_every_counted_node_and_separate_near_ties():
+    g = tg.graphs.stack([_path(5), tg.graphs.from_edge_list([[0, 1], [1, 2], [0, 2]], cost=[1.0, 1.0, 2.01], goal=2)])
+    exact = -tg.graphs.cost_to_go(g)  # a value readout of the exact cost-to-go
+    bands = accuracy_by_gap(exact, g, [0.01, 0.1])
+    assert sum(b["fraction"] for b in bands) == pytest.approx(1.0)
+    # the near-tie node (2.01 against 2) is the only one in the first band, and the value readout misses it
+    assert bands[0]["fraction"] == pytest.approx(1 / 6) and bands[0]["acc"] == 0.0
+    assert math.isnan(bands[1]["acc"]) and bands[2]["acc"] == 1.0
+    with pytest.raises(ValueError, match="edges"):
+        accuracy_by_gap(exact, g, [0.1, 0.01])

@@ -14,21 +14,22 @@ Four measurements quoted in docs/design.md and docs/results.md:
 
   with :math:`q_{(1)} \le q_{(2)}` the two smallest costs-to-go through a neighbour. Dense roadmaps
   have many nodes with :math:`g(s)` near 0, where a near-optimal move still counts as wrong.
+  :func:`accuracy_by_gap` splits a planner's Acc by :math:`g(s)`.
 * :func:`value_readout_ceiling` is the Acc of the value readout (``readout="value"``: the move is
   :math:`\arg\max_j V_j` over the out-neighbours) fed the exact value :math:`V = -d`, against the
   optimal move :math:`\arg\min_j c_{sj} + d(j)`. Where edge costs differ the two disagree: the
   readout goes to the neighbour nearest the goal, not through the cheapest edge-plus-remainder. The
   Q readout (``readout="q"``, :math:`V_j + u^\top \hat e_{sj}`) can express the optimal move.
 * :func:`accuracy_under_scaling` is the Acc of a planner on the same graphs with every position and
-  edge cost multiplied by :math:`c`. The optimal moves do not change
-  (:math:`\arg\min_j c\,(c_{sj} + d(j))` is :math:`\arg\min_j c_{sj} + d(j)`), so a planner whose Acc moves
-  with :math:`c` reads absolute lengths; a test set whose edges are shorter than the training edges
+  edge cost multiplied by :math:`\lambda > 0`. The optimal moves do not change
+  (:math:`\arg\min_j \lambda\,(c_{sj} + d(j))` is :math:`\arg\min_j c_{sj} + d(j)`), so a planner whose Acc
+  moves with :math:`\lambda` reads absolute lengths; a test set whose edges are shorter than the training edges
   can then be brought to the training scale.
 
 Usage::
 
     python -m torchrl_grmpn.report.analysis hops --checkpoint runs/table1/<preset>/best.pt --data data/maze20_200 [--steps 30]
-    python -m torchrl_grmpn.report.analysis gaps --data data/prm2d_200
+    python -m torchrl_grmpn.report.analysis gaps --data data/prm2d_200 [--checkpoint <best.pt>]
     python -m torchrl_grmpn.report.analysis readout --data data/prm2d_200
     python -m torchrl_grmpn.report.analysis scale --checkpoint <best.pt> --data data/treelike50 --factors 1,1.3,2
 """
@@ -47,7 +48,8 @@ from torchrl_grmpn.graphs.expert import cost_to_go
 from torchrl_grmpn.graphs.validation import check_graph_batch
 from torchrl_grmpn.metrics import optimal_moves
 
-__all__ = ["accuracy_by_hops", "neighbour_gaps", "value_readout_ceiling", "accuracy_under_scaling", "main"]
+__all__ = ["accuracy_by_hops", "neighbour_gaps", "accuracy_by_gap", "value_readout_ceiling", "accuracy_under_scaling",
+           "main"]
 
 HOP_EDGES = (10, 15, 20, 25, 30)
 
@@ -83,6 +85,21 @@ def accuracy_by_hops(net: Any, gb: TensorDictBase, edges: Sequence[int] = HOP_ED
     return out
 
 
+def _runner_up_gaps(gb: TensorDictBase) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+    """Per node ``(gap [B, N], counted [B, N], out_degree [B, N])``; ``gap`` is ``inf`` without a runner-up."""
+    gb = check_graph_batch(gb, "gb")
+    dist = cost_to_go(gb)
+    nbr, mask = gb.get(K.NBR), gb.get(K.NBR_MASK)
+    through = (gb.get(K.EDGE_COST) + dist.gather(1, nbr.flatten(1)).view(nbr.shape)).masked_fill(~mask, math.inf)
+    goal = torch.arange(dist.shape[1]).unsqueeze(0) == gb.get(K.GOAL).unsqueeze(1)
+    counted = gb.get(K.NODE_MASK) & torch.isfinite(dist) & ~goal
+    if through.shape[-1] < 2:
+        return torch.full_like(dist, math.inf), counted, mask.sum(-1)
+    best2 = through.topk(2, dim=-1, largest=False).values
+    gap = (best2[..., 1] - best2[..., 0]) / best2[..., 0].clamp_min(1e-12)
+    return torch.nan_to_num(gap, nan=math.inf), counted, mask.sum(-1)
+
+
 def neighbour_gaps(gb: TensorDictBase, thresholds: Sequence[float] = (0.01, 0.02, 0.05)) -> dict[str, float]:
     """Mean out-degree of the counted nodes and the fraction whose runner-up move is within each relative gap.
 
@@ -94,18 +111,40 @@ def neighbour_gaps(gb: TensorDictBase, thresholds: Sequence[float] = (0.01, 0.02
         >>> neighbour_gaps(g, [0.01])
         {'out_degree': 1.5, 'within_0.01': 0.5}
     """
-    gb = check_graph_batch(gb, "gb")
-    dist = cost_to_go(gb)
-    nbr, mask = gb.get(K.NBR), gb.get(K.NBR_MASK)
-    through = (gb.get(K.EDGE_COST) + dist.gather(1, nbr.flatten(1)).view(nbr.shape)).masked_fill(~mask, math.inf)
-    best2 = through.topk(min(2, through.shape[-1]), dim=-1, largest=False).values
-    gap = (best2[..., -1] - best2[..., 0]) / best2[..., 0].clamp_min(1e-12) if best2.shape[-1] > 1 else None
-    goal = torch.arange(dist.shape[1]).unsqueeze(0) == gb.get(K.GOAL).unsqueeze(1)
-    counted = gb.get(K.NODE_MASK) & torch.isfinite(dist) & ~goal
-    out = {"out_degree": float(mask.sum(-1)[counted].double().mean())}
+    gap, counted, degree = _runner_up_gaps(gb)
+    out = {"out_degree": float(degree[counted].double().mean())}
     for t in thresholds:
-        near = torch.zeros_like(counted) if gap is None else torch.nan_to_num(gap, nan=math.inf) <= float(t)
-        out[f"within_{t:g}"] = float((near & counted).sum()) / max(int(counted.sum()), 1)
+        out[f"within_{t:g}"] = float(((gap <= float(t)) & counted).sum()) / max(int(counted.sum()), 1)
+    return out
+
+
+def accuracy_by_gap(net: Any, gb: TensorDictBase, edges: Sequence[float] = (0.01, 0.02, 0.05),
+                    steps: int | None = None) -> list[dict[str, float]]:
+    """Acc of ``net`` on ``gb`` per band of the runner-up gap :math:`g(s)`: ``[0, e_1]``, ``(e_1, e_2]``, ..., ``> e_last``.
+
+    Separates the nodes where a wrong move is nearly as good as the best (small :math:`g`) from those
+    where it is a real mistake. Returns one ``{"lo", "hi", "fraction", "acc"}`` per band, as
+    :func:`accuracy_by_hops`.
+
+    Examples:
+        >>> import torch, torchrl_grmpn as tg
+        >>> g = tg.graphs.from_edge_list([[0, 1], [1, 2], [0, 2]], cost=[1.0, 1.0, 2.01], goal=2)
+        >>> # node 0 is a near-tie (2.01 against 2) and the planner takes the runner-up there
+        >>> [(b["hi"], b["fraction"], b["acc"]) for b in accuracy_by_gap(torch.tensor([[0.0, -1.0, 0.0]]), g, [0.01])]
+        [(0.01, 0.5, 0.0), (inf, 0.5, 1.0)]
+    """
+    edges = [float(e) for e in edges]
+    if not edges or edges != sorted(edges) or edges[0] <= 0:
+        raise ValueError(f"edges must be increasing positive relative gaps, got {edges}")
+    hit, counted = optimal_moves(net, gb, **({} if steps is None else {"steps": int(steps)}))
+    gap, _, _ = _runner_up_gaps(gb)
+    total = int(counted.sum())
+    out = []
+    for lo, hi in zip([0.0] + edges, edges + [math.inf]):
+        band = counted & (gap <= hi) & ((gap > lo) if lo > 0 else torch.ones_like(counted))
+        n = int(band.sum())
+        out.append({"lo": lo, "hi": hi, "fraction": n / total if total else math.nan,
+                    "acc": int((hit & band).sum()) / n if n else math.nan})
     return out
 
 
@@ -167,28 +206,33 @@ def main(argv: Sequence[str] | None = None) -> int:
     p.add_argument("--data", required=True, help="dataset directory")
     p.add_argument("--split", default="test")
     p.add_argument("--graphs", type=int, default=200, help="the first N graphs of the split")
-    p.add_argument("--checkpoint", help="model file (hops, scale)")
-    p.add_argument("--steps", type=int, default=None, help="processing steps at test time (hops, scale)")
+    p.add_argument("--checkpoint", help="model file (hops, scale; gaps: adds the model's Acc per gap band)")
+    p.add_argument("--steps", type=int, default=None, help="processing steps at test time (with --checkpoint)")
     p.add_argument("--factors", default="1,1.5,2", help="comma-separated length factors (scale)")
     a = p.parse_args(argv)
+    if a.what in ("hops", "scale") and a.checkpoint is None:
+        p.error(f"{a.what} needs --checkpoint")
+    factors: list[float] = []
+    if a.what == "scale":
+        try:
+            factors = [float(c) for c in a.factors.split(",")]
+        except ValueError:
+            p.error(f"--factors must be comma-separated numbers, got {a.factors!r}")
     split = data.load(a.data).split(a.split)
     gb = as_graph_batch(split[: min(a.graphs, len(split))], a.split)
-    if a.what in ("hops", "scale"):
-        if a.checkpoint is None:
-            p.error(f"{a.what} needs --checkpoint")
+    net = None
+    if a.checkpoint is not None:
         from torchrl_grmpn.trainers.checkpoints import load_model
 
         net = load_model(a.checkpoint).eval()
-        if a.what == "hops":
-            result: Any = accuracy_by_hops(net, gb, steps=a.steps)
-        else:
-            try:
-                factors = [float(c) for c in a.factors.split(",")]
-            except ValueError:
-                p.error(f"--factors must be comma-separated numbers, got {a.factors!r}")
-            result = {f"{c:g}": acc for c, acc in accuracy_under_scaling(net, gb, factors, steps=a.steps).items()}
-    elif a.what == "gaps":
+    if a.what == "hops":
+        result: Any = accuracy_by_hops(net, gb, steps=a.steps)
+    elif a.what == "scale":
+        result = {f"{c:g}": acc for c, acc in accuracy_under_scaling(net, gb, factors, steps=a.steps).items()}
+    elif a.what == "gaps":  # with a checkpoint, also the planner's Acc per gap band
         result = neighbour_gaps(gb)
+        if net is not None:
+            result["acc_by_gap"] = accuracy_by_gap(net, gb, steps=a.steps)
     else:
         result = {"value_readout_ceiling": value_readout_ceiling(gb)}
     print(json.dumps(result, indent=1))
