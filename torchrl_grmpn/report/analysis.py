@@ -75,10 +75,16 @@ def accuracy_by_hops(net: Any, gb: TensorDictBase, edges: Sequence[int] = HOP_ED
         raise ValueError(f"edges must be increasing positive hop counts, got {edges}")
     hit, counted = optimal_moves(net, gb, **({} if steps is None else {"steps": int(steps)}))
     hops = goal_hops(gb, "fewest")
+    bounds = list(zip([1] + [e + 1 for e in edges], edges + [math.inf]))
+    return _acc_in_bands(hit, counted, [(lo, hi, (hops >= lo) & (hops <= hi)) for lo, hi in bounds])
+
+
+def _acc_in_bands(hit: torch.Tensor, counted: torch.Tensor, bands: list) -> list[dict[str, float]]:
+    """``{"lo", "hi", "fraction", "acc"}`` of each ``(lo, hi, mask)`` band among the counted nodes."""
     total = int(counted.sum())
     out = []
-    for lo, hi in zip([1] + [e + 1 for e in edges], edges + [math.inf]):
-        band = counted & (hops >= lo) & (hops <= hi)
+    for lo, hi, mask in bands:
+        band = counted & mask
         n = int(band.sum())
         out.append({"lo": lo, "hi": hi, "fraction": n / total if total else math.nan,
                     "acc": int((hit & band).sum()) / n if n else math.nan})
@@ -120,7 +126,8 @@ def neighbour_gaps(gb: TensorDictBase, thresholds: Sequence[float] = (0.01, 0.02
 
 def accuracy_by_gap(net: Any, gb: TensorDictBase, edges: Sequence[float] = (0.01, 0.02, 0.05),
                     steps: int | None = None) -> list[dict[str, float]]:
-    """Acc of ``net`` on ``gb`` per band of the runner-up gap :math:`g(s)`: ``[0, e_1]``, ``(e_1, e_2]``, ..., ``> e_last``.
+    """Acc of ``net`` on ``gb`` per band of the runner-up gap :math:`g(s)`: ``[0, e_1]``, ``(e_1, e_2]``, ...,
+    ``> e_last``.
 
     Separates the nodes where a wrong move is nearly as good as the best (small :math:`g`) from those
     where it is a real mistake. Returns one ``{"lo", "hi", "fraction", "acc"}`` per band, as
@@ -138,14 +145,8 @@ def accuracy_by_gap(net: Any, gb: TensorDictBase, edges: Sequence[float] = (0.01
         raise ValueError(f"edges must be increasing positive relative gaps, got {edges}")
     hit, counted = optimal_moves(net, gb, **({} if steps is None else {"steps": int(steps)}))
     gap, _, _ = _runner_up_gaps(gb)
-    total = int(counted.sum())
-    out = []
-    for lo, hi in zip([0.0] + edges, edges + [math.inf]):
-        band = counted & (gap <= hi) & ((gap > lo) if lo > 0 else torch.ones_like(counted))
-        n = int(band.sum())
-        out.append({"lo": lo, "hi": hi, "fraction": n / total if total else math.nan,
-                    "acc": int((hit & band).sum()) / n if n else math.nan})
-    return out
+    bounds = list(zip([0.0] + edges, edges + [math.inf]))
+    return _acc_in_bands(hit, counted, [(lo, hi, (gap <= hi) & ((gap > lo) | (lo == 0.0))) for lo, hi in bounds])
 
 
 def value_readout_ceiling(gb: TensorDictBase) -> float:

@@ -34,15 +34,15 @@ from dataclasses import dataclass, field
 from typing import NamedTuple
 
 __all__ = ["Row", "TABLES", "GRMPN_RECIPE", "WEIGHTED_GRAPH_RECIPE", "BASELINE_TRAINER", "BASELINE_LOSS",
-           "BAXTER_TRAINER", "T1_BUDGET", "LATTICE_STEPS_FACTOR", "Roadmap", "ROADMAPS", "rows", "write_presets", "preset_text",
-           "columns"]
+           "BAXTER_TRAINER", "T1_BUDGET", "LATTICE_STEPS_FACTOR", "Roadmap", "ROADMAPS", "rows", "write_presets",
+           "preset_text", "columns"]
 
 #: our training recipe for every GrMPN row: preset entries of the model (``"gn"``: GrMPN-GN only) and trainer
 GRMPN_RECIPE = {"model": {"state_update": "residual"}, "gn": {"aggregate": "max"},
                 "trainer": {"lr": 0.003, "lr_schedule": "cosine"}}
 #: model entries of the GrMPN rows on graphs where a value readout cannot plan exactly (``Row.value_ranks_moves``
-#: false: every row but Table 1's
-#: unit-cost lattices and the basic-PRM forests, which have one path per pair): the slot logit also sees the
+#: false: every row but Table 1's unit-cost lattices and the basic-PRM forests, which have one path per pair):
+#: the slot logit also sees the
 #: edge it takes (``readout="q"``). With the value readout even the exact cost-to-go picks an optimal move on
 #: only 48% of the Dense test nodes and 42% of the PRM* roadmap nodes, and on every node of a maze or a forest
 #: (``python -m torchrl_grmpn.report.analysis readout``; docs/design.md)
