@@ -42,10 +42,9 @@ GRMPN_RECIPE = {"model": {"state_update": "residual"}, "gn": {"aggregate": "max"
                 "trainer": {"lr": 0.003, "lr_schedule": "cosine"}}
 #: model entries of the GrMPN rows on graphs where a value readout cannot plan exactly (``Row.value_ranks_moves``
 #: false: every row but Table 1's unit-cost lattices and the basic-PRM forests, which have one path per pair):
-#: the slot logit also sees the
-#: edge it takes (``readout="q"``). With the value readout even the exact cost-to-go picks an optimal move on
-#: only 48% of the Dense test nodes and 42% of the PRM* roadmap nodes, and on every node of a maze or a forest
-#: (``python -m torchrl_grmpn.report.analysis readout``; docs/design.md)
+#: the slot logit also sees the edge it takes (``readout="q"``). With the value readout even the exact
+#: cost-to-go picks an optimal move on only 48% of the Dense test nodes and 42% of the PRM* roadmap nodes, and
+#: on every node of a maze or a forest (``python -m torchrl_grmpn.report.analysis readout``; docs/design.md)
 WEIGHTED_GRAPH_RECIPE = {"readout": "q"}
 #: Table 1's GrMPN rows also train with k drawn from k..2k per batch and validate and test at 2k (k the
 #: paper's, 10/15/20 by maze size), so that nodes farther than k hops from the goal receive value
