@@ -73,8 +73,10 @@ def test_results_markdown_both_diff_conventions_and_missing_rows():
     r = rows("table4")[4]  # GrMPN-GAT on 200-node roadmaps
     done = {r.preset: {"prm2d_200": {"acc": 0.9, "succ": 0.8, "diff_grmpn": 0.2, "diff_gvin": 0.05, "steps": 20.0},
                        "prm2d_500": {"acc": 0.7, "succ": 0.6, "diff_grmpn": 0.5, "diff_gvin": 0.1, "steps": 40.0},
-                       "protocol": {"epochs_run": 3, "epochs_budget": 5, "steps": 20, "seed": 0}}}
+                       "protocol": {"epochs_run": 3, "epochs_budget": 5, "steps": 20, "seed": 0,
+                                    "wall_time_s": 12.5, "resumed": True}}}
     text = results_markdown("table4", done)
+    assert "| 0 | 12.5 (since resume) |" in text  # a resumed run's wall time covers its last process only
     line = next(ln for ln in text.splitlines() if ln.startswith("| GrMPN-GAT |"))
     assert line.startswith("| GrMPN-GAT | 82.2 | 90.00 | 84.4 | 80.00 | 0.164 | 0.2000 | 0.0500 | 62.3 | 70.00 |")
     assert "| GrMPN-GN | 82.7 | not run |" in text

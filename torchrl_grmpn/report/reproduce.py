@@ -426,11 +426,13 @@ def results_markdown(table: str, done: dict, *, quick: bool = False, only_done: 
             if isinstance(res.get(name), dict) and res[name].get("steps") == res[name].get("steps")
             and res[name].get("steps") is not None)
         status = "done" + (f" (zero-shot, model of {p['trained_by']})" if p.get("trained_by") else "")
+        # a resumed run records the time of its last process only
+        wall = f"{p['wall_time_s']} (since resume)" if p.get("resumed") and "wall_time_s" in p else p.get("wall_time_s", "-")
         lines.append(
             f"| {r.label} | {r.preset} | {status} | {p.get('epochs_run', res.get('epochs_run', '-'))} / "
             f"{p.get('epochs_budget', '-')} | {p.get('patience', '-')} | {p.get('train_size', '-')} | "
             f"{p.get('supervision', '-')} | {_recipe(res)} | {p.get('best_epoch', res.get('best_epoch', '-'))} | "
-            f"{k} | {p.get('seed', '-')} | {p.get('wall_time_s', '-')} |"
+            f"{k} | {p.get('seed', '-')} | {wall} |"
         )
     lines += ["", "Model selection: the best validation Acc; the test sets are never used for selection."]
     return "\n".join(lines)
