@@ -7,15 +7,16 @@ their layout. This tutorial takes a graph built with ``networkx`` (a street-like
 junctions), plans on it **zero-shot** with a GrMPN-GAT network trained on other graphs, and compares
 the greedy plan with Dijkstra's shortest path.
 
-The planner's action at node :math:`s` is the greedy choice among its out-neighbours' values
-:math:`V`, and its plan is the walk
+The planner's action at node :math:`s` is the greedy choice among its out-neighbours' slot logits:
+the neighbour's value :math:`V(j)`, plus a learned term :math:`u^\top \hat e_{sj}` of the edge taken
+for a Q-readout model (``readout="q"``). Its plan is the walk
 
 .. math::
-    s_{t+1} = \operatorname*{arg\,max}_{j \in \mathcal N(s_t)} V(j),
+    s_{t+1} = \operatorname*{arg\,max}_{j \in \mathcal N(s_t)} V(j) + u^\top \hat e_{s_t j},
 
 whose cost is compared with the optimal cost-to-go :math:`d(s_0)` of Dijkstra's algorithm.
 
-If a pretrained irregular-graph checkpoint is shipped (``tg.list_pretrained()``), it is used;
+If the pretrained Tree-like checkpoint is shipped (``tg.list_pretrained()``), it is used;
 otherwise a GrMPN-GAT is trained for a short while on random irregular graphs with
 :class:`~torchrl_grmpn.trainers.ImitationTrainer`. ``GRMPN_TUTORIAL_SCALE=tiny`` shrinks the run.
 """
@@ -37,10 +38,11 @@ TINY = os.environ.get("GRMPN_TUTORIAL_SCALE", "full") == "tiny"
 torch.manual_seed(0)
 workdir = tempfile.mkdtemp(prefix="grmpn-tut2-")
 
-shipped = [name for name in tg.list_pretrained() if "irregular" in name]
-if shipped:
-    net = tg.load_pretrained(shipped[0])
-    print("using the shipped checkpoint", shipped[0])
+# trained on sparse 50-node graphs, the closest of the shipped models to a street grid
+shipped = "grmpn-gat-irregular-treelike"
+if shipped in tg.list_pretrained():
+    net = tg.load_pretrained(shipped)
+    print("using the shipped checkpoint", shipped)
 else:
     # Random irregular graphs (geographical threshold graphs + a Euclidean MST) with Dijkstra labels.
     data = tg.data.load(
