@@ -50,7 +50,7 @@ def test_value_readout_ceiling_is_one_on_unit_costs_and_below_one_on_dense_eucli
     assert bool(hit[counted].all())
 
 
-def test_scaling_leaves_exact_planners_exact_and_rejects_bad_factors():
+def test_scaling_exposes_a_planner_that_reads_absolute_costs_and_rejects_bad_factors():
     g = tg.graphs.from_edge_list([[0, 1], [1, 2], [0, 2]], cost=[1.0, 1.0, 3.0], goal=2)
     g["graph", "pos"] = torch.tensor([[[0.0, 0.0], [1.0, 0.0], [2.0, 0.0]]])
     # a planner that reads absolute costs: right at scale 1, wrong once the edges are 10x longer

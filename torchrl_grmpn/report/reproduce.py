@@ -427,7 +427,9 @@ def results_markdown(table: str, done: dict, *, quick: bool = False, only_done: 
             and res[name].get("steps") is not None)
         status = "done" + (f" (zero-shot, model of {p['trained_by']})" if p.get("trained_by") else "")
         # a resumed run records the time of its last process only
-        wall = f"{p['wall_time_s']} (since resume)" if p.get("resumed") and "wall_time_s" in p else p.get("wall_time_s", "-")
+        wall = p.get("wall_time_s", "-")
+        if p.get("resumed") and "wall_time_s" in p:
+            wall = f"{wall} (since resume)"
         lines.append(
             f"| {r.label} | {r.preset} | {status} | {p.get('epochs_run', res.get('epochs_run', '-'))} / "
             f"{p.get('epochs_budget', '-')} | {p.get('patience', '-')} | {p.get('train_size', '-')} | "
