@@ -25,7 +25,7 @@ def test_hop_bands_cover_every_counted_node_and_a_perfect_planner_scores_one():
 
 def test_a_chain_has_no_runner_up_moves():
     out = neighbour_gaps(_path(5), [0.5])
-    assert out == {"out_degree": 1.0, "within_0.5": 0.0}
+    assert out == {"out_degree": 1.0, "mean_edge_cost": 1.0, "within_0.5": 0.0}
 
 
 def _graphs(kind, num_nodes, n=4):

@@ -79,6 +79,11 @@ def accuracy_by_hops(net: Any, gb: TensorDictBase, edges: Sequence[int] = HOP_ED
     return _acc_in_bands(hit, counted, [(lo, hi, (hops >= lo) & (hops <= hi)) for lo, hi in bounds])
 
 
+def _pooled_acc(hit: torch.Tensor, counted: torch.Tensor) -> float:
+    """Fraction of the counted nodes whose move is optimal."""
+    return int((hit & counted).sum()) / max(int(counted.sum()), 1)
+
+
 def _acc_in_bands(hit: torch.Tensor, counted: torch.Tensor, bands: list) -> list[dict[str, float]]:
     """``{"lo", "hi", "fraction", "acc"}`` of each ``(lo, hi, mask)`` band among the counted nodes."""
     total = int(counted.sum())
@@ -91,8 +96,8 @@ def _acc_in_bands(hit: torch.Tensor, counted: torch.Tensor, bands: list) -> list
     return out
 
 
-def _runner_up_gaps(gb: TensorDictBase) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
-    """Per node ``(gap [B, N], counted [B, N], out_degree [B, N])``; ``gap`` is ``inf`` without a runner-up."""
+def _runner_up_gaps(gb: TensorDictBase) -> tuple[torch.Tensor, torch.Tensor]:
+    """Per node ``(gap [B, N], counted [B, N])``; ``gap`` is ``inf`` without a runner-up."""
     gb = check_graph_batch(gb, "gb")
     dist = cost_to_go(gb)
     nbr, mask = gb.get(K.NBR), gb.get(K.NBR_MASK)
@@ -100,25 +105,28 @@ def _runner_up_gaps(gb: TensorDictBase) -> tuple[torch.Tensor, torch.Tensor, tor
     goal = torch.arange(dist.shape[1]).unsqueeze(0) == gb.get(K.GOAL).unsqueeze(1)
     counted = gb.get(K.NODE_MASK) & torch.isfinite(dist) & ~goal
     if through.shape[-1] < 2:
-        return torch.full_like(dist, math.inf), counted, mask.sum(-1)
+        return torch.full_like(dist, math.inf), counted
     best2 = through.topk(2, dim=-1, largest=False).values
     gap = (best2[..., 1] - best2[..., 0]) / best2[..., 0].clamp_min(1e-12)
-    return torch.nan_to_num(gap, nan=math.inf), counted, mask.sum(-1)
+    return torch.nan_to_num(gap, nan=math.inf), counted
 
 
 def neighbour_gaps(gb: TensorDictBase, thresholds: Sequence[float] = (0.01, 0.02, 0.05)) -> dict[str, float]:
-    """Mean out-degree of the counted nodes and the fraction whose runner-up move is within each relative gap.
+    """Mean out-degree and out-edge cost of the counted nodes, and the fraction whose runner-up move is within
+    each relative gap.
 
     A node with a single out-neighbour has no runner-up and counts as far from a tie.
 
     Examples:
         >>> import torchrl_grmpn as tg
         >>> g = tg.graphs.from_edge_list([[0, 1], [1, 2], [0, 2]], cost=[1.0, 1.0, 2.01], goal=2)
-        >>> neighbour_gaps(g, [0.01])
-        {'out_degree': 1.5, 'within_0.01': 0.5}
+        >>> {k: round(v, 3) for k, v in neighbour_gaps(g, [0.01]).items()}
+        {'out_degree': 1.5, 'mean_edge_cost': 1.337, 'within_0.01': 0.5}
     """
-    gap, counted, degree = _runner_up_gaps(gb)
-    out = {"out_degree": float(degree[counted].double().mean())}
+    gap, counted = _runner_up_gaps(gb)
+    edges = gb.get(K.NBR_MASK) & counted.unsqueeze(-1)
+    out = {"out_degree": float(edges.sum(-1)[counted].double().mean()),
+           "mean_edge_cost": float(gb.get(K.EDGE_COST)[edges].double().mean())}
     for t in thresholds:
         out[f"within_{t:g}"] = float(((gap <= float(t)) & counted).sum()) / max(int(counted.sum()), 1)
     return out
@@ -144,7 +152,7 @@ def accuracy_by_gap(net: Any, gb: TensorDictBase, edges: Sequence[float] = (0.01
     if not edges or edges != sorted(edges) or edges[0] <= 0:
         raise ValueError(f"edges must be increasing positive relative gaps, got {edges}")
     hit, counted = optimal_moves(net, gb, **({} if steps is None else {"steps": int(steps)}))
-    gap, _, _ = _runner_up_gaps(gb)
+    gap, _ = _runner_up_gaps(gb)
     bounds = list(zip([0.0] + edges, edges + [math.inf]))
     return _acc_in_bands(hit, counted, [(lo, hi, (gap <= hi) & ((gap > lo) | (lo == 0.0))) for lo, hi in bounds])
 
@@ -168,7 +176,7 @@ def value_readout_ceiling(gb: TensorDictBase) -> float:
     """
     gb = check_graph_batch(gb, "gb")
     hit, counted = optimal_moves(-cost_to_go(gb), gb)
-    return int((hit & counted).sum()) / max(int(counted.sum()), 1)
+    return _pooled_acc(hit, counted)
 
 
 def accuracy_under_scaling(net: Any, gb: TensorDictBase, factors: Sequence[float],
@@ -193,7 +201,7 @@ def accuracy_under_scaling(net: Any, gb: TensorDictBase, factors: Sequence[float
         scaled.set(K.POS, gb.get(K.POS) * c)
         scaled.set(K.EDGE_COST, gb.get(K.EDGE_COST) * c)
         hit, counted = optimal_moves(net, scaled, **({} if steps is None else {"steps": int(steps)}))
-        out[c] = int((hit & counted).sum()) / max(int(counted.sum()), 1)
+        out[c] = _pooled_acc(hit, counted)
     return out
 
 
