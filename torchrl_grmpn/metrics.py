@@ -154,12 +154,14 @@ def _hits(logits: torch.Tensor, optimal: torch.Tensor) -> torch.Tensor:
     return torch.gather(optimal, -1, pred).squeeze(-1) & torch.isfinite(logits.max(-1).values)
 
 
-def optimal_moves(policy_or_logits: Callable[..., Any] | torch.Tensor, gb: TensorDictBase,
-                  **call_kwargs: Any) -> tuple[torch.Tensor, torch.Tensor]:
+def optimal_moves(policy_or_logits: Callable[..., Any] | torch.Tensor, gb: TensorDictBase, *,
+                  dist: torch.Tensor | None = None, **call_kwargs: Any) -> tuple[torch.Tensor, torch.Tensor]:
     """Per node: is the planner's greedy move optimal, and does the node count for Acc.
 
     The per-node form of :func:`evaluate`'s Acc (pooling ``hit & counted`` over ``counted`` gives
-    it), for breaking Acc down by any node property (hops to the goal, degree, ...).
+    it), for breaking Acc down by any node property (hops to the goal, degree, ...). ``dist``: the
+    cost-to-go ``[B, N]`` when the caller has it already (default: Dijkstra on ``gb``); other
+    keyword arguments go to the planner.
 
     Returns:
         ``(hit, counted)``, both ``[B, N]`` bool: the argmax slot is among the optimal ones, and the
@@ -174,7 +176,7 @@ def optimal_moves(policy_or_logits: Callable[..., Any] | torch.Tensor, gb: Tenso
     """
     gb = check_graph_batch(gb, "gb")
     logits = _logits_of(policy_or_logits, gb, call_kwargs)
-    dist = cost_to_go(gb)
+    dist = cost_to_go(gb) if dist is None else dist
     return _hits(logits, optimal_slots(gb, dist)), _starts(gb, dist)
 
 

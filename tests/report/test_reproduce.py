@@ -76,7 +76,9 @@ def test_results_markdown_both_diff_conventions_and_missing_rows():
                        "protocol": {"epochs_run": 3, "epochs_budget": 5, "steps": 20, "seed": 0,
                                     "wall_time_s": 12.5, "resumed": True}}}
     text = results_markdown("table4", done)
-    assert "| 0 | 12.5 (since resume) |" in text  # a resumed run's wall time covers its last process only
+    assert "| 0 | 12.5 (since resume) |" in text  # resumed from a checkpoint without the clock: last process only
+    done[r.preset]["protocol"]["wall_time_complete"] = True  # the clock carried the earlier processes' time
+    assert "| 0 | 12.5 |" in results_markdown("table4", done)
     line = next(ln for ln in text.splitlines() if ln.startswith("| GrMPN-GAT |"))
     assert line.startswith("| GrMPN-GAT | 82.2 | 90.00 | 84.4 | 80.00 | 0.164 | 0.2000 | 0.0500 | 62.3 | 70.00 |")
     assert "| GrMPN-GN | 82.7 | not run |" in text

@@ -104,3 +104,25 @@ def test_plan_cli_on_networkx_graphml(tmp_path, capsys):
     assert path[0] == 0 and all(G.has_edge(u, v) for u, v in zip(path, path[1:]))
     if res["reached"]:
         assert rc == 0 and path[-1] == 15 and res["cost"] >= res["optimal_cost"] - 1e-6
+
+
+def test_resume_from_a_checkpoint_without_the_clock_marks_the_wall_time_incomplete(tmp_path, monkeypatch):
+    from torchrl_grmpn.trainers import hooks
+
+    gb = maze_batch(8, seed=1)
+
+    def trainer(epochs):
+        net = tg.trainers.build_model(_spec())
+        return ImitationTrainer(GrMPNImitationLoss(net, nodes="demo"), gb[:6], gb[6:], epochs=epochs, batch_size=3,
+                                logger="none", checkpoint_dir=tmp_path, progress_bar=False)
+
+    with monkeypatch.context() as m:  # a checkpoint as written before checkpoints carried the clock
+        m.setattr(hooks.TrainingClock, "register", lambda self, trainer, name="clock": None)
+        trainer(1).train()
+    old = trainer(2)
+    assert old.resume() and old.epoch == 1
+    assert not old.clock.complete and old.clock.earlier_s == 0
+    old.train()
+    later = trainer(3)
+    assert later.resume() and later.epoch == 2
+    assert not later.clock.complete and later.clock.earlier_s > 0  # still incomplete, and says so

@@ -96,10 +96,10 @@ def _acc_in_bands(hit: torch.Tensor, counted: torch.Tensor, bands: list) -> list
     return out
 
 
-def _runner_up_gaps(gb: TensorDictBase) -> tuple[torch.Tensor, torch.Tensor]:
+def _runner_up_gaps(gb: TensorDictBase, dist: torch.Tensor | None = None) -> tuple[torch.Tensor, torch.Tensor]:
     """Per node ``(gap [B, N], counted [B, N])``; ``gap`` is ``inf`` without a runner-up."""
     gb = check_graph_batch(gb, "gb")
-    dist = cost_to_go(gb)
+    dist = cost_to_go(gb) if dist is None else dist
     nbr, mask = gb.get(K.NBR), gb.get(K.NBR_MASK)
     through = (gb.get(K.EDGE_COST) + dist.gather(1, nbr.flatten(1)).view(nbr.shape)).masked_fill(~mask, math.inf)
     goal = torch.arange(dist.shape[1]).unsqueeze(0) == gb.get(K.GOAL).unsqueeze(1)
@@ -151,8 +151,9 @@ def accuracy_by_gap(net: Any, gb: TensorDictBase, edges: Sequence[float] = (0.01
     edges = [float(e) for e in edges]
     if not edges or edges != sorted(edges) or edges[0] <= 0:
         raise ValueError(f"edges must be increasing positive relative gaps, got {edges}")
-    hit, counted = optimal_moves(net, gb, **({} if steps is None else {"steps": int(steps)}))
-    gap, _ = _runner_up_gaps(gb)
+    dist = cost_to_go(check_graph_batch(gb, "gb"))  # one Dijkstra for the labels and the gaps
+    hit, counted = optimal_moves(net, gb, dist=dist, **({} if steps is None else {"steps": int(steps)}))
+    gap, _ = _runner_up_gaps(gb, dist)
     bounds = list(zip([0.0] + edges, edges + [math.inf]))
     return _acc_in_bands(hit, counted, [(lo, hi, (gap <= hi) & ((gap > lo) | (lo == 0.0))) for lo, hi in bounds])
 

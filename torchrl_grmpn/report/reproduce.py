@@ -426,9 +426,9 @@ def results_markdown(table: str, done: dict, *, quick: bool = False, only_done: 
             if isinstance(res.get(name), dict) and res[name].get("steps") == res[name].get("steps")
             and res[name].get("steps") is not None)
         status = "done" + (f" (zero-shot, model of {p['trained_by']})" if p.get("trained_by") else "")
-        # a resumed run records the time of its last process only
+        # a run resumed from a checkpoint without the training clock knows its later processes' time only
         wall = p.get("wall_time_s", "-")
-        if p.get("resumed") and "wall_time_s" in p:
+        if p.get("resumed") and "wall_time_s" in p and not p.get("wall_time_complete", False):
             wall = f"{wall} (since resume)"
         lines.append(
             f"| {r.label} | {r.preset} | {status} | {p.get('epochs_run', res.get('epochs_run', '-'))} / "

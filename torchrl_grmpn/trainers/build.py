@@ -50,12 +50,15 @@ def eval_kwargs(tcfg: Mapping[str, Any]) -> dict[str, Any]:
     }
 
 
-def build_trainer(cfg: DictConfig, train_data: Any = None, val_data: Any = None) -> ImitationTrainer:
+def build_trainer(
+    cfg: DictConfig, train_data: Any = None, val_data: Any = None, *, clock_start: float | None = None
+) -> ImitationTrainer:
     """Instantiate model, loss, optional TorchRL replay buffer / logger, and the trainer from ``cfg``.
 
     ``cfg`` has the groups of :class:`~torchrl_grmpn.trainers.config.TrainConfig`; TorchRL's
     ``replay_buffer`` (with ``storage`` / ``sampler``) and ``logger`` nodes are used when present.
     When ``train_data`` is ``None`` the env's dataset is loaded (generated when missing).
+    ``clock_start`` is passed to the trainer (when this process's share of the wall time began).
     """
     if train_data is None:
         splits = load_splits(cfg.env, ("train", "val"))
@@ -114,4 +117,5 @@ def build_trainer(cfg: DictConfig, train_data: Any = None, val_data: Any = None)
         seed=int(t.seed),
         deterministic=bool(t.deterministic),
         progress_bar=bool(t.progress_bar),
+        clock_start=clock_start,
     )

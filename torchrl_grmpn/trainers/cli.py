@@ -46,8 +46,13 @@ def _supervision(nodes: str) -> str:
         nodes, str(nodes))
 
 
-def protocol(cfg, trainer, *, train_size: int, val_size: int, wall_time_s: float, resumed: bool) -> dict[str, Any]:
-    """The protocol a run actually used, as written to ``metrics.json`` and docs/results.md."""
+def protocol(cfg, trainer, *, train_size: int, val_size: int, resumed: bool) -> dict[str, Any]:
+    """The protocol a run actually used, as written to ``metrics.json`` and docs/results.md.
+
+    ``wall_time_s`` is the run's wall time so far, over every process that trained it
+    (``trainer.clock``); ``wall_time_complete`` is ``False`` when the run resumed from a checkpoint
+    that did not carry the clock, so that ``wall_time_s`` covers the later processes only.
+    """
     t = cfg.trainer
     return {
         "epochs_budget": int(t.epochs),
@@ -72,7 +77,8 @@ def protocol(cfg, trainer, *, train_size: int, val_size: int, wall_time_s: float
         "threshold": float(t.threshold),
         "seed": int(t.seed),
         "world_size": int(dist.get_world_size()) if _distributed() else 1,
-        "wall_time_s": round(float(wall_time_s), 2),
+        "wall_time_s": round(float(trainer.clock.elapsed_s), 2),
+        "wall_time_complete": bool(trainer.clock.complete),
         "resumed": bool(resumed),
     }
 
@@ -136,7 +142,7 @@ def run_training(cfg, *, evaluate_test: bool = True, workers: int = 1) -> dict[s
     splits = load_splits(cfg.env, ("train", "val", *test_splits), workers=workers)
     if distributed and main:
         dist.barrier()
-    trainer = build_trainer(cfg, splits["train"], splits["val"])
+    trainer = build_trainer(cfg, splits["train"], splits["val"], clock_start=start)
     resumed = bool(cfg.trainer.resume and trainer.checkpoint_dir is not None and trainer.resume())
     trainer.train()
     result: dict[str, Any] = {"epochs_run": trainer.epoch, "config": OmegaConf.to_container(cfg, resolve=True)}
@@ -153,7 +159,7 @@ def run_training(cfg, *, evaluate_test: bool = True, workers: int = 1) -> dict[s
                 result[name] = evaluate_planner(net, as_graph_batch(splits[name], name), **kw)
             result.update(evaluate_test_sets(net, cfg, workers=workers))
         result["protocol"] = protocol(cfg, trainer, train_size=len(splits["train"]), val_size=len(splits["val"]),
-                                      wall_time_s=time.perf_counter() - start, resumed=resumed)
+                                      resumed=resumed)
         write_json(trainer.checkpoint_dir / "metrics.json", result)
     return result
 

@@ -1,10 +1,11 @@
 """Trainer hooks of imitation training: minibatches from the dataset replay buffer, validation with
-early stopping and best-model selection, and the learning-rate schedule."""
+early stopping and best-model selection, the learning-rate schedule, and the training clock."""
 from __future__ import annotations
 
 import logging
 import math
 import pathlib
+import time
 from typing import Any, Callable, Mapping
 
 import torch
@@ -15,7 +16,7 @@ from torchrl.trainers import TrainerHookBase
 from torchrl_grmpn.trainers.checkpoints import save_model
 from torchrl_grmpn.trainers.evaluation import evaluate_planner
 
-__all__ = ["MinibatchSampler", "ValidationHook", "LRSchedulerHook"]
+__all__ = ["MinibatchSampler", "ValidationHook", "LRSchedulerHook", "TrainingClock"]
 
 log = logging.getLogger(__name__)
 
@@ -227,4 +228,46 @@ class LRSchedulerHook(TrainerHookBase):
     def register(self, trainer, name: str = "lr_scheduler") -> None:
         trainer.register_op("post_steps", self)
         trainer.register_op("post_steps_log", self.log)
+        trainer.register_module(name, self)
+
+
+class TrainingClock(TrainerHookBase):
+    r"""Wall time of a run across the processes that trained it, carried in the trainer checkpoint.
+
+    :math:`t_\text{elapsed} = t_\text{earlier} + (t_\text{now} - t_\text{start})`, where
+    :math:`t_\text{start}` is when this process started the clock and :math:`t_\text{earlier}` the
+    elapsed time stored in the checkpoint a run resumed from (0 for a fresh run). A killed process's
+    time after its last checkpoint is not counted: the resumed run redoes that work. :attr:`complete`
+    is ``False`` once the run resumed from a checkpoint written before checkpoints carried the clock
+    (:meth:`mark_incomplete`): :attr:`elapsed_s` then covers the later processes only.
+
+    Examples:
+        >>> clock = TrainingClock(start=time.perf_counter() - 5.0)
+        >>> clock.load_state_dict({"elapsed_s": 100.0, "complete": True})
+        >>> clock.earlier_s, clock.elapsed_s >= 105.0, clock.complete
+        (100.0, True, True)
+    """
+
+    def __init__(self, start: float | None = None) -> None:
+        self.start = time.perf_counter() if start is None else float(start)
+        self.earlier_s = 0.0
+        self.complete = True
+
+    @property
+    def elapsed_s(self) -> float:
+        """Seconds of this run so far, earlier processes included."""
+        return self.earlier_s + time.perf_counter() - self.start
+
+    def mark_incomplete(self) -> None:
+        """The earlier processes' time is unknown (a checkpoint without a clock)."""
+        self.earlier_s, self.complete = 0.0, False
+
+    def state_dict(self) -> dict[str, Any]:
+        return {"elapsed_s": self.elapsed_s, "complete": self.complete}
+
+    def load_state_dict(self, state_dict: Mapping[str, Any]) -> None:
+        self.earlier_s = float(state_dict["elapsed_s"])
+        self.complete = bool(state_dict["complete"])
+
+    def register(self, trainer, name: str = "clock") -> None:
         trainer.register_module(name, self)

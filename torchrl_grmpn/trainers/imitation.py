@@ -21,12 +21,14 @@ from torchrl_grmpn.graphs.validation import check_graph_batch
 from torchrl_grmpn.objectives.imitation import GrMPNImitationLoss
 from torchrl_grmpn.trainers.checkpoints import save_model
 from torchrl_grmpn.trainers.evaluation import evaluate_planner
-from torchrl_grmpn.trainers.hooks import LRSchedulerHook, MinibatchSampler, ValidationHook
+from torchrl_grmpn.trainers.hooks import LRSchedulerHook, MinibatchSampler, TrainingClock, ValidationHook
 from torchrl_grmpn.trainers.source import EpochSource
 
 __all__ = ["ImitationTrainer", "as_graph_batch", "make_logger", "seed_everything"]
 
 log = logging.getLogger(__name__)
+
+_CLOCK = "trainer_module.clock"  # the TrainingClock's checkpoint component
 
 
 def as_graph_batch(data: Any, name: str = "data") -> TensorDictBase:
@@ -104,7 +106,7 @@ class ImitationTrainer(Trainer):
     Checkpoints go through :mod:`torchrl.checkpoint` (a :class:`~torchrl.checkpoint.CheckpointRotation`
     under ``<checkpoint_dir>/rotation``) after every epoch and hold the model, optimiser, LR
     schedule, sampler permutation and generator, validation state, epoch counter and global RNG
-    state: :meth:`resume` continues a killed run exactly.
+    state and the run's elapsed wall time: :meth:`resume` continues a killed run exactly.
 
     Under ``torchrun`` with an initialised ``torch.distributed`` process group, each rank trains on
     its shard of every global minibatch and gradients are averaged with the node-weighted
@@ -143,6 +145,9 @@ class ImitationTrainer(Trainer):
         seed: seeds Python/NumPy/torch and the minibatch generator. deterministic: torch
             deterministic algorithms.
         progress_bar: a tqdm bar over graphs seen.
+        clock_start: the :func:`time.perf_counter` value this process's share of the run's wall time
+            counts from (default: now); :attr:`clock` adds the time of the processes a resumed run
+            continued (:class:`~torchrl_grmpn.trainers.hooks.TrainingClock`).
 
     Examples:
         >>> import tempfile, torch
@@ -199,6 +204,7 @@ class ImitationTrainer(Trainer):
         seed: int = 0,
         deterministic: bool = False,
         progress_bar: bool = True,
+        clock_start: float | None = None,
     ) -> None:
         if not isinstance(loss_module, GrMPNImitationLoss):
             raise TypeError(f"loss_module must be a GrMPNImitationLoss, got {type(loss_module).__name__}")
@@ -251,6 +257,8 @@ class ImitationTrainer(Trainer):
         self.seed = seed
         self.epochs = epochs
         sampler.register(self)
+        self.clock = TrainingClock(start=clock_start)
+        self.clock.register(self)
         scheduler = _scheduler(lr_schedule, opt, epochs, lr_gamma, lr_step)
         if scheduler is not None:
             LRSchedulerHook(scheduler).register(self)
@@ -310,7 +318,13 @@ class ImitationTrainer(Trainer):
                 return False
         if self.checkpoint is None:
             raise ValueError("resume needs checkpoint_dir")
-        self.load_from_file(path)
+        path = self._resolve_checkpoint_path(path)
+        stored = set(Checkpoint.manifest(path)["components"])
+        # a checkpoint written before checkpoints carried the clock: everything else must be there
+        legacy = _CLOCK not in stored and set(self.checkpoint.components) - stored == {_CLOCK}
+        self.load_from_file(path, strict="warn" if legacy else None)
+        if legacy:
+            self.clock.mark_incomplete()
         log.info("resumed from %s at epoch %d", path, self.collector.epoch)
         return True
 
