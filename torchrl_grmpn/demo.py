@@ -28,7 +28,7 @@ def run_demo(out: str | pathlib.Path = "demo_out", *, train: int = 300, val: int
     from torchrl_grmpn import data
     from torchrl_grmpn.objectives import GrMPNImitationLoss
     from torchrl_grmpn.report.figures import value_maps
-    from torchrl_grmpn.report.paper_tables import GRMPN_RECIPE, LATTICE_STEPS_FACTOR
+    from torchrl_grmpn.report.paper_tables import GRMPN_RECIPE, STEPS_RANGE_FACTOR
     from torchrl_grmpn.trainers import ImitationTrainer, build_model, evaluate_planner, load_model
 
     t0 = time.time()
@@ -43,7 +43,7 @@ def run_demo(out: str | pathlib.Path = "demo_out", *, train: int = 300, val: int
             **GRMPN_RECIPE["model"]}
     torch.manual_seed(seed)
     net = build_model(spec)
-    test_k = LATTICE_STEPS_FACTOR * k
+    test_k = STEPS_RANGE_FACTOR * k
     trainer = ImitationTrainer(
         GrMPNImitationLoss(net, nodes="demo", train_steps=(k, test_k)), ds.split("train"), ds.split("val"),
         epochs=epochs, batch_size=batch_size, **GRMPN_RECIPE["trainer"], eval_kwargs={"steps": test_k},

@@ -5,7 +5,8 @@ import pytest
 import torch
 
 import torchrl_grmpn as tg
-from torchrl_grmpn.report.analysis import accuracy_by_gap, accuracy_by_hops, accuracy_under_scaling, neighbour_gaps
+from torchrl_grmpn.report.analysis import (accuracy_by_gap, accuracy_by_hops, accuracy_under_scaling, hop_profile,
+                                          neighbour_gaps)
 
 
 def _path(n=8):
@@ -21,6 +22,14 @@ def test_hop_bands_cover_every_counted_node_and_a_perfect_planner_scores_one():
     assert all(b["acc"] == 1.0 for b in bands)
     with pytest.raises(ValueError, match="edges"):
         accuracy_by_hops(values, g, edges=[5, 2])
+
+
+def test_hop_profile_counts_hops_along_the_optimal_path_not_the_fewest():
+    # 0 -> 3 directly costs 10; the optimal path 0 -> 1 -> 2 -> 3 costs 3, so node 0 is 3 hops out
+    g = tg.graphs.with_expert(tg.graphs.from_edge_list([[0, 1], [1, 2], [2, 3], [0, 3]], cost=[1.0, 1.0, 1.0, 10.0],
+                                                       goal=3))
+    assert hop_profile(g, [1, 2, 3]) == {"max_hops": 3.0, "beyond_1": 2 / 3, "beyond_2": 1 / 3, "beyond_3": 0.0}
+    assert hop_profile(tg.graphs.with_expert(_path(8)), [5])["beyond_5"] == 2 / 7
 
 
 def test_a_chain_has_no_runner_up_moves():

@@ -29,6 +29,9 @@ def test_quick_table1_writes_every_row_with_paper_beside_ours(tmp_path, capsys):
     proto = metrics["protocol"]
     assert proto["epochs_run"] == 1 and proto["train_size"] == 8 and proto["supervision"].startswith("demonstration")
     assert "| t1_grmpn_gat_200_maze12 | done | 1 / 1 |" in text
+    # ours only: Acc on the demonstration paths' nodes, rollouts from them, at the row's test k
+    assert metrics["test_demo"]["steps"] == 20 and metrics["test_demo"]["num_nodes"] < metrics["test"]["num_nodes"]
+    assert "| row | 12x12, expert-path nodes Acc | 12x12, expert-path nodes Succ |" in text
     # a second run finds the finished row instead of training again
     main(["table1", "--quick", "--rows", "GrMPN-GAT-200", "--root", str(tmp_path / "runs"), "--data-root",
           str(tmp_path / "data"), "--results", str(results), "--epochs", "1"])

@@ -5,7 +5,8 @@ Four measurements quoted in docs/design.md and docs/results.md:
 
 * :func:`accuracy_by_hops` splits Acc by the fewest hops :math:`h(s)` from node :math:`s` to its
   goal. Value information moves about one hop per processing step, so nodes with :math:`h(s) > k`
-  show what the planner does without it.
+  show what the planner does without it. :func:`hop_profile` measures, from the labels alone, how many
+  nodes are more than :math:`k` hops from their goal along the optimal path.
 * :func:`neighbour_gaps` measures how much exact Acc asks of a planner: for each counted node, the
   relative gap between the best and the second-best out-neighbour,
 
@@ -29,6 +30,7 @@ Four measurements quoted in docs/design.md and docs/results.md:
 Usage::
 
     python -m torchrl_grmpn.report.analysis hops --checkpoint runs/table1/<preset>/best.pt --data data/maze20_200 [--steps 30]
+    python -m torchrl_grmpn.report.analysis hops --data data/treelike50 --split train --graphs 500
     python -m torchrl_grmpn.report.analysis gaps --data data/prm2d_200 [--checkpoint <best.pt>]
     python -m torchrl_grmpn.report.analysis readout --data data/prm2d_200
     python -m torchrl_grmpn.report.analysis scale --checkpoint <best.pt> --data data/treelike50 --factors 1,1.3,2
@@ -48,7 +50,7 @@ from torchrl_grmpn.graphs.expert import cost_to_go
 from torchrl_grmpn.graphs.validation import check_graph_batch
 from torchrl_grmpn.metrics import optimal_moves
 
-__all__ = ["accuracy_by_hops", "neighbour_gaps", "accuracy_by_gap", "value_readout_ceiling", "accuracy_under_scaling",
+__all__ = ["accuracy_by_hops", "hop_profile", "neighbour_gaps", "accuracy_by_gap", "value_readout_ceiling", "accuracy_under_scaling",
            "main"]
 
 HOP_EDGES = (10, 15, 20, 25, 30)
@@ -77,6 +79,31 @@ def accuracy_by_hops(net: Any, gb: TensorDictBase, edges: Sequence[int] = HOP_ED
     hops = goal_hops(gb, "fewest")
     bounds = list(zip([1] + [e + 1 for e in edges], edges + [math.inf]))
     return _acc_in_bands(hit, counted, [(lo, hi, (hops >= lo) & (hops <= hi)) for lo, hi in bounds])
+
+
+def hop_profile(gb: TensorDictBase, edges: Sequence[int] = HOP_EDGES) -> dict[str, float]:
+    """How far the counted nodes of ``gb`` are from their goal along the optimal path, in hops: the longest
+    such path (``max_hops``) and the fraction of nodes beyond each of ``edges`` (``beyond_<e>``).
+
+    A planner with :math:`k` processing steps has no value information from the goal at a node more than
+    :math:`k` hops out along its optimal path (value iteration is exact after :math:`k` sweeps exactly when
+    every optimal path has at most :math:`k` edges); labels only, no planner.
+
+    Examples:
+        >>> import torchrl_grmpn as tg
+        >>> g = tg.graphs.with_expert(tg.graphs.from_edge_list([[0, 1], [1, 2], [0, 2]], cost=[1.0, 1.0, 5.0], goal=2))
+        >>> hop_profile(g, [1])  # node 0 goes through node 1: 2 hops
+        {'max_hops': 2.0, 'beyond_1': 0.5}
+    """
+    from torchrl_grmpn.domains.prm2d import goal_hops
+
+    hops = goal_hops(check_graph_batch(gb, "gb"), "expert")
+    goal = torch.arange(hops.shape[1]).unsqueeze(0) == gb.get(K.GOAL).unsqueeze(1)
+    h = hops[gb.get(K.NODE_MASK) & torch.isfinite(hops) & ~goal]
+    out = {"max_hops": float(h.max()) if h.numel() else 0.0}
+    for e in edges:
+        out[f"beyond_{int(e)}"] = float((h > int(e)).double().mean()) if h.numel() else 0.0
+    return out
 
 
 def _pooled_acc(hit: torch.Tensor, counted: torch.Tensor) -> float:
@@ -216,11 +243,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     p.add_argument("--data", required=True, help="dataset directory")
     p.add_argument("--split", default="test")
     p.add_argument("--graphs", type=int, default=200, help="the first N graphs of the split")
-    p.add_argument("--checkpoint", help="model file (hops, scale; gaps: adds the model's Acc per gap band)")
+    p.add_argument("--checkpoint", help="model file (scale; hops: the model's Acc per hop band instead of the "
+                   "hop profile; gaps: adds the model's Acc per gap band)")
     p.add_argument("--steps", type=int, default=None, help="processing steps at test time (with --checkpoint)")
     p.add_argument("--factors", default="1,1.5,2", help="comma-separated length factors (scale)")
     a = p.parse_args(argv)
-    if a.what in ("hops", "scale") and a.checkpoint is None:
+    if a.what == "scale" and a.checkpoint is None:
         p.error(f"{a.what} needs --checkpoint")
     factors: list[float] = []
     if a.what == "scale":
@@ -235,8 +263,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         from torchrl_grmpn.trainers.checkpoints import load_model
 
         net = load_model(a.checkpoint).eval()
-    if a.what == "hops":
-        result: Any = accuracy_by_hops(net, gb, steps=a.steps)
+    if a.what == "hops":  # without a checkpoint, how far the nodes are from their goal (labels only)
+        result: Any = hop_profile(gb) if net is None else accuracy_by_hops(net, gb, steps=a.steps)
     elif a.what == "scale":
         result = {f"{c:g}": acc for c, acc in accuracy_under_scaling(net, gb, factors, steps=a.steps).items()}
     elif a.what == "gaps":  # with a checkpoint, also the planner's Acc per gap band

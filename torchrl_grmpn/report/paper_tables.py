@@ -15,8 +15,9 @@ cosine schedule, and for GrMPN-GN a max instead of a sum over out-neighbours) in
 paper's plain update at lr 1e-3: on the 12x12 mazes it reaches in 30 epochs a validation Acc the
 paper's recipe does not reach in 60 (docs/design.md). On graphs where a neighbour's value alone cannot rank
 the moves (all but the mazes and the basic-PRM forests) their slot logits also see the edge taken
-(:data:`WEIGHTED_GRAPH_RECIPE`). Table 1's GrMPN rows also train with k drawn
-from k..2k and validate and test at 2k (:data:`LATTICE_STEPS_FACTOR`); Table 5's train at lr 1e-3,
+(:data:`WEIGHTED_GRAPH_RECIPE`). Where at least 1% of the training nodes lie more than k hops from their goal
+along the optimal path (:data:`NODES_BEYOND_K`: Table 1's mazes, Table 7's Tree-like graphs) the GrMPN rows also
+train with k drawn from k..2k and validate and test at 2k (:data:`STEPS_RANGE_FACTOR`); Table 5's train at lr 1e-3,
 clipped (:data:`BAXTER_TRAINER`). Each row carries its epoch budget and patience (:data:`T1_BUDGET`
 and its neighbours: the paper states none). The baselines keep their papers' settings,
 except that GVIN and VIN clip their gradients and VIN trains at lr 5e-3 on its final step's output
@@ -34,7 +35,7 @@ from dataclasses import dataclass, field
 from typing import NamedTuple
 
 __all__ = ["Row", "TABLES", "GRMPN_RECIPE", "WEIGHTED_GRAPH_RECIPE", "BASELINE_TRAINER", "BASELINE_LOSS",
-           "BAXTER_TRAINER", "T1_BUDGET", "LATTICE_STEPS_FACTOR", "Roadmap", "ROADMAPS", "rows", "write_presets",
+           "BAXTER_TRAINER", "T1_BUDGET", "STEPS_RANGE_FACTOR", "NODES_BEYOND_K", "MIN_NODES_BEYOND_K", "Roadmap", "ROADMAPS", "rows", "write_presets",
            "preset_text", "columns"]
 
 #: our training recipe for every GrMPN row: preset entries of the model (``"gn"``: GrMPN-GN only) and trainer
@@ -46,10 +47,18 @@ GRMPN_RECIPE = {"model": {"state_update": "residual"}, "gn": {"aggregate": "max"
 #: cost-to-go picks an optimal move on only 48% of the Dense test nodes and 42% of the PRM* roadmap nodes, and
 #: on every node of a maze or a forest (``python -m torchrl_grmpn.report.analysis readout``; docs/design.md)
 WEIGHTED_GRAPH_RECIPE = {"readout": "q"}
-#: Table 1's GrMPN rows also train with k drawn from k..2k per batch and validate and test at 2k (k the
-#: paper's, 10/15/20 by maze size), so that nodes farther than k hops from the goal receive value
-#: information; docs/design.md measures the effect per row
-LATTICE_STEPS_FACTOR = 2
+#: GrMPN rows whose training graphs have nodes more than k hops from their goal (:data:`NODES_BEYOND_K`) also train
+#: with k drawn from k..2k per batch and validate and test at 2k (k the paper's: 10/15/20 by maze size, 20 on
+#: irregular graphs), so that those nodes receive value information and the shared step learns an update that
+#: keeps improving when run longer; docs/design.md measures the effect per row
+STEPS_RANGE_FACTOR = 2
+#: fraction of the training nodes more than k hops from their goal along the optimal path, by training set (k of
+#: its GrMPN rows; ``python -m torchrl_grmpn.report.analysis hops --data data/<set> --split train --graphs 500``,
+#: ``beyond_<k>``; the 1000- and 5000-maze sets share the 200-maze sets' generator). Rows train over a range of k
+#: where it is at least :data:`MIN_NODES_BEYOND_K`
+NODES_BEYOND_K = {"maze12": 0.156, "maze16": 0.134, "maze20": 0.089, "treelike50": 0.021, "sparse100": 0.0004,
+                  "sparse10": 0.0, "dense100": 0.0, "dense10": 0.0, "prm2d_200": 0.0, "baxter": 0.0}
+MIN_NODES_BEYOND_K = 0.01
 #: trainer entries of the baselines' presets, by model preset
 BASELINE_TRAINER = {"gvin": {"clip_norm": 1.0}, "vin": {"lr": 0.005, "clip_norm": 1.0}}
 #: loss entries of the baselines' presets, by model preset (VIN supervises its last step, as VIN did)
@@ -194,6 +203,15 @@ def _slug(label: str) -> str:
     return label.lower().replace("grmpn-", "grmpn_").replace("-", "_")
 
 
+def _steps_range(label: str, train_set: str, k: int) -> dict:
+    """Loss and trainer entries of a row: GrMPN trains with k from k..2k and tests at 2k where enough training
+    nodes are more than k hops out (:data:`NODES_BEYOND_K`), else none."""
+    if not label.startswith("GrMPN") or NODES_BEYOND_K[train_set] < MIN_NODES_BEYOND_K:
+        return {}
+    return {"loss_params": {"train_steps": [k, k * STEPS_RANGE_FACTOR]},
+            "trainer_params": {"eval_steps": k * STEPS_RANGE_FACTOR}}
+
+
 def _build() -> dict[str, list[Row]]:
     t1 = []
     for label, by_n in _T1.items():
@@ -201,25 +219,33 @@ def _build() -> dict[str, list[Row]]:
             for (acc, succ), size, k in zip(cols, (12, 16, 20), (10, 15, 20)):
                 baseline = not label.startswith("GrMPN")
                 epochs, patience = T1_BUDGET["baseline" if baseline else "grmpn"][n]
-                test_k = k * LATTICE_STEPS_FACTOR
-                t1.append(Row("table1", f"{label}-{n}", f"t1_{_slug(label)}_{n}_maze{size}", f"maze{size}_{n}",
+                steps_range = _steps_range(label, f"maze{size}", k)
+                test_k = steps_range.get("trainer_params", {}).get("eval_steps", k)
+                env = f"maze{size}_{n}"
+                # ours only: Acc on the demonstration paths' nodes and rollouts from them (VIN's test samples)
+                demo = {"test_demo": {"env": env, "split": "test", "steps": 40 if baseline else test_k,
+                                      "nodes": "demo", "starts": "demo"}}
+                t1.append(Row("table1", f"{label}-{n}", f"t1_{_slug(label)}_{n}_maze{size}", env,
                               _MODEL[label], 40 if baseline else k, 32 if size == 20 else 16, 3.0,
                               "all" if label == "GPPN" else "demo", {f"{size}x{size}": {"acc": acc, "succ": succ}},
+                              test_sets=demo, extra=((f"{size}x{size}, expert-path nodes", "test_demo"),),
                               model_params=_BASELINE.get(label, {}), metrics=("acc", "succ"),
-                              loss_params={} if baseline else {"train_steps": [k, test_k]},
-                              trainer_params={} if baseline else {"eval_steps": test_k},
+                              **steps_range,
                               epochs=epochs, patience=patience, value_ranks_moves=True))
     # paper §4.2: on irregular graphs "the label for each graph is an optimal policy" (every node)
     t2 = [Row("table2", f"{label}-{n}", f"t2_{_slug(label)}_dense{n}", f"dense{n}", _MODEL[label],
               200 if label == "GVIN" else 20, 16, 0.1, "all",
               {"Dense (100 nodes)": dict(zip(("acc", "succ", "diff"), c[0])),
-               "Dense (150 nodes)": dict(zip(("acc", "succ", "diff"), c[1]))}, ("test", "test150"))
+               "Dense (150 nodes)": dict(zip(("acc", "succ", "diff"), c[1]))}, ("test", "test150"),
+              **_steps_range(label, f"dense{n}", 20))
           for label, by_n in _T2.items() for n, c in by_n.items()]
     t3 = [Row("table3", f"{label}-{n}", f"t3_{_slug(label)}_sparse{n}", f"sparse{n}", _MODEL[label],
-              200 if label == "GVIN" else 20, 16, 0.1, "all", {"Sparse (100 nodes)": dict(zip(("acc", "succ", "diff"), c))})
+              200 if label == "GVIN" else 20, 16, 0.1, "all", {"Sparse (100 nodes)": dict(zip(("acc", "succ", "diff"), c))},
+              **_steps_range(label, f"sparse{n}", 20))
           for label, by_n in _T3.items() for n, c in by_n.items()]
     t7 = [Row("table7", label, f"t7_{_slug(label)}_treelike", "treelike50", _MODEL[label],
-              200 if label == "GVIN" else 20, 16, 0.1, "all", {"Tree-like (150 nodes)": dict(zip(("acc", "succ", "diff"), c))})
+              200 if label == "GVIN" else 20, 16, 0.1, "all", {"Tree-like (150 nodes)": dict(zip(("acc", "succ", "diff"), c))},
+              **_steps_range(label, "treelike50", 20))
           for label, c in _T7.items()]
     return {"table1": t1, "table2": t2, "table3": t3, "table4": _table4(), "table5": _table5(), "table7": t7}
 
@@ -282,8 +308,8 @@ def preset_text(row: Row) -> str:
         f"  {name}: {{{', '.join(f'{k}: {_yaml_value(v)}' for k, v in spec.items())}}}\n"
         for name, spec in row.test_sets.items()
     )
-    # with test_sets, the training env's own test split is not one of the table's columns
-    own = [] if row.test_sets else list(row.test_splits)
+    # the paper's columns that are not test sets of their own are splits of the training env
+    own = [split for split in row.test_splits if split not in row.test_sets]
     return (
         "# @package _global_\n"
         f"# {row.table}, row {row.label}: generated by torchrl_grmpn.report.paper_tables.write_presets\n"

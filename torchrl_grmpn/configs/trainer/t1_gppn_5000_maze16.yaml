@@ -23,6 +23,8 @@ trainer:
   exp_name: t1_gppn_5000_maze16
   log_dir: runs/table1/t1_gppn_5000_maze16/logs
   checkpoint_dir: runs/table1/t1_gppn_5000_maze16
+test_sets:
+  test_demo: {env: maze16_5000, split: test, steps: 40, nodes: demo, starts: demo}
 paper:
   table: table1
   row: GPPN-5000

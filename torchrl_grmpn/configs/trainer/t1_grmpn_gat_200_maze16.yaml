@@ -24,6 +24,8 @@ trainer:
   exp_name: t1_grmpn_gat_200_maze16
   log_dir: runs/table1/t1_grmpn_gat_200_maze16/logs
   checkpoint_dir: runs/table1/t1_grmpn_gat_200_maze16
+test_sets:
+  test_demo: {env: maze16_200, split: test, steps: 30, nodes: demo, starts: demo}
 paper:
   table: table1
   row: GrMPN-GAT-200

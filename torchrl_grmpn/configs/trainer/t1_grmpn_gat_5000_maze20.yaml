@@ -24,6 +24,8 @@ trainer:
   exp_name: t1_grmpn_gat_5000_maze20
   log_dir: runs/table1/t1_grmpn_gat_5000_maze20/logs
   checkpoint_dir: runs/table1/t1_grmpn_gat_5000_maze20
+test_sets:
+  test_demo: {env: maze20_5000, split: test, steps: 40, nodes: demo, starts: demo}
 paper:
   table: table1
   row: GrMPN-GAT-5000

@@ -25,6 +25,8 @@ trainer:
   exp_name: t1_grmpn_gn_200_maze16
   log_dir: runs/table1/t1_grmpn_gn_200_maze16/logs
   checkpoint_dir: runs/table1/t1_grmpn_gn_200_maze16
+test_sets:
+  test_demo: {env: maze16_200, split: test, steps: 30, nodes: demo, starts: demo}
 paper:
   table: table1
   row: GrMPN-GN-200

@@ -23,6 +23,8 @@ trainer:
   exp_name: t1_gvin_200_maze20
   log_dir: runs/table1/t1_gvin_200_maze20/logs
   checkpoint_dir: runs/table1/t1_gvin_200_maze20
+test_sets:
+  test_demo: {env: maze20_200, split: test, steps: 40, nodes: demo, starts: demo}
 paper:
   table: table1
   row: GVIN-200

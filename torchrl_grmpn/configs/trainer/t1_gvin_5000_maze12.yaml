@@ -23,6 +23,8 @@ trainer:
   exp_name: t1_gvin_5000_maze12
   log_dir: runs/table1/t1_gvin_5000_maze12/logs
   checkpoint_dir: runs/table1/t1_gvin_5000_maze12
+test_sets:
+  test_demo: {env: maze12_5000, split: test, steps: 40, nodes: demo, starts: demo}
 paper:
   table: table1
   row: GVIN-5000

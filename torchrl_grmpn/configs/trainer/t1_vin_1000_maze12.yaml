@@ -25,6 +25,8 @@ trainer:
   exp_name: t1_vin_1000_maze12
   log_dir: runs/table1/t1_vin_1000_maze12/logs
   checkpoint_dir: runs/table1/t1_vin_1000_maze12
+test_sets:
+  test_demo: {env: maze12_1000, split: test, steps: 40, nodes: demo, starts: demo}
 paper:
   table: table1
   row: VIN-1000

@@ -12,11 +12,13 @@ model:
   readout: q
 loss:
   nodes: all
+  train_steps: [20, 40]
 trainer:
   optimizer: rmsprop
   lr: 0.003
   lr_schedule: cosine
   batch_size: 32
+  eval_steps: 40
   epochs: 8
   patience: 8
   threshold: 0.1
