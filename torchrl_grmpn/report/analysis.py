@@ -50,8 +50,8 @@ from torchrl_grmpn.graphs.expert import cost_to_go
 from torchrl_grmpn.graphs.validation import check_graph_batch
 from torchrl_grmpn.metrics import optimal_moves
 
-__all__ = ["accuracy_by_hops", "hop_profile", "neighbour_gaps", "accuracy_by_gap", "value_readout_ceiling", "accuracy_under_scaling",
-           "main"]
+__all__ = ["accuracy_by_hops", "hop_profile", "neighbour_gaps", "accuracy_by_gap", "value_readout_ceiling",
+           "accuracy_under_scaling", "main"]
 
 HOP_EDGES = (10, 15, 20, 25, 30)
 

@@ -35,8 +35,8 @@ from dataclasses import dataclass, field
 from typing import NamedTuple
 
 __all__ = ["Row", "TABLES", "GRMPN_RECIPE", "WEIGHTED_GRAPH_RECIPE", "BASELINE_TRAINER", "BASELINE_LOSS",
-           "BAXTER_TRAINER", "T1_BUDGET", "STEPS_RANGE_FACTOR", "NODES_BEYOND_K", "MIN_NODES_BEYOND_K", "Roadmap", "ROADMAPS", "rows", "write_presets",
-           "preset_text", "columns"]
+           "BAXTER_TRAINER", "T1_BUDGET", "STEPS_RANGE_FACTOR", "NODES_BEYOND_K", "MIN_NODES_BEYOND_K", "Roadmap",
+           "ROADMAPS", "rows", "write_presets", "preset_text", "columns"]
 
 #: our training recipe for every GrMPN row: preset entries of the model (``"gn"``: GrMPN-GN only) and trainer
 GRMPN_RECIPE = {"model": {"state_update": "residual"}, "gn": {"aggregate": "max"},
