@@ -12,7 +12,7 @@ Extra test datasets (e.g. Table 4's 500-node roadmaps, with ``steps: auto``) are
 """
 from torchrl_grmpn.trainers.checkpoints import build_model, load_model, read_model_file, save_model
 from torchrl_grmpn.trainers.evaluation import evaluate_planner, planner_logits
-from torchrl_grmpn.trainers.hooks import LRSchedulerHook, MinibatchSampler, ValidationHook
+from torchrl_grmpn.trainers.hooks import LRSchedulerHook, MinibatchSampler, TrainingClock, ValidationHook
 from torchrl_grmpn.trainers.imitation import ImitationTrainer, as_graph_batch, make_logger, seed_everything
 from torchrl_grmpn.trainers.source import EpochSource
 from torchrl_grmpn.trainers.stepper import ImitationStepper
@@ -24,6 +24,7 @@ __all__ = [
     "MinibatchSampler",
     "ValidationHook",
     "LRSchedulerHook",
+    "TrainingClock",
     "evaluate_planner",
     "planner_logits",
     "save_model",

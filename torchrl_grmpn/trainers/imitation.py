@@ -319,10 +319,12 @@ class ImitationTrainer(Trainer):
         if self.checkpoint is None:
             raise ValueError("resume needs checkpoint_dir")
         path = self._resolve_checkpoint_path(path)
-        stored = set(Checkpoint.manifest(path)["components"])
-        # a checkpoint written before checkpoints carried the clock: everything else must be there
-        legacy = _CLOCK not in stored and set(self.checkpoint.components) - stored == {_CLOCK}
-        self.load_from_file(path, strict="warn" if legacy else None)
+        legacy = False
+        if Checkpoint.is_checkpoint(path):
+            stored = set(Checkpoint.manifest(path)["components"])
+            # a checkpoint written before checkpoints carried the clock: everything else must be there
+            legacy = _CLOCK not in stored and set(self.checkpoint.components) - stored == {_CLOCK}
+        self.load_from_file(path, **({"strict": "warn"} if legacy else {}))
         if legacy:
             self.clock.mark_incomplete()
         log.info("resumed from %s at epoch %d", path, self.collector.epoch)
