@@ -58,7 +58,8 @@ from torchrl_grmpn.graphs import keys as K
 from torchrl_grmpn.graphs.expert import cost_to_go, optimal_slots
 from torchrl_grmpn.graphs.validation import check_graph_batch
 
-__all__ = ["evaluate", "values_to_logits", "greedy_rollout", "accuracy", "optimal_moves", "THRESHOLDS", "OPT_RTOL"]
+__all__ = ["evaluate", "values_to_logits", "greedy_rollout", "accuracy", "optimal_moves", "counted_nodes", "THRESHOLDS",
+           "OPT_RTOL"]
 
 logger = logging.getLogger(__name__)
 
@@ -123,9 +124,17 @@ def _logits_of(policy_or_logits: Any, gb: TensorDictBase, call_kwargs: dict) -> 
     raise ValueError(f"the policy wrote neither {K.LOGITS!r} [B, N, K] nor {K.VALUE!r} [B, N] into the TensorDict")
 
 
-def _starts(gb: TensorDictBase, dist: torch.Tensor) -> torch.Tensor:
-    B, N = dist.shape
-    not_goal = torch.arange(N).unsqueeze(0) != gb.get(K.GOAL).unsqueeze(1)
+def counted_nodes(gb: TensorDictBase, dist: torch.Tensor) -> torch.Tensor:
+    """The nodes every metric counts, ``[B, N]`` bool: real, not the goal, and with a finite ``dist``
+    (a cost-to-go or hop count ``[B, N]``: the node can reach the goal).
+
+    Examples:
+        >>> import torch, torchrl_grmpn as tg
+        >>> g = tg.graphs.from_edge_list([[0, 1]], num_nodes=3, cost=[1.0], goal=1)
+        >>> counted_nodes(g, torch.tensor([[1.0, 0.0, float("inf")]])).tolist()
+        [[True, False, False]]
+    """
+    not_goal = torch.arange(dist.shape[1]).unsqueeze(0) != gb.get(K.GOAL).unsqueeze(1)
     return gb.get(K.NODE_MASK) & torch.isfinite(dist) & not_goal
 
 
@@ -177,7 +186,7 @@ def optimal_moves(policy_or_logits: Callable[..., Any] | torch.Tensor, gb: Tenso
     gb = check_graph_batch(gb, "gb")
     logits = _logits_of(policy_or_logits, gb, call_kwargs)
     dist = cost_to_go(gb) if dist is None else dist
-    return _hits(logits, optimal_slots(gb, dist)), _starts(gb, dist)
+    return _hits(logits, optimal_slots(gb, dist)), counted_nodes(gb, dist)
 
 
 def greedy_rollout(
@@ -225,7 +234,7 @@ def greedy_rollout(
     nxt = torch.gather(nbr, -1, pred).squeeze(-1)
     step_cost = torch.gather(cost, -1, pred).squeeze(-1)
     goal = gb.get(K.GOAL).unsqueeze(1)
-    start = _starts(gb, dist)
+    start = counted_nodes(gb, dist)
     if starts is not None:
         if not isinstance(starts, torch.Tensor) or starts.dtype != torch.bool:
             raise TypeError(f"starts must be a bool tensor, got {getattr(starts, 'dtype', type(starts).__name__)}")
@@ -313,7 +322,7 @@ def evaluate(
     logits = _logits_of(policy_or_logits, gb, call_kwargs)
     dist = cost_to_go(gb)
     optimal = optimal_slots(gb, dist)
-    counted = _starts(gb, dist)
+    counted = counted_nodes(gb, dist)
     demo = gb.get(K.DEMO_MASK) if "demo" in (nodes, starts) else None
     hits, num_nodes = accuracy(logits, optimal, counted & demo if nodes == "demo" else counted)
     roll = greedy_rollout(logits, gb, dist, threshold=float(threshold), max_steps=max_steps,

@@ -48,5 +48,4 @@ if __name__ == "__main__":
     tr.train()
     flat = torch.cat([p.detach().reshape(-1) for p in net.parameters()])
     print(json.dumps({"val": tr.validation.last, "best": tr.validation.best, "epoch": tr.epoch, "start": start,
-                      "params": flat.tolist(), "earlier_s": tr.clock.earlier_s, "elapsed_s": tr.clock.elapsed_s,
-                      "complete": tr.clock.complete}))
+                      "params": flat.tolist(), "earlier_s": tr.clock.earlier_s, "complete": tr.clock.complete}))

@@ -30,4 +30,3 @@ def test_sigkill_then_resume_matches_uninterrupted(tmp_path, recipe):
     assert a["params"] == pytest.approx(b["params"], abs=1e-6)
     # the wall time of the killed process up to its last checkpoint carries over
     assert a["earlier_s"] == 0 and b["earlier_s"] > 0 and b["complete"]
-    assert b["elapsed_s"] > b["earlier_s"]

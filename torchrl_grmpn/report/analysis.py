@@ -48,7 +48,7 @@ from tensordict import TensorDictBase
 from torchrl_grmpn.graphs import keys as K
 from torchrl_grmpn.graphs.expert import cost_to_go
 from torchrl_grmpn.graphs.validation import check_graph_batch
-from torchrl_grmpn.metrics import optimal_moves
+from torchrl_grmpn.metrics import counted_nodes, optimal_moves
 
 __all__ = ["accuracy_by_hops", "hop_profile", "neighbour_gaps", "accuracy_by_gap", "value_readout_ceiling",
            "accuracy_under_scaling", "main"]
@@ -98,8 +98,7 @@ def hop_profile(gb: TensorDictBase, edges: Sequence[int] = HOP_EDGES) -> dict[st
     from torchrl_grmpn.domains.prm2d import goal_hops
 
     hops = goal_hops(check_graph_batch(gb, "gb"), "expert")
-    goal = torch.arange(hops.shape[1]).unsqueeze(0) == gb.get(K.GOAL).unsqueeze(1)
-    h = hops[gb.get(K.NODE_MASK) & torch.isfinite(hops) & ~goal]
+    h = hops[counted_nodes(gb, hops)]
     out = {"max_hops": float(h.max()) if h.numel() else 0.0}
     for e in edges:
         out[f"beyond_{int(e)}"] = float((h > int(e)).double().mean()) if h.numel() else 0.0
@@ -129,8 +128,7 @@ def _runner_up_gaps(gb: TensorDictBase, dist: torch.Tensor | None = None) -> tup
     dist = cost_to_go(gb) if dist is None else dist
     nbr, mask = gb.get(K.NBR), gb.get(K.NBR_MASK)
     through = (gb.get(K.EDGE_COST) + dist.gather(1, nbr.flatten(1)).view(nbr.shape)).masked_fill(~mask, math.inf)
-    goal = torch.arange(dist.shape[1]).unsqueeze(0) == gb.get(K.GOAL).unsqueeze(1)
-    counted = gb.get(K.NODE_MASK) & torch.isfinite(dist) & ~goal
+    counted = counted_nodes(gb, dist)
     if through.shape[-1] < 2:
         return torch.full_like(dist, math.inf), counted
     best2 = through.topk(2, dim=-1, largest=False).values

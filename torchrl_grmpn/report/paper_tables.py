@@ -57,7 +57,7 @@ STEPS_RANGE_FACTOR = 2
 #: ``beyond_<k>``; the 1000- and 5000-maze sets share the 200-maze sets' generator). Rows train over a range of k
 #: where it is at least :data:`MIN_NODES_BEYOND_K`
 NODES_BEYOND_K = {"maze12": 0.156, "maze16": 0.134, "maze20": 0.089, "treelike50": 0.021, "sparse100": 0.0004,
-                  "sparse10": 0.0, "dense100": 0.0, "dense10": 0.0, "prm2d_200": 0.0, "baxter": 0.0}
+                  "sparse10": 0.0, "dense100": 0.0, "dense10": 0.0}
 MIN_NODES_BEYOND_K = 0.01
 #: trainer entries of the baselines' presets, by model preset
 BASELINE_TRAINER = {"gvin": {"clip_norm": 1.0}, "vin": {"lr": 0.005, "clip_norm": 1.0}}
@@ -203,10 +203,10 @@ def _slug(label: str) -> str:
     return label.lower().replace("grmpn-", "grmpn_").replace("-", "_")
 
 
-def _steps_range(label: str, train_set: str, k: int) -> dict:
+def _steps_range(model: str, train_set: str, k: int) -> dict:
     """Loss and trainer entries of a row: GrMPN trains with k from k..2k and tests at 2k where enough training
     nodes are more than k hops out (:data:`NODES_BEYOND_K`), else none."""
-    if not label.startswith("GrMPN") or NODES_BEYOND_K[train_set] < MIN_NODES_BEYOND_K:
+    if not model.startswith("grmpn") or NODES_BEYOND_K[train_set] < MIN_NODES_BEYOND_K:
         return {}
     return {"loss_params": {"train_steps": [k, k * STEPS_RANGE_FACTOR]},
             "trainer_params": {"eval_steps": k * STEPS_RANGE_FACTOR}}
@@ -219,7 +219,7 @@ def _build() -> dict[str, list[Row]]:
             for (acc, succ), size, k in zip(cols, (12, 16, 20), (10, 15, 20)):
                 baseline = not label.startswith("GrMPN")
                 epochs, patience = T1_BUDGET["baseline" if baseline else "grmpn"][n]
-                steps_range = _steps_range(label, f"maze{size}", k)
+                steps_range = _steps_range(_MODEL[label], f"maze{size}", k)
                 test_k = steps_range.get("trainer_params", {}).get("eval_steps", k)
                 env = f"maze{size}_{n}"
                 # ours only: Acc on the demonstration paths' nodes and rollouts from them (VIN's test samples)
@@ -237,15 +237,15 @@ def _build() -> dict[str, list[Row]]:
               200 if label == "GVIN" else 20, 16, 0.1, "all",
               {"Dense (100 nodes)": dict(zip(("acc", "succ", "diff"), c[0])),
                "Dense (150 nodes)": dict(zip(("acc", "succ", "diff"), c[1]))}, ("test", "test150"),
-              **_steps_range(label, f"dense{n}", 20))
+              **_steps_range(_MODEL[label], f"dense{n}", 20))
           for label, by_n in _T2.items() for n, c in by_n.items()]
     t3 = [Row("table3", f"{label}-{n}", f"t3_{_slug(label)}_sparse{n}", f"sparse{n}", _MODEL[label],
               200 if label == "GVIN" else 20, 16, 0.1, "all", {"Sparse (100 nodes)": dict(zip(("acc", "succ", "diff"), c))},
-              **_steps_range(label, f"sparse{n}", 20))
+              **_steps_range(_MODEL[label], f"sparse{n}", 20))
           for label, by_n in _T3.items() for n, c in by_n.items()]
     t7 = [Row("table7", label, f"t7_{_slug(label)}_treelike", "treelike50", _MODEL[label],
               200 if label == "GVIN" else 20, 16, 0.1, "all", {"Tree-like (150 nodes)": dict(zip(("acc", "succ", "diff"), c))},
-              **_steps_range(label, "treelike50", 20))
+              **_steps_range(_MODEL[label], "treelike50", 20))
           for label, c in _T7.items()]
     return {"table1": t1, "table2": t2, "table3": t3, "table4": _table4(), "table5": _table5(), "table7": t7}
 

@@ -323,7 +323,7 @@ class ImitationTrainer(Trainer):
         if Checkpoint.is_checkpoint(path):
             stored = set(Checkpoint.manifest(path)["components"])
             # a checkpoint written before checkpoints carried the clock: everything else must be there
-            legacy = _CLOCK not in stored and set(self.checkpoint.components) - stored == {_CLOCK}
+            legacy = set(self.checkpoint.components) - stored == {_CLOCK}
         self.load_from_file(path, **({"strict": "warn"} if legacy else {}))
         if legacy:
             self.clock.mark_incomplete()
