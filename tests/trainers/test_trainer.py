@@ -126,3 +126,37 @@ def test_resume_from_a_checkpoint_without_the_clock_marks_the_wall_time_incomple
     later = trainer(3)
     assert later.resume() and later.epoch == 2
     assert not later.clock.complete and later.clock.earlier_s > 0  # still incomplete, and says so
+
+
+def test_a_checkpoint_without_the_clock_takes_the_earlier_time_from_its_runs_metrics(tmp_path, monkeypatch):
+    import json
+
+    from torchrl_grmpn.trainers import hooks
+    from torchrl_grmpn.trainers.cli import carry_recorded_wall_time
+
+    gb = maze_batch(8, seed=1)
+
+    def trainer(epochs):
+        net = tg.trainers.build_model(_spec())
+        return ImitationTrainer(GrMPNImitationLoss(net, nodes="demo"), gb[:6], gb[6:], epochs=epochs, batch_size=3,
+                                logger="none", checkpoint_dir=tmp_path, progress_bar=False)
+
+    with monkeypatch.context() as m:  # a run of 1 epoch that ended before checkpoints carried the clock
+        m.setattr(hooks.TrainingClock, "register", lambda self, trainer, name="clock": None)
+        trainer(1).train()
+    metrics = tmp_path / "metrics.json"
+
+    def recorded(**protocol):
+        metrics.write_text(json.dumps({"protocol": {"epochs_run": 1, "wall_time_s": 40.0, "resumed": False,
+                                                    **protocol}}))
+        later = trainer(2)
+        assert later.resume() and not later.clock.complete
+        return carry_recorded_wall_time(later, metrics), later.clock
+
+    carried, clock = recorded()
+    assert carried and clock.complete and clock.earlier_s == 40.0 and clock.elapsed_s >= 40.0
+    assert recorded(epochs_run=2)[0] is False  # that metrics.json describes another checkpoint
+    assert recorded(wall_time_complete=False)[0] is False  # its own time was incomplete
+    assert recorded(resumed=True)[0] is False  # an older file of a resumed run: its time covered its last process
+    recorded()
+    assert not carry_recorded_wall_time(trainer(2), metrics)  # not resumed: its own clock is complete

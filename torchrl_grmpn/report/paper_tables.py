@@ -65,10 +65,12 @@ BASELINE_TRAINER = {"gvin": {"clip_norm": 1.0}, "vin": {"lr": 0.005, "clip_norm"
 BASELINE_LOSS = {"vin": {"deep_supervision": False}}
 _PAPER_TRAINER = {"optimizer": "rmsprop", "lr": 0.001, "lr_schedule": "none", "batch_size": 32}
 #: epoch budget and early-stopping patience of Table 1's rows, by model family and training-set size: fewer
-#: epochs on more mazes (about the same number of updates), and GrMPN's patience equal to its budget so that
-#: early stopping never cuts its cosine schedule short (selection is on validation Acc either way)
+#: epochs on more mazes (about the same number of updates), the same epochs for every model. The baselines train
+#: at a constant learning rate and stop after 10 (5000 mazes: 5) epochs without a better validation Acc; GrMPN's
+#: patience equals its budget so that early stopping never cuts its cosine schedule short (selection is on
+#: validation Acc either way)
 T1_BUDGET = {"grmpn": {200: (120, 120), 1000: (30, 30), 5000: (10, 10)},
-             "baseline": {200: (30, 10), 1000: (20, 10), 5000: (10, 5)}}
+             "baseline": {200: (120, 10), 1000: (30, 10), 5000: (10, 5)}}
 #: budget of the irregular-graph rows (8571 training graphs; Tables 2, 3, 7), of Table 4's roadmap rows
 #: (2000 roadmaps of 200 nodes) and of Table 5's Baxter rows
 IRREGULAR_BUDGET, ROADMAP_BUDGET, BAXTER_BUDGET = (8, 8), (4, 4), (8, 8)

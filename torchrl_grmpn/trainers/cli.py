@@ -13,7 +13,7 @@ from typing import Any, Mapping, Sequence
 import torch.distributed as dist
 
 __all__ = ["train_main", "eval_main", "plan_main", "format_metrics", "run_training", "protocol", "init_distributed",
-           "write_json"]
+           "write_json", "carry_recorded_wall_time"]
 
 log = logging.getLogger(__name__)
 
@@ -51,7 +51,8 @@ def protocol(cfg, trainer, *, train_size: int, val_size: int, resumed: bool) -> 
 
     ``wall_time_s`` is the run's wall time so far, over every process that trained it
     (``trainer.clock``); ``wall_time_complete`` is ``False`` when the run resumed from a checkpoint
-    that did not carry the clock, so that ``wall_time_s`` covers the later processes only.
+    that did not carry the clock and no ``metrics.json`` gave the earlier time
+    (:func:`carry_recorded_wall_time`), so that ``wall_time_s`` covers the later processes only.
     """
     t = cfg.trainer
     return {
@@ -114,6 +115,26 @@ def write_json(path: pathlib.Path, obj: Mapping[str, Any]) -> pathlib.Path:
     return path
 
 
+def carry_recorded_wall_time(trainer, metrics_path: str | os.PathLike) -> bool:
+    """Take a resumed run's earlier wall time from its ``metrics.json`` when the checkpoint lacks the clock.
+
+    A checkpoint written before checkpoints carried :class:`~torchrl_grmpn.trainers.hooks.TrainingClock`
+    leaves the clock incomplete. The ``metrics.json`` that run wrote at its end knows the time, if it
+    describes the very checkpoint resumed from (its ``epochs_run`` is the epoch resumed at) and its own
+    wall time was complete; the clock then carries that time and is complete again. Returns whether it did.
+    """
+    path = pathlib.Path(metrics_path)
+    if trainer.clock.complete or not path.exists():
+        return False
+    p = json.loads(path.read_text()).get("protocol") or {}
+    complete = p.get("wall_time_complete", not p.get("resumed", True))  # older files: complete unless resumed
+    if p.get("epochs_run") != trainer.epoch or "wall_time_s" not in p or not complete:
+        return False
+    trainer.clock.earlier_s, trainer.clock.complete = float(p["wall_time_s"]), True
+    log.info("wall time carried from %s: %.1f s", path, float(p["wall_time_s"]))
+    return True
+
+
 def run_training(cfg, *, evaluate_test: bool = True, workers: int = 1) -> dict[str, Any]:
     """Train (resuming when ``trainer.resume``), then evaluate the best model on the test split(s).
 
@@ -144,6 +165,8 @@ def run_training(cfg, *, evaluate_test: bool = True, workers: int = 1) -> dict[s
         dist.barrier()
     trainer = build_trainer(cfg, splits["train"], splits["val"], clock_start=start)
     resumed = bool(cfg.trainer.resume and trainer.checkpoint_dir is not None and trainer.resume())
+    if resumed:
+        carry_recorded_wall_time(trainer, trainer.checkpoint_dir / "metrics.json")
     trainer.train()
     result: dict[str, Any] = {"epochs_run": trainer.epoch, "config": OmegaConf.to_container(cfg, resolve=True)}
     if trainer.validation is not None:

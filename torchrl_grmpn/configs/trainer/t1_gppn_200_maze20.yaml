@@ -17,7 +17,7 @@ trainer:
   lr: 0.001
   lr_schedule: none
   batch_size: 32
-  epochs: 30
+  epochs: 120
   patience: 10
   threshold: 3.0
   exp_name: t1_gppn_200_maze20

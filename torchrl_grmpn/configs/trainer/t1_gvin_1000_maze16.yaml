@@ -17,7 +17,7 @@ trainer:
   lr_schedule: none
   batch_size: 32
   clip_norm: 1.0
-  epochs: 20
+  epochs: 30
   patience: 10
   threshold: 3.0
   exp_name: t1_gvin_1000_maze16

@@ -17,7 +17,7 @@ trainer:
   lr_schedule: none
   batch_size: 32
   clip_norm: 1.0
-  epochs: 30
+  epochs: 120
   patience: 10
   threshold: 3.0
   exp_name: t1_gvin_200_maze12
