@@ -106,7 +106,8 @@ def test_plan_cli_on_networkx_graphml(tmp_path, capsys):
         assert rc == 0 and path[-1] == 15 and res["cost"] >= res["optimal_cost"] - 1e-6
 
 
-def test_resume_from_a_checkpoint_without_the_clock_marks_the_wall_time_incomplete(tmp_path, monkeypatch):
+def _legacy_run(tmp_path, monkeypatch):
+    """A 1-epoch run checkpointed as before checkpoints carried the clock; returns a factory of trainers on it."""
     from torchrl_grmpn.trainers import hooks
 
     gb = maze_batch(8, seed=1)
@@ -116,9 +117,14 @@ def test_resume_from_a_checkpoint_without_the_clock_marks_the_wall_time_incomple
         return ImitationTrainer(GrMPNImitationLoss(net, nodes="demo"), gb[:6], gb[6:], epochs=epochs, batch_size=3,
                                 logger="none", checkpoint_dir=tmp_path, progress_bar=False)
 
-    with monkeypatch.context() as m:  # a checkpoint as written before checkpoints carried the clock
+    with monkeypatch.context() as m:
         m.setattr(hooks.TrainingClock, "register", lambda self, trainer, name="clock": None)
         trainer(1).train()
+    return trainer
+
+
+def test_resume_from_a_checkpoint_without_the_clock_marks_the_wall_time_incomplete(tmp_path, monkeypatch):
+    trainer = _legacy_run(tmp_path, monkeypatch)
     old = trainer(2)
     assert old.resume() and old.epoch == 1
     assert not old.clock.complete and old.clock.earlier_s == 0
@@ -131,19 +137,9 @@ def test_resume_from_a_checkpoint_without_the_clock_marks_the_wall_time_incomple
 def test_a_checkpoint_without_the_clock_takes_the_earlier_time_from_its_runs_metrics(tmp_path, monkeypatch):
     import json
 
-    from torchrl_grmpn.trainers import hooks
     from torchrl_grmpn.trainers.cli import carry_recorded_wall_time
 
-    gb = maze_batch(8, seed=1)
-
-    def trainer(epochs):
-        net = tg.trainers.build_model(_spec())
-        return ImitationTrainer(GrMPNImitationLoss(net, nodes="demo"), gb[:6], gb[6:], epochs=epochs, batch_size=3,
-                                logger="none", checkpoint_dir=tmp_path, progress_bar=False)
-
-    with monkeypatch.context() as m:  # a run of 1 epoch that ended before checkpoints carried the clock
-        m.setattr(hooks.TrainingClock, "register", lambda self, trainer, name="clock": None)
-        trainer(1).train()
+    trainer = _legacy_run(tmp_path, monkeypatch)
     metrics = tmp_path / "metrics.json"
 
     def recorded(**protocol):
