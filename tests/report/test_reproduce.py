@@ -86,6 +86,9 @@ def test_results_markdown_both_diff_conventions_and_missing_rows():
     assert line.startswith("| GrMPN-GAT | 82.2 | 90.00 | 84.4 | 80.00 | 0.164 | 0.2000 | 0.0500 | 62.3 | 70.00 |")
     assert "| GrMPN-GN | 82.7 | not run |" in text
     assert "20; prm2d_200: 20; prm2d_500: 40" in text and "| 3 / 5 |" in text
+    assert f"| done under an earlier budget (preset: {r.epochs} epochs, patience {r.patience}) | 3 / 5 |" in text
+    done[r.preset]["protocol"].update(epochs_budget=r.epochs, patience=r.patience)
+    assert f"| {r.preset} | done | 3 / {r.epochs} |" in results_markdown("table4", done)
     assert [c[1] for c in columns(r)] == ["prm2d_200", "prm2d_500", "prm2d_200_path", "prm2d_500_path",
                                           "prm2d_500_auto"]
     heads = [ln for ln in text.splitlines() if ln.startswith("| row |")]  # paper vs ours, ours only, protocol

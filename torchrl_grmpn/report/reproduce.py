@@ -426,6 +426,9 @@ def results_markdown(table: str, done: dict, *, quick: bool = False, only_done: 
             if isinstance(res.get(name), dict) and res[name].get("steps") == res[name].get("steps")
             and res[name].get("steps") is not None)
         status = "done" + (f" (zero-shot, model of {p['trained_by']})" if p.get("trained_by") else "")
+        if not (quick or p.get("trained_by")) and "epochs_budget" in p and (
+                p["epochs_budget"], p.get("patience")) != (r.epochs, r.patience):  # reproduce trains it on
+            status += f" under an earlier budget (preset: {r.epochs} epochs, patience {r.patience})"
         # a run resumed from a checkpoint without the training clock knows its later processes' time only
         wall = p.get("wall_time_s", "-")
         if p.get("resumed") and "wall_time_s" in p and not p.get("wall_time_complete", False):
