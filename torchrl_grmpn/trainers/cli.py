@@ -8,9 +8,12 @@ import os
 import pathlib
 import sys
 import time
-from typing import Any, Mapping, Sequence
+from typing import TYPE_CHECKING, Any, Mapping, Sequence
 
 import torch.distributed as dist
+
+if TYPE_CHECKING:
+    from torchrl_grmpn.trainers.imitation import ImitationTrainer
 
 __all__ = ["train_main", "eval_main", "plan_main", "format_metrics", "run_training", "protocol", "init_distributed",
            "write_json", "carry_recorded_wall_time"]
@@ -115,7 +118,7 @@ def write_json(path: pathlib.Path, obj: Mapping[str, Any]) -> pathlib.Path:
     return path
 
 
-def carry_recorded_wall_time(trainer, metrics_path: str | os.PathLike) -> bool:
+def carry_recorded_wall_time(trainer: ImitationTrainer, metrics_path: str | os.PathLike) -> bool:
     """Take a resumed run's earlier wall time from its ``metrics.json`` when the checkpoint lacks the clock.
 
     A checkpoint written before checkpoints carried :class:`~torchrl_grmpn.trainers.hooks.TrainingClock`
