@@ -154,5 +154,5 @@ def test_a_checkpoint_without_the_clock_takes_the_earlier_time_from_its_runs_met
     assert recorded(epochs_run=2)[0] is False  # that metrics.json describes another checkpoint
     assert recorded(wall_time_complete=False)[0] is False  # its own time was incomplete
     assert recorded(resumed=True)[0] is False  # an older file of a resumed run: its time covered its last process
-    recorded()
+    recorded(epochs_run=0)  # a file that would fit a fresh trainer's epoch 0
     assert not carry_recorded_wall_time(trainer(2), metrics)  # not resumed: its own clock is complete
