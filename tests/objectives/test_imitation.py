@@ -62,6 +62,36 @@ def test_deep_supervision_averages_every_step_and_falls_back():
     assert torch.isfinite(out["loss_imitation"])
 
 
+def test_horizon_mask_supervises_step_t_only_within_t_expert_hops():
+    gb = maze_batch(3)
+    net = _net(k=4)
+    td = net(gb.copy())
+    mask = gb[K.NODE_MASK] & (gb[K.EXPERT_ACTION] >= 0)
+    hops = tg.graphs.goal_hops(gb, "expert")
+    assert (hops[mask] > 1).any() and (hops[mask] > 4).any()  # the test needs nodes beyond some steps
+    nll_sum, count = 0.0, 0
+    for t in range(4):
+        within = mask & (hops <= t + 1)
+        nll_sum = nll_sum + _manual(gb, within, td[K.STEP_LOGITS][:, t]) * within.sum()
+        count += int(within.sum())
+    got = GrMPNImitationLoss(net, nodes="all", horizon_mask=True)(gb)["loss_imitation"]
+    assert torch.allclose(got, nll_sum / count, atol=1e-6)
+    # logits shared by steps 1-3 get gradient only at nodes within 3 hops; step 4's only within 4
+    early = td[K.STEP_LOGITS][:, 0].detach().requires_grad_(True)
+    last = td[K.STEP_LOGITS][:, -1].detach().requires_grad_(True)
+    probe = TensorDictModule(lambda a, b: (b, torch.stack([a, a, a, b], 1)), in_keys=["a", "b"],
+                             out_keys=[K.LOGITS, K.STEP_LOGITS])
+    GrMPNImitationLoss(probe, nodes="all", horizon_mask=True)(gb.set("a", early).set("b", last))["loss_imitation"].backward()
+    early_grad, last_grad = early.grad.abs().sum(-1), last.grad.abs().sum(-1)
+    assert (early_grad[mask & (hops <= 3)] > 0).all() and (early_grad[mask & (hops > 3)] == 0).all()
+    assert (last_grad[mask & (hops <= 4)] > 0).all() and (last_grad[mask & (hops > 4)] == 0).all()
+    with pytest.raises(ValueError, match="deep_supervision"):
+        GrMPNImitationLoss(net, horizon_mask=True, deep_supervision=False)
+    only_last = TensorDictModule(lambda m: StepScores(4)(m)[0], in_keys=[K.NBR_MASK], out_keys=[K.LOGITS])
+    with pytest.raises(KeyError, match="step_logits"):
+        GrMPNImitationLoss(only_last, nodes="all", horizon_mask=True)(gb)
+
+
 def test_accuracy_counts_ties_and_gradients_flow_and_are_finite():
     gb = maze_batch(3)
     net = _net()

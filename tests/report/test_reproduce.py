@@ -89,6 +89,11 @@ def test_results_markdown_both_diff_conventions_and_missing_rows():
     assert f"| done under an earlier budget (preset: {r.epochs} epochs, patience {r.patience}) | 3 / 5 |" in text
     done[r.preset]["protocol"].update(epochs_budget=r.epochs, patience=r.patience)
     assert f"| {r.preset} | done | 3 / {r.epochs} |" in results_markdown("table4", done)
+    # a run whose loss the preset now sets otherwise is marked (reproduce would train it again)
+    done[r.preset]["config"] = {"loss": {"_target_": "torchrl_grmpn.objectives.GrMPNImitationLoss", "nodes": "demo",
+                                         "deep_supervision": False}}
+    assert (f"| {r.preset} | done under an earlier recipe (preset changed: loss.deep_supervision) | 3 / {r.epochs} |"
+            in results_markdown("table4", done))
     assert [c[1] for c in columns(r)] == ["prm2d_200", "prm2d_500", "prm2d_200_path", "prm2d_500_path",
                                           "prm2d_500_auto"]
     heads = [ln for ln in text.splitlines() if ln.startswith("| row |")]  # paper vs ours, ours only, protocol

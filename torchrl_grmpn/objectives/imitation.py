@@ -11,6 +11,7 @@ from tensordict.utils import NestedKey
 from torchrl.objectives.common import LossModule
 
 from torchrl_grmpn.graphs import keys as K
+from torchrl_grmpn.graphs.hops import expert_hops
 
 __all__ = ["GrMPNImitationLoss", "masked_slot_nll"]
 
@@ -57,6 +58,17 @@ class GrMPNImitationLoss(LossModule):
     last step's ``"logits"`` are used (:math:`k = 1`). The supervised set :math:`S` is pooled over
     the whole batch (not averaged per graph).
 
+    With ``horizon_mask=True``, step :math:`t` supervises only the nodes whose expert path has
+    :math:`h(s) \le t` hops (:func:`~torchrl_grmpn.graphs.hops.expert_hops`): value information moves
+    about one hop per step, so at step :math:`t` a farther node cannot know its move yet, and its
+    label would only teach a guess. With :math:`M_t = \{s \in S : h(s) \le t\}`,
+
+    .. math::
+        \mathcal{L} = \frac{1}{\sum_t |M_t|} \sum_{t=1}^{k} \sum_{s \in M_t}
+            -\log \operatorname{softmax}_{j \in \mathcal{N}(s)}\big(\ell^{(t)}_{s,j}\big)_{a^*_s},
+
+    which is the loss above when no node is masked.
+
     With ``train_steps=(lo, hi)``, each call draws :math:`k \sim \mathcal{U}\{lo, \dots, hi\}`
     (torch's global generator, so a seeded run repeats) and runs the planner for :math:`k` steps:
     weights shared across steps then learn an update that keeps improving past the default
@@ -76,6 +88,9 @@ class GrMPNImitationLoss(LossModule):
             ``"all"`` (every real node with an expert action, the full-policy protocol).
             Default ``"demo"``.
         deep_supervision (bool): average over every step output (default ``True``).
+        horizon_mask (bool): supervise step :math:`t` only at nodes at most :math:`t` expert hops from
+            their goal (default ``False``). Needs ``deep_supervision=True``, a planner that writes
+            ``"step_logits"`` and ``("expert", "dist")`` in the batch.
         train_steps (tuple of two ints, optional): the range ``(lo, hi)`` the number of
             processing steps of each call is drawn from; ``None`` (default) runs the planner's own
             ``k``. Needs a planner whose call takes ``steps=`` (every planner of this package).
@@ -122,6 +137,8 @@ class GrMPNImitationLoss(LossModule):
                 ``("expert", "optimal")``.
             demo_mask (NestedKey): demonstration nodes ``[B, N]``. Defaults to ``("demo", "mask")``.
             node_mask (NestedKey): real nodes ``[B, N]``. Defaults to ``("graph", "node_mask")``.
+            expert_dist (NestedKey): cost-to-go ``[B, N]`` (``horizon_mask``). Defaults to ``("expert", "dist")``.
+            nbr (NestedKey): out-neighbours ``[B, N, K]`` (``horizon_mask``). Defaults to ``("graph", "nbr")``.
         """
 
         logits: NestedKey = K.LOGITS
@@ -130,6 +147,8 @@ class GrMPNImitationLoss(LossModule):
         expert_optimal: NestedKey = K.EXPERT_OPTIMAL
         demo_mask: NestedKey = K.DEMO_MASK
         node_mask: NestedKey = K.NODE_MASK
+        expert_dist: NestedKey = K.EXPERT_DIST
+        nbr: NestedKey = K.NBR
 
     tensor_keys: _AcceptedKeys
     default_keys = _AcceptedKeys
@@ -145,6 +164,7 @@ class GrMPNImitationLoss(LossModule):
         *,
         nodes: Literal["demo", "all"] = "demo",
         deep_supervision: bool = True,
+        horizon_mask: bool = False,
         train_steps: tuple[int, int] | None = None,
     ) -> None:
         if not isinstance(actor_network, TensorDictModule) and not hasattr(actor_network, "in_keys"):
@@ -153,6 +173,8 @@ class GrMPNImitationLoss(LossModule):
             )
         if nodes not in ("demo", "all"):
             raise ValueError(f"nodes must be 'demo' or 'all', got {nodes!r}")
+        if horizon_mask and not deep_supervision:
+            raise ValueError("horizon_mask=True masks the step outputs of deep supervision; it needs deep_supervision=True")
         if train_steps is not None:
             try:
                 lo, hi = (int(v) for v in train_steps)
@@ -166,6 +188,7 @@ class GrMPNImitationLoss(LossModule):
         self._in_keys = None
         self.nodes = nodes
         self.deep_supervision = bool(deep_supervision)
+        self.horizon_mask = bool(horizon_mask)
         self.convert_to_functional(actor_network, "actor_network")
 
     def _forward_value_estimator_keys(self, **kwargs) -> None:
@@ -175,6 +198,8 @@ class GrMPNImitationLoss(LossModule):
         keys = [self.tensor_keys.expert_action, self.tensor_keys.node_mask, *self.actor_network.in_keys]
         if self.nodes == "demo":
             keys.append(self.tensor_keys.demo_mask)
+        if self.horizon_mask:
+            keys += [self.tensor_keys.expert_dist, self.tensor_keys.nbr]
         self._in_keys = list(dict.fromkeys(keys))
 
     def set_keys(self, **kwargs) -> None:
@@ -224,11 +249,19 @@ class GrMPNImitationLoss(LossModule):
             tensordict = self.actor_network(tensordict, **call)
         logits = tensordict.get(self.tensor_keys.logits)
         step_logits = tensordict.get(self.tensor_keys.step_logits, default=None) if self.deep_supervision else None
+        if self.horizon_mask and step_logits is None:
+            raise KeyError(f"horizon_mask=True needs the planner's {self.tensor_keys.step_logits!r} (per-step logits)")
         count = mask.sum()
         denom = count.clamp_min(1).to(logits.dtype)
         if step_logits is not None:
             nll = masked_slot_nll(step_logits, action.unsqueeze(1).expand(step_logits.shape[:-1]))
-            loss = (nll * mask.unsqueeze(1)).sum() / (denom * step_logits.shape[1])
+            step_mask = mask.unsqueeze(1).expand(nll.shape)
+            if self.horizon_mask:
+                reach = torch.isfinite(tensordict.get(self.tensor_keys.expert_dist)) & mask
+                hops = expert_hops(tensordict.get(self.tensor_keys.nbr), action, reach)
+                step = torch.arange(1, nll.shape[1] + 1, device=nll.device).view(1, -1, 1)
+                step_mask = step_mask & (hops.unsqueeze(1) <= step)
+            loss = (nll * step_mask).sum() / step_mask.sum().clamp_min(1).to(logits.dtype)
         else:
             nll = masked_slot_nll(logits, action)
             loss = (nll * mask).sum() / denom

@@ -47,6 +47,7 @@ from tensordict import TensorDictBase
 
 from torchrl_grmpn.graphs import keys as K
 from torchrl_grmpn.graphs.expert import cost_to_go
+from torchrl_grmpn.graphs.hops import goal_hops
 from torchrl_grmpn.graphs.validation import check_graph_batch
 from torchrl_grmpn.metrics import counted_nodes, optimal_moves
 
@@ -70,8 +71,6 @@ def accuracy_by_hops(net: Any, gb: TensorDictBase, edges: Sequence[int] = HOP_ED
         >>> [(b["lo"], b["fraction"], b["acc"]) for b in accuracy_by_hops(torch.tensor([[0.0, -1.0, 0.0]]), g, [1])]
         [(1, 1.0, 0.5), (2, 0.0, nan)]
     """
-    from torchrl_grmpn.domains.prm2d import goal_hops
-
     edges = [int(e) for e in edges]
     if not edges or edges != sorted(edges) or edges[0] < 1:
         raise ValueError(f"edges must be increasing positive hop counts, got {edges}")
@@ -95,8 +94,6 @@ def hop_profile(gb: TensorDictBase, edges: Sequence[int] = HOP_EDGES) -> dict[st
         >>> hop_profile(g, [1])  # node 0 goes through node 1: 2 hops
         {'max_hops': 2.0, 'beyond_1': 0.5}
     """
-    from torchrl_grmpn.domains.prm2d import goal_hops
-
     hops = goal_hops(check_graph_batch(gb, "gb"), "expert")
     h = hops[counted_nodes(gb, hops)]
     out = {"max_hops": float(h.max()) if h.numel() else 0.0}

@@ -50,7 +50,9 @@ WEIGHTED_GRAPH_RECIPE = {"readout": "q"}
 #: GrMPN rows whose training graphs have nodes more than k hops from their goal (:data:`NODES_BEYOND_K`) also train
 #: with k drawn from k..2k per batch and validate and test at 2k (k the paper's: 10/15/20 by maze size, 20 on
 #: irregular graphs), so that those nodes receive value information and the shared step learns an update that
-#: keeps improving when run longer; docs/design.md measures the effect per row
+#: keeps improving when run longer, and supervise step t only at nodes at most t hops out along the expert's
+#: path (``GrMPNImitationLoss(horizon_mask=True)``), so that the early steps are not taught to guess where no
+#: value can have arrived; docs/design.md measures the effect per row
 STEPS_RANGE_FACTOR = 2
 #: fraction of the training nodes more than k hops from their goal along the optimal path, by training set (k of
 #: its GrMPN rows; ``python -m torchrl_grmpn.report.analysis hops --data data/<set> --split train --graphs 500``,
@@ -206,11 +208,11 @@ def _slug(label: str) -> str:
 
 
 def _steps_range(model: str, train_set: str, k: int) -> dict:
-    """Loss and trainer entries of a row: GrMPN trains with k from k..2k and tests at 2k where enough training
-    nodes are more than k hops out (:data:`NODES_BEYOND_K`), else none."""
+    """Loss and trainer entries of a row: GrMPN trains with k from k..2k, horizon-masked, and tests at 2k where
+    enough training nodes are more than k hops out (:data:`NODES_BEYOND_K`), else none."""
     if not model.startswith("grmpn") or NODES_BEYOND_K[train_set] < MIN_NODES_BEYOND_K:
         return {}
-    return {"loss_params": {"train_steps": [k, k * STEPS_RANGE_FACTOR]},
+    return {"loss_params": {"train_steps": [k, k * STEPS_RANGE_FACTOR], "horizon_mask": True},
             "trainer_params": {"eval_steps": k * STEPS_RANGE_FACTOR}}
 
 

@@ -101,30 +101,36 @@ def _config(row: Row, *, quick: bool, root: str, data_root: str, epochs: int | N
     return cfg
 
 
-def _model_changes(res: dict, cfg) -> list[str]:
-    """The model entries of a finished run that its row's preset now sets differently.
+def _config_changes(res: dict, cfg) -> list[str]:
+    """The model and loss entries of a finished run that its row's preset now sets differently.
 
     An entry the run did not record (it was written before the option existed) counts as the default of
-    the model's constructor, which built that run.
+    the class that built that run (the model's, or the loss's constructor).
 
     Examples:
         >>> from omegaconf import OmegaConf
-        >>> ran = {"config": {"model": {"_target_": "torchrl_grmpn.modules.GrMPN", "hidden": 16}}}
+        >>> ran = {"config": {"model": {"_target_": "torchrl_grmpn.modules.GrMPN", "hidden": 16},
+        ...                   "loss": {"_target_": "torchrl_grmpn.objectives.GrMPNImitationLoss", "nodes": "demo"}}}
         >>> now = OmegaConf.create({"model": {"_target_": "torchrl_grmpn.modules.GrMPN", "hidden": 16,
-        ...                                   "readout": "value", "aggregate": "max"}})
-        >>> _model_changes(ran, now)
-        ['aggregate']
+        ...                                   "readout": "value", "aggregate": "max"},
+        ...                         "loss": {"_target_": "torchrl_grmpn.objectives.GrMPNImitationLoss", "nodes": "demo",
+        ...                                  "deep_supervision": True, "horizon_mask": True}})
+        >>> _config_changes(ran, now)
+        ['loss.horizon_mask', 'model.aggregate']
     """
     from omegaconf import OmegaConf
 
-    ran = res.get("config", {}).get("model")
-    if not ran:
-        return []
-    now = OmegaConf.to_container(cfg.model, resolve=True)
-    changed = {k for k in set(ran) & set(now) if ran[k] != now[k]}
-    if ran.get("_target_") == now.get("_target_") and "_target_" in now:
-        defaults = _constructor_defaults(now["_target_"])
-        changed |= {k for k in set(now) - set(ran) if k in defaults and now[k] != defaults[k]}
+    changed = set()
+    for section in ("model", "loss"):
+        ran = res.get("config", {}).get(section)
+        if not ran or cfg.get(section) is None:
+            continue
+        now = OmegaConf.to_container(cfg[section], resolve=True)
+        keys = {k for k in set(ran) & set(now) if ran[k] != now[k]}
+        if ran.get("_target_") == now.get("_target_") and "_target_" in now:
+            defaults = _constructor_defaults(now["_target_"])
+            keys |= {k for k in set(now) - set(ran) if k in defaults and now[k] != defaults[k]}
+        changed |= {f"{section}.{k}" for k in keys}
     return sorted(changed)
 
 
@@ -147,17 +153,17 @@ def _set_aside(directory: pathlib.Path) -> pathlib.Path:
 def _finished(cfg) -> dict | None:
     """The row's metrics.json when it exists and was trained under the same epoch/patience budget.
 
-    A run whose model its preset now builds differently (say another readout) is not finished: its
+    A run whose model or loss its preset now builds differently (say another readout) is not finished: its
     directory is set aside (``<dir>.previous-N``) and the row trains again from scratch.
     """
     path = pathlib.Path(cfg.trainer.checkpoint_dir) / "metrics.json"
     if not path.exists():
         return None
     res = json.loads(path.read_text())
-    changed = _model_changes(res, cfg)
+    changed = _config_changes(res, cfg)
     if changed:
         moved = _set_aside(path.parent)
-        log.info("%s: the preset's model changed (%s); the old run is now %s", path.parent, ", ".join(changed), moved)
+        log.info("%s: the preset changed (%s); the old run is now %s", path.parent, ", ".join(changed), moved)
         return None
     proto = res.get("protocol")
     if proto is not None and (proto.get("epochs_budget") != int(cfg.trainer.epochs)
@@ -321,6 +327,8 @@ def _recipe(res: dict) -> str:
         text += f", clip {get('clip_norm', None)}"
     if p.get("deep_supervision") is False:
         text += ", last-step loss"
+    if p.get("horizon_mask"):
+        text += ", horizon-masked steps"
     if p.get("train_steps"):
         lo, hi = p["train_steps"]
         text += f", k drawn from {lo}..{hi}"
@@ -429,6 +437,11 @@ def results_markdown(table: str, done: dict, *, quick: bool = False, only_done: 
         if not (quick or p.get("trained_by")) and "epochs_budget" in p and (
                 p["epochs_budget"], p.get("patience")) != (r.epochs, r.patience):  # reproduce trains it on
             status += f" under an earlier budget (preset: {r.epochs} epochs, patience {r.patience})"
+        if not (quick or p.get("trained_by")) and res.get("config"):  # reproduce sets it aside and trains again
+            changed = _config_changes(res, _config(r, quick=False, root="runs", data_root="data", epochs=None,
+                                                   patience=None))
+            if changed:
+                status += f" under an earlier recipe (preset changed: {', '.join(changed)})"
         # a run resumed from a checkpoint without the training clock knows its later processes' time only
         wall = p.get("wall_time_s", "-")
         if p.get("resumed") and "wall_time_s" in p and not p.get("wall_time_complete", False):

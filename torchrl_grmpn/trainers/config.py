@@ -143,6 +143,7 @@ class ImitationLossConfig:
     _partial_: bool = True
     nodes: str = "demo"
     deep_supervision: bool = True
+    horizon_mask: bool = False  # step t supervises only nodes at most t expert hops from the goal
     train_steps: Optional[List[int]] = None  # [lo, hi]: draw each batch's number of steps from lo..hi
 
 

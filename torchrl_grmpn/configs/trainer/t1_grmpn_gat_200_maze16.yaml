@@ -12,6 +12,7 @@ model:
 loss:
   nodes: demo
   train_steps: [15, 30]
+  horizon_mask: true
 trainer:
   optimizer: rmsprop
   lr: 0.003

@@ -13,6 +13,7 @@ model:
 loss:
   nodes: demo
   train_steps: [10, 20]
+  horizon_mask: true
 trainer:
   optimizer: rmsprop
   lr: 0.003

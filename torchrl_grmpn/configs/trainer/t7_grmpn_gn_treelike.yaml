@@ -14,6 +14,7 @@ model:
 loss:
   nodes: all
   train_steps: [20, 40]
+  horizon_mask: true
 trainer:
   optimizer: rmsprop
   lr: 0.003

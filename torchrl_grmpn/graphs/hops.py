@@ -1,0 +1,81 @@
+r"""Hops from every node of a graph batch to its goal: along the expert's optimal path, or the fewest.
+
+One message-passing step carries value information one hop, so a planner with :math:`k` processing
+steps knows nothing of the goal at a node :math:`i` with :math:`h(i) > k`. The hop counts choose
+:math:`k` at test time (:func:`torchrl_grmpn.domains.prm2d.suggest_steps`), mask the step outputs that
+cannot know the expert's move yet (:class:`~torchrl_grmpn.objectives.GrMPNImitationLoss` with
+``horizon_mask=True``) and split a planner's Acc by distance (:mod:`torchrl_grmpn.report.analysis`).
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import scipy.sparse as sp
+import torch
+from scipy.sparse.csgraph import dijkstra
+from tensordict import TensorDictBase
+
+from torchrl_grmpn.graphs import keys as K
+from torchrl_grmpn.graphs.validation import check_graph_batch
+
+__all__ = ["goal_hops", "expert_hops"]
+
+
+def goal_hops(gb: TensorDictBase, mode: str = "auto") -> torch.Tensor:
+    """Hops from every node to its graph's goal, ``[B, N]`` float64 (``inf`` if it cannot reach it).
+
+    ``mode="expert"`` counts the hops of the expert's optimal path (needs ``("expert", "action")``),
+    ``"fewest"`` the fewest hops (a breadth-first search), ``"auto"`` the first when labels exist.
+
+    Examples:
+        >>> import torchrl_grmpn as tg
+        >>> g = tg.graphs.from_edge_list([[0, 1], [1, 2], [0, 2]], cost=[1.0, 1.0, 5.0], goal=2)
+        >>> goal_hops(g, "fewest").tolist(), goal_hops(tg.graphs.with_expert(g)).tolist()
+        ([[1.0, 1.0, 0.0]], [[2.0, 1.0, 0.0]])
+    """
+    gb = check_graph_batch(gb, "gb")
+    if mode not in ("auto", "expert", "fewest"):
+        raise ValueError(f"mode must be 'auto', 'expert' or 'fewest', got {mode!r}")
+    has_expert = K.EXPERT_ACTION in gb.keys(include_nested=True)
+    if mode == "expert" and not has_expert:
+        raise ValueError("mode='expert' needs ('expert', 'action'): run tg.graphs.with_expert first")
+    nbr, mask = gb.get(K.NBR), gb.get(K.NBR_MASK)
+    B, N, _ = nbr.shape
+    if mode == "fewest" or not has_expert:
+        b, i, k = mask.nonzero(as_tuple=True)
+        src, dst = (b * N + i).numpy(), (b * N + nbr[b, i, k]).numpy()
+        rev = sp.csr_matrix((np.ones(len(src)), (dst, src)), shape=(B * N, B * N))
+        goals = (torch.arange(B) * N + gb.get(K.GOAL)).numpy()
+        hops = dijkstra(rev, directed=True, unweighted=True, indices=goals, min_only=True)
+        return torch.from_numpy(hops).view(B, N).masked_fill(~gb.get(K.NODE_MASK), math.inf)
+    reach = torch.isfinite(gb.get(K.EXPERT_DIST)) & gb.get(K.NODE_MASK)
+    return expert_hops(nbr, gb.get(K.EXPERT_ACTION), reach)
+
+
+def expert_hops(nbr: torch.Tensor, action: torch.Tensor, reach: torch.Tensor) -> torch.Tensor:
+    r"""Hops of the expert's path from every node to its goal, by pointer doubling (no validation).
+
+    With :math:`\mathrm{next}(i) = \mathrm{nbr}_{i, a^*_i}` (the goal and the unreachable nodes point to
+    themselves) and :math:`h^{(0)}(i) = \mathbb 1[a^*_i \ge 0]`, each of :math:`\lceil \log_2 N \rceil + 1`
+    rounds sets :math:`h(i) \leftarrow h(i) + h(\mathrm{next}(i))`, then
+    :math:`\mathrm{next}(i) \leftarrow \mathrm{next}(\mathrm{next}(i))`.
+
+    Shapes:
+        - **nbr**: ``[B, N, K]`` long; **action**: ``[B, N]`` long (``-1`` at the goal and unreachable nodes)
+        - **reach**: ``[B, N]`` bool, the real nodes that reach their goal
+        - **output**: ``[B, N]`` float64, ``inf`` where ``reach`` is False
+
+    Examples:
+        >>> nbr = torch.tensor([[[1], [2], [2]]])  # the path 0 -> 1 -> 2
+        >>> expert_hops(nbr, torch.tensor([[0, 0, -1]]), torch.tensor([[True, True, True]])).tolist()
+        [[2.0, 1.0, 0.0]]
+    """
+    B, N = action.shape
+    nxt = torch.gather(nbr, 2, action.clamp(min=0).unsqueeze(-1)).squeeze(-1)
+    nxt = torch.where(action >= 0, nxt, torch.arange(N, device=nbr.device).expand(B, N))
+    depth = (action >= 0).double()
+    for _ in range(max(1, math.ceil(math.log2(max(N, 2)))) + 1):
+        depth = depth + torch.gather(depth, 1, nxt)
+        nxt = torch.gather(nxt, 1, nxt)
+    return depth.masked_fill(~reach, math.inf)
