@@ -20,7 +20,8 @@ from torchrl_grmpn.domains.prm2d.generator import pick_start_goal, prm2d
 from torchrl_grmpn.domains.prm2d.ompl_prm import ompl_available, ompl_roadmap
 from torchrl_grmpn.domains.prm2d.prm import Roadmap, build_roadmaps, prm_star_k, sample_free
 from torchrl_grmpn.domains.prm2d.scene import BOX, DISC, Scene, random_scene
-from torchrl_grmpn.domains.prm2d.steps import goal_hops, suggest_steps
+from torchrl_grmpn.domains.prm2d.steps import suggest_steps
+from torchrl_grmpn.graphs.hops import goal_hops
 
 __all__ = [
     "BOX",

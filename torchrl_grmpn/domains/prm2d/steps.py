@@ -19,7 +19,7 @@ from tensordict import TensorDictBase
 
 from torchrl_grmpn.graphs.hops import goal_hops
 
-__all__ = ["goal_hops", "suggest_steps"]  # goal_hops lives in torchrl_grmpn.graphs.hops
+__all__ = ["suggest_steps"]
 
 
 def suggest_steps(gb: TensorDictBase, *, scale: float = 1.0, margin: int = 2, minimum: int = 1,
