@@ -2,9 +2,9 @@
 
 Generates a small 16x16 maze set (GPPN generator, 7 demonstrations per maze), trains GrMPN-GAT
 (16 hidden units, the paper's k = 15; our recipe: residual node state, RMSProp lr 3e-3 with a
-cosine schedule, k drawn from 15..30 per batch, step t supervised only within t hops of the goal) on the
-demonstration nodes, selects the best epoch
-on the validation split at k = 30, evaluates it on the test split at k = 30, writes the metrics table
+cosine schedule, k drawn from 15..30 per batch, step t supervised only within t hops of the goal) on
+the demonstration nodes, selects the best epoch on the validation split at k = 30, evaluates it on the
+test split at k = 30, writes the metrics table
 (``<out>/metrics.md``) and the value maps of a test maze per processing step (``<out>/value_maps.png``).
 A few minutes on 2 CPU cores; a second run resumes from ``<out>/checkpoints``.
 """
@@ -46,7 +46,8 @@ def run_demo(out: str | pathlib.Path = "demo_out", *, train: int = 300, val: int
     net = build_model(spec)
     test_k = STEPS_RANGE_FACTOR * k
     trainer = ImitationTrainer(
-        GrMPNImitationLoss(net, nodes="demo", train_steps=(k, test_k), horizon_mask=True), ds.split("train"), ds.split("val"),
+        GrMPNImitationLoss(net, nodes="demo", train_steps=(k, test_k), horizon_mask=True),
+        ds.split("train"), ds.split("val"),
         epochs=epochs, batch_size=batch_size, **GRMPN_RECIPE["trainer"], eval_kwargs={"steps": test_k},
         logger="csv", log_dir=out / "logs", exp_name="demo", checkpoint_dir=out / "checkpoints",
         model_spec=spec, seed=seed,
