@@ -1,9 +1,12 @@
 """Wall time to train GrMPN-GAT on 16x16 mazes (1000 training mazes) to validation Acc 95.7 (target <= 3 min, 2 cores).
 
-Usage: ``python benchmarks/training.py [--quick] [--threads 2] [--recipe ours|paper] [--epochs 12]``.
-``--recipe ours`` (default) trains with the presets' recipe (residual node-state update, RMSProp 3e-3,
-cosine schedule over ``--epochs``); ``--recipe paper`` with the paper's (plain update, RMSProp 1e-3, no
-schedule). Training stops once validation Acc reaches the target. ``--quick`` uses 100 training mazes,
+Usage: ``python benchmarks/training.py [--quick] [--threads 2] [--recipe ours|fixed-k|paper] [--epochs 12]``.
+``--recipe ours`` (default) trains with the recipe of the Table 1 preset ``t1_grmpn_gat_1000_maze16``:
+residual node-state update, RMSProp 3e-3, cosine schedule over ``--epochs``, k drawn from 15..30 per
+minibatch with horizon-masked deep supervision, validation at k = 30. ``--recipe fixed-k`` is the same
+at a fixed k = 15 with plain deep supervision (the presets before horizon masking); ``--recipe paper``
+the paper's (plain update, RMSProp 1e-3, no schedule, k = 15). Training stops once validation Acc
+reaches the target. ``--quick`` uses 100 training mazes,
 2 epochs and no target, to check that the script runs. Dataset generation is not timed.
 """
 import argparse
@@ -16,7 +19,7 @@ if __name__ == "__main__":
     p.add_argument("--quick", action="store_true")
     p.add_argument("--threads", type=int, default=2)
     p.add_argument("--epochs", type=int, default=12)
-    p.add_argument("--recipe", choices=("ours", "paper"), default="ours")
+    p.add_argument("--recipe", choices=("ours", "fixed-k", "paper"), default="ours")
     p.add_argument("--target", type=float, default=0.957)
     p.add_argument("--data", default=None, help="existing maze16 dataset (default: generate into a temp dir)")
     a = p.parse_args()
@@ -35,13 +38,18 @@ if __name__ == "__main__":
             tg.data.generate("maze", data, splits={"train": ntrain, "val": 100}, seed=0, workers=a.threads,
                              size=16, cost="gppn", num_demos=7, progress=False)
         ds = tg.data.load(data)
-        recipe = GRMPN_RECIPE if a.recipe == "ours" else {"model": {}, "trainer": {"lr": 1e-3}}
-        spec = {"_target_": "torchrl_grmpn.modules.GrMPN", "variant": "gat", "hidden": 16, "steps": 15,
+        recipe = {"model": {}, "trainer": {"lr": 1e-3}} if a.recipe == "paper" else GRMPN_RECIPE
+        k = 15
+        spec = {"_target_": "torchrl_grmpn.modules.GrMPN", "variant": "gat", "hidden": 16, "steps": k,
                 **recipe["model"]}
         net = tg.trainers.build_model(spec)
-        tr = ImitationTrainer(GrMPNImitationLoss(net, nodes="demo"), ds.split("train"), ds.split("val"),
-                              epochs=epochs, batch_size=32, **recipe["trainer"], logger="none",
-                              progress_bar=False, target=None if a.quick else a.target, seed=0)
+        steps_range = a.recipe == "ours"  # as the Table 1 presets: k..2k, horizon-masked, validated at 2k
+        loss = GrMPNImitationLoss(net, nodes="demo", train_steps=(k, 2 * k) if steps_range else None,
+                                  horizon_mask=steps_range)
+        tr = ImitationTrainer(loss, ds.split("train"), ds.split("val"), epochs=epochs, batch_size=32,
+                              **recipe["trainer"], logger="none", progress_bar=False,
+                              eval_kwargs={"steps": 2 * k if steps_range else k},
+                              target=None if a.quick else a.target, seed=0)
         t0 = time.perf_counter()
         tr.train()
         dt = time.perf_counter() - t0

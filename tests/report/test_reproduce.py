@@ -134,3 +134,44 @@ def test_a_done_row_gains_the_test_sets_added_to_its_preset_without_retraining(t
     third = json.loads(zero_shot.read_text())
     assert third["protocol"]["checkpoint_sha256"] != again["protocol"]["checkpoint_sha256"]
     assert third["prm2d_200"] != again["prm2d_200"]
+
+
+def test_rows_without_a_run_keep_what_the_results_file_shows(tmp_path):
+    from torchrl_grmpn.report.reproduce import write_results
+
+    results = tmp_path / "results.md"
+    gat12, gat16 = "t1_grmpn_gat_200_maze12", "t1_grmpn_gat_200_maze16"
+    proto = {"epochs_run": 3, "epochs_budget": 120, "patience": 120, "seed": 0}
+    write_results(results, "table1", {gat12: {"test": {"acc": 0.9, "succ": 0.8}, "protocol": proto}}, root=str(tmp_path))
+    # another machine, another row: the 12x12 cells and protocol line stay, the 16x16 ones are new
+    write_results(results, "table1", {gat16: {"test": {"acc": 0.7, "succ": 0.6}, "protocol": proto}}, root=str(tmp_path))
+    text = results.read_text()
+    line = next(ln for ln in text.splitlines() if ln.startswith("| GrMPN-GAT-200 |"))
+    assert line.startswith("| GrMPN-GAT-200 | 94.9 | 90.00 | 94.92 | 80.00 | 95.72 | 70.00 | 95.74 | 60.00 | 95.67 | not run |")
+    assert f"| {gat12} | done | 3 / 120 |" in text and f"| {gat16} | done | 3 / 120 |" in text
+    assert "1 of the 45 rows were kept" in text and text.count("<!-- table1 -->") == 2
+    write_results(results, "table1", {}, root=str(tmp_path))  # both kept, the note written once
+    again = results.read_text()
+    assert "2 of the 45 rows were kept" in again and again.count("rows were kept") == 1
+    assert next(ln for ln in again.splitlines() if ln.startswith("| GrMPN-GAT-200 |")) == line
+    write_results(results, "table1", {gat16: {"test": {"acc": 0.7, "succ": 0.6}, "protocol": proto}},
+                  root=str(tmp_path), keep_previous=False)
+    text = results.read_text()
+    assert "| GrMPN-GAT-200 | 94.9 | not run |" in text and f"| {gat12} | not run |" in text
+    assert "were kept" not in text
+
+
+def test_the_status_says_when_a_zero_shot_row_evaluated_an_older_model(tmp_path):
+    source = tmp_path / "table7" / "t7_grmpn_gat_treelike"
+    source.mkdir(parents=True)
+    (source / "final.pt").write_bytes(b"a retrained model")
+    from torchrl_grmpn.data.manifest import sha256_file
+
+    res = {"prm2d_200": {"acc": 0.5, "succ": 0.9}, "protocol": {
+        "trained_by": "t7_grmpn_gat_treelike", "checkpoint_sha256": "0" * 64, "epochs_budget": 8, "patience": 8}}
+    text = results_markdown("table4", {"t4_grmpn_gat_t": res}, root=str(tmp_path))
+    assert ("| t4_grmpn_gat_t | done (zero-shot, model of t7_grmpn_gat_treelike) under an earlier model of "
+            "t7_grmpn_gat_treelike (retrained since) |") in text
+    res["protocol"]["checkpoint_sha256"] = sha256_file(source / "final.pt")
+    text = results_markdown("table4", {"t4_grmpn_gat_t": res}, root=str(tmp_path))
+    assert "| t4_grmpn_gat_t | done (zero-shot, model of t7_grmpn_gat_treelike) |" in text

@@ -17,6 +17,8 @@ The results section lists every row of the table: the paper's numbers beside our
 paper's columns and metrics (Table 1: Acc and Succ per maze size; Tables 2-5 and 7: Acc, Succ and
 Diff, ours under both Diff conventions), "not run" where a row has no result yet, and a protocol
 table (epochs run and budget, train size, supervision, selection on validation, seed, wall time).
+A row with no run directory under ``--root`` keeps what the results file already shows for it, cell by
+cell (rows trained on another machine); ``--fresh`` shows such rows as "not run" instead.
 
 ``--quick`` trains only the GrMPN rows (Table 1: the 200-maze 12x12 column) on splits of 8 graphs
 for one epoch, under ``<root>/quick`` and ``<data-root>/quick``; its numbers are not a reproduction.
@@ -33,7 +35,7 @@ from typing import Any, Sequence
 
 from torchrl_grmpn.report.paper_tables import TABLES, Row, columns, rows
 
-__all__ = ["main", "reproduce", "results_markdown", "select_rows"]
+__all__ = ["main", "previous_results", "reproduce", "results_markdown", "select_rows", "write_results"]
 
 log = logging.getLogger(__name__)
 
@@ -150,25 +152,62 @@ def _set_aside(directory: pathlib.Path) -> pathlib.Path:
     return directory.rename(directory.with_name(f"{directory.name}.previous-{n}"))
 
 
-def _finished(cfg) -> dict | None:
-    """The row's metrics.json when it exists and was trained under the same epoch/patience budget.
+def _run_changes(res: dict, cfg, source_cfg=None) -> dict[str, str]:
+    """Why the finished run ``res`` is no longer its row's result under the current preset: ``{kind: reason}``.
 
-    A run whose model or loss its preset now builds differently (say another readout) is not finished: its
-    directory is set aside (``<dir>.previous-N``) and the row trains again from scratch.
+    * ``recipe``: the preset now builds the run's model or loss differently (see :func:`_config_changes`).
+      ``reproduce`` sets the run aside and trains the row from scratch.
+    * ``budget``: the preset has another epoch or patience budget. Training goes on from the last checkpoint.
+      This kind is skipped for zero-shot rows, whose budget is the budget of the row that trained the model.
+    * ``source``: a zero-shot row (``source_cfg`` is the config of the row that trains its model) whose
+      recorded checkpoint digest is not that of the training row's selected checkpoint on disk. The row is
+      evaluated again.
+
+    An empty dict means the run stands. ``reproduce`` decides what to train from this helper, and the
+    results' status column reports it.
+
+    Examples:
+        >>> from omegaconf import OmegaConf
+        >>> cfg = OmegaConf.create({"trainer": {"epochs": 30, "patience": 30}})
+        >>> _run_changes({"protocol": {"epochs_budget": 30, "patience": 30}}, cfg)
+        {}
+        >>> _run_changes({"protocol": {"epochs_budget": 10, "patience": 5}}, cfg)
+        {'budget': 'an earlier budget (preset: 30 epochs, patience 30)'}
+    """
+    from torchrl_grmpn.data.manifest import sha256_file
+
+    out: dict[str, str] = {}
+    changed = _config_changes(res, cfg)
+    if changed:
+        out["recipe"] = f"an earlier recipe (preset changed: {', '.join(changed)})"
+    proto = res.get("protocol") or {}
+    if source_cfg is None and proto and (proto.get("epochs_budget"), proto.get("patience")) != (
+            int(cfg.trainer.epochs), cfg.trainer.patience):
+        out["budget"] = f"an earlier budget (preset: {cfg.trainer.epochs} epochs, patience {cfg.trainer.patience})"
+    if source_cfg is not None:
+        checkpoint = _selected_checkpoint(source_cfg)
+        if checkpoint.exists() and proto.get("checkpoint_sha256") != sha256_file(checkpoint):
+            out["source"] = f"an earlier model of {proto.get('trained_by', 'its training row')} (retrained since)"
+    return out
+
+
+def _finished(cfg, source_cfg=None) -> dict | None:
+    """The row's metrics.json when it exists and :func:`_run_changes` finds nothing changed, else None.
+
+    A run whose model or loss its preset now builds differently (say another readout) is set aside
+    (``<dir>.previous-N``), and the row trains again from scratch.
     """
     path = pathlib.Path(cfg.trainer.checkpoint_dir) / "metrics.json"
     if not path.exists():
         return None
     res = json.loads(path.read_text())
-    changed = _config_changes(res, cfg)
-    if changed:
+    changes = _run_changes(res, cfg, source_cfg)
+    if "recipe" in changes:
         moved = _set_aside(path.parent)
-        log.info("%s: the preset changed (%s); the old run is now %s", path.parent, ", ".join(changed), moved)
+        log.info("%s: done under %s; the old run is now %s", path.parent, changes["recipe"], moved)
         return None
-    proto = res.get("protocol")
-    if proto is not None and (proto.get("epochs_budget") != int(cfg.trainer.epochs)
-                              or proto.get("patience") != cfg.trainer.patience):
-        log.info("%s: budget changed, training on from the last checkpoint", path.parent)
+    if changes:
+        log.info("%s: done under %s; running it again", path.parent, " and ".join(changes.values()))
         return None
     return res
 
@@ -199,19 +238,19 @@ def _run_row(row: Row, *, workers: int, **kw) -> dict:
     from torchrl_grmpn.trainers.testsets import evaluate_test_sets
 
     cfg = _config(row, **kw)
-    src_cfg = None if row.train_from is None else _config(_find_row(row.train_from), **kw)
-    res = _finished(cfg)
-    if res is None and row.train_from is None:
-        return run_training(cfg, workers=workers)
-    if src_cfg is not None:  # zero-shot row: the model trained by another row (e.g. Table 7's Tree-like)
+    if row.train_from is None:
+        res = _finished(cfg)
+        if res is None:
+            return run_training(cfg, workers=workers)
+        src_cfg = None
+    else:  # zero-shot row: the model trained by another row (e.g. Table 7's Tree-like)
+        src_cfg = _config(_find_row(row.train_from), **kw)
         src = _finished(src_cfg) or run_training(src_cfg, workers=workers)
-        digest = sha256_file(_selected_checkpoint(src_cfg))
-        if res is not None and res.get("protocol", {}).get("checkpoint_sha256") != digest:
-            log.info("%s: %s was retrained, evaluating its new model", row.preset, row.train_from)
-            res = None
+        res = _finished(cfg, src_cfg)  # evaluated again once the training row has been retrained
         if res is None:
             res = {"config": OmegaConf.to_container(cfg, resolve=True),
-                   "protocol": {**src.get("protocol", {}), "trained_by": row.train_from, "checkpoint_sha256": digest,
+                   "protocol": {**src.get("protocol", {}), "trained_by": row.train_from,
+                                "checkpoint_sha256": sha256_file(_selected_checkpoint(src_cfg)),
                                 "evaluation": "zero-shot: the trained model of " + row.train_from}}
     missing = [name for name in (cfg.get("test_sets") or {}) if name not in res]
     if missing:
@@ -235,6 +274,7 @@ def reproduce(
     workers: int = 1,
     collect_only: bool = False,
     only_done: bool = False,
+    keep_previous: bool = True,
 ) -> dict:
     """Train the selected rows of ``table`` (skipping finished ones); return ``{preset: metrics}``.
 
@@ -264,25 +304,70 @@ def reproduce(
             log.warning("row %s failed: %s", row.preset, e)
             done[row.preset] = {"error": f"{type(e).__name__}: {e}"}
     if results:
-        write_results(results, table, done, quick=quick, only_done=only_done)
+        write_results(results, table, done, quick=quick, only_done=only_done, root=root,
+                      keep_previous=keep_previous)
     return done
 
 
 def write_results(
-    results: str | pathlib.Path, table: str, done: dict, *, quick: bool = False, only_done: bool = False
+    results: str | pathlib.Path, table: str, done: dict, *, quick: bool = False, only_done: bool = False,
+    root: str = "runs", keep_previous: bool = True,
 ) -> pathlib.Path:
-    """Replace (or append) ``table``'s section of the markdown file ``results``, atomically."""
+    """Replace (or append) ``table``'s section of the markdown file ``results``, atomically.
+
+    With ``keep_previous``, a row that has no result in ``done`` keeps the cells and protocol line that
+    the section being replaced shows for it (see :func:`previous_results`).
+    """
     path = pathlib.Path(results)
     path.parent.mkdir(parents=True, exist_ok=True)
-    section = results_markdown(table, done, quick=quick, only_done=only_done)
     old = path.read_text() if path.exists() else "# Results: the paper vs ours\n"
     marker = f"<!-- {table}{'-quick' if quick else ''} -->"
     parts = old.split(marker)
+    previous = previous_results(parts[1]) if keep_previous and len(parts) > 2 else None
+    section = results_markdown(table, done, quick=quick, only_done=only_done, root=root, previous=previous)
     text = parts[0].rstrip() + "\n\n" + marker + "\n" + section + "\n" + marker + (parts[2] if len(parts) > 2 else "\n")
     tmp = path.with_name(path.name + ".tmp")
     tmp.write_text(text)
     tmp.replace(path)
     return path
+
+
+def _cells(line: str) -> list[str]:
+    return [c.strip() for c in line.strip().strip("|").split("|")]
+
+
+def previous_results(section: str) -> dict[str, dict]:
+    """What a results section written earlier shows for each row: the cells of ours, and protocol lines.
+
+    Returns ``{"cells": {(column header, row label): cell}, "protocol": {preset: line}}``, the rows
+    marked "not run" left out. :func:`results_markdown` puts them back for the rows with no result.
+
+    Examples:
+        >>> section = results_markdown("table7", {"t7_grmpn_gn_treelike": {"test": {"acc": 0.9, "succ": 0.95}}})
+        >>> kept = previous_results(section)
+        >>> kept["cells"][("Tree-like (150 nodes) Acc (ours)", "GrMPN-GN")], list(kept["protocol"])
+        ('90.00', ['t7_grmpn_gn_treelike'])
+        >>> "| GrMPN-GN | 87.1 | 90.00 |" in results_markdown("table7", {}, previous=kept)
+        True
+    """
+    cells: dict[tuple[str, str], str] = {}
+    protocol: dict[str, str] = {}
+    head: list[str] | None = None
+    for line in section.splitlines():
+        if not line.startswith("|"):
+            head = None
+            continue
+        row = _cells(line)
+        if head is None:
+            head = row
+        elif set(line.strip()) <= set("|-"):
+            continue
+        elif head[:2] == ["row", "preset"]:
+            if len(row) > 2 and row[2] != "not run":
+                protocol[row[1]] = line
+        else:
+            cells.update({(h, row[0]): c for h, c in zip(head[1:], row[1:]) if c != "not run"})
+    return {"cells": cells, "protocol": protocol}
 
 
 _NAMES = {"acc": "Acc", "succ": "Succ", "diff": "Diff"}
@@ -343,37 +428,58 @@ def _recipe(res: dict) -> str:
     return text
 
 
-def _metrics_table(groups: dict, cols: list, metrics: tuple, *, with_paper: bool, done: dict) -> list[str]:
-    """Markdown lines of one metrics table: a line per label, per column its metrics (paper beside ours)."""
+def _metrics_table(groups: dict, cols: list, metrics: tuple, *, with_paper: bool, done: dict,
+                   kept: dict) -> list[str]:
+    """Markdown lines of one metrics table: a line per label, per column its metrics (paper beside ours).
+
+    ``kept`` maps (column header, label) to the cell an earlier results section shows: it fills the
+    cells of the rows with no result in ``done``.
+    """
     has_diff = "diff" in metrics
+    ours = " (ours)" if with_paper else ""
     head = ["row"]
     for c in cols:
         for m in metrics:
-            head += [f"{c} {_NAMES[m]} (paper)", f"{c} {_NAMES[m]} (ours)"] if with_paper else [f"{c} {_NAMES[m]}"]
+            head += [f"{c} {_NAMES[m]} (paper)", f"{c} {_NAMES[m]}{ours}"] if with_paper else [f"{c} {_NAMES[m]}"]
         if has_diff:
-            head.append(f"{c} Diff GVIN conv. (ours)" if with_paper else f"{c} Diff GVIN conv.")
+            head.append(f"{c} Diff GVIN conv.{ours}")
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for label, grp in groups.items():
         cells = [label]
         for c in cols:
             hit = next(((r, key, nums) for r in grp for cc, key, nums in columns(r) if cc == c), None)
             res = None if hit is None else done.get(hit[0].preset)
+
+            def ours_cell(header: str, metric: str, gvin: bool = False) -> str:
+                if hit is None:
+                    return "-"
+                if res is None:
+                    return kept.get((header, label), "not run")
+                if gvin and "error" not in res and isinstance(res.get(hit[1]), dict):
+                    v = res[hit[1]].get("diff_gvin")
+                    return "-" if v is None or v != v else f"{v:.4f}"
+                return _ours(res, hit[1], metric)
+
             for m in metrics:
                 if with_paper:
                     cells.append("-" if hit is None else _paper(hit[2], m))
-                cells.append("-" if hit is None else _ours(res, hit[1], m))
+                cells.append(ours_cell(f"{c} {_NAMES[m]}{ours}", m))
             if has_diff:
-                if hit is None or res is None or "error" in res or not isinstance(res.get(hit[1]), dict):
-                    cells.append("-" if hit is None else _ours(res, hit[1], "diff"))
-                else:
-                    v = res[hit[1]].get("diff_gvin")
-                    cells.append("-" if v is None or v != v else f"{v:.4f}")
+                cells.append(ours_cell(f"{c} Diff GVIN conv.{ours}", "diff", gvin=True))
         lines.append("| " + " | ".join(cells) + " |")
     return lines
 
 
-def results_markdown(table: str, done: dict, *, quick: bool = False, only_done: bool = False) -> str:
+def results_markdown(
+    table: str, done: dict, *, quick: bool = False, only_done: bool = False, root: str = "runs",
+    previous: dict | None = None,
+) -> str:
     """The markdown section of ``table``: every row, the paper's numbers beside ours, and the protocol.
+
+    ``previous`` (from :func:`previous_results`) fills in the rows that have no result in ``done``. Their
+    status is the one written then; it is not checked against the presets again. ``root`` is where the
+    runs are, for the status column (which presets changed since a run, which zero-shot sources were
+    retrained).
 
     Rates are percentages; "ours Diff" uses the GrMPN convention (total excess over successes,
     the original code's), and a column gives ours under GVIN's (mean excess over successes).
@@ -389,9 +495,11 @@ def results_markdown(table: str, done: dict, *, quick: bool = False, only_done: 
         >>> "| GrMPN-GN | 87.1 | 90.00 |" in text, "GrMPN-GAT" in text
         (True, False)
     """
+    previous = previous or {"cells": {}, "protocol": {}}
+    kept = [r.preset for r in rows(table) if r.preset not in done and r.preset in previous["protocol"]]
     table_rows = rows(table)
     if only_done:  # the rows that have a result, or the whole table when none has
-        table_rows = [r for r in table_rows if r.preset in done] or table_rows
+        table_rows = [r for r in table_rows if r.preset in done or r.preset in kept] or table_rows
     # one line per label (Table 1 spreads a label over the maze-size columns of three presets)
     groups: dict[str, list[Row]] = {}
     for r in table_rows:
@@ -412,15 +520,23 @@ def results_markdown(table: str, done: dict, *, quick: bool = False, only_done: 
              + ("Ours Diff: GrMPN convention (total excess cost over all starts / successes); the GVIN "
                 "convention (mean excess over successes) in its own column. " if has_diff else "")
              + "'not run': no result yet; '-': not reported / not evaluated.", ""]
-    lines += _metrics_table(groups, paper_cols, metrics, with_paper=True, done=done)
+    if kept:
+        lines[-1:-1] = ["", f"{len(kept)} of the {len(rows(table))} rows were kept from the earlier version of this "
+                        "section: their run directories were not on the machine that wrote this one "
+                        "(`grmpn reproduce --fresh` shows them as 'not run')."]
+    lines += _metrics_table(groups, paper_cols, metrics, with_paper=True, done=done, kept=previous["cells"])
     if ours_cols:
         lines += ["", "Ours only (test sets the paper does not report):", ""]
-        lines += _metrics_table(groups, ours_cols, metrics, with_paper=False, done=done)
+        lines += _metrics_table(groups, ours_cols, metrics, with_paper=False, done=done, kept=previous["cells"])
     lines += ["", "Protocol of our runs:", "",
               "| row | preset | status | epochs run / budget | patience | train graphs | supervision | "
               "recipe | best val epoch | k (train; per test set) | seed | wall time (s) |", "|" + "---|" * 12]
+    fixed = dict(quick=False, root=root, data_root="data", epochs=None, patience=None)
     for r in table_rows:
         res = done.get(r.preset)
+        if res is None and r.preset in kept:
+            lines.append(previous["protocol"][r.preset])
+            continue
         if res is None:
             lines.append(f"| {r.label} | {r.preset} | not run | - / {r.epochs} | {r.patience} | - | - | - | - | {r.steps} | - | - |")
             continue
@@ -434,14 +550,11 @@ def results_markdown(table: str, done: dict, *, quick: bool = False, only_done: 
             if isinstance(res.get(name), dict) and res[name].get("steps") == res[name].get("steps")
             and res[name].get("steps") is not None)
         status = "done" + (f" (zero-shot, model of {p['trained_by']})" if p.get("trained_by") else "")
-        if not (quick or p.get("trained_by")) and "epochs_budget" in p and (
-                p["epochs_budget"], p.get("patience")) != (r.epochs, r.patience):  # reproduce trains it on
-            status += f" under an earlier budget (preset: {r.epochs} epochs, patience {r.patience})"
-        if not (quick or p.get("trained_by")) and res.get("config"):  # reproduce sets it aside and trains again
-            changed = _config_changes(res, _config(r, quick=False, root="runs", data_root="data", epochs=None,
-                                                   patience=None))
-            if changed:
-                status += f" under an earlier recipe (preset changed: {', '.join(changed)})"
+        if not quick:  # what reproduce would train or evaluate again
+            source = None if r.train_from is None else _config(_find_row(r.train_from), **fixed)
+            changes = _run_changes(res, _config(r, **fixed), source)
+            if changes:
+                status += " under " + " and ".join(changes.values())
         # a run resumed from a checkpoint without the training clock knows its later processes' time only
         wall = p.get("wall_time_s", "-")
         if p.get("resumed") and "wall_time_s" in p and not p.get("wall_time_complete", False):
@@ -457,7 +570,7 @@ def results_markdown(table: str, done: dict, *, quick: bool = False, only_done: 
 
 
 def main(argv: Sequence[str]) -> int:
-    """``grmpn reproduce TABLE [--quick] [--rows REGEX] [--epochs N] [--patience N] [--workers N]``."""
+    """``grmpn reproduce TABLE [--quick] [--rows REGEX] [--epochs N] [--patience N] [--workers N] [--fresh]``."""
     p = argparse.ArgumentParser(prog="grmpn reproduce", description="train a paper table's rows, write results")
     p.add_argument("table", choices=sorted(TABLES))
     p.add_argument("--quick", action="store_true", help="tiny splits, one epoch, GrMPN rows only")
@@ -467,12 +580,14 @@ def main(argv: Sequence[str]) -> int:
     p.add_argument("--workers", type=int, default=1, help="processes for dataset generation")
     p.add_argument("--collect", action="store_true", help="train nothing: write the results of the rows already run")
     p.add_argument("--only-done", action="store_true", help="leave the rows without a result out of the tables")
+    p.add_argument("--fresh", action="store_true",
+                   help="rows without a run directory show as 'not run' (default: they keep what --results shows)")
     p.add_argument("--root", default="runs", help="where runs (checkpoints, metrics.json) go")
     p.add_argument("--data-root", default="data", help="datasets of --quick go under DATA_ROOT/quick")
     p.add_argument("--results", default="docs/results.md", help="markdown file to update ('' for none)")
     a = p.parse_args(list(argv))
     done = reproduce(a.table, quick=a.quick, root=a.root, data_root=a.data_root, results=a.results or None,
                      rows_pattern=a.rows, epochs=a.epochs, patience=a.patience, workers=a.workers,
-                     collect_only=a.collect, only_done=a.only_done)
-    print(results_markdown(a.table, done, quick=a.quick, only_done=a.only_done))
+                     collect_only=a.collect, only_done=a.only_done, keep_previous=not a.fresh)
+    print(results_markdown(a.table, done, quick=a.quick, only_done=a.only_done, root=a.root))
     return 0
