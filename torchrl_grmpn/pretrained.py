@@ -2,10 +2,12 @@
 
 Each checkpoint is a small :func:`~torchrl_grmpn.trainers.checkpoints.save_model` file
 ``torchrl_grmpn/pretrained/<name>.pt`` (weights + the model config), loaded with
-``torch.load(weights_only=True)``. ``grmpn reproduce`` writes the rows' best models; copying one
-into that directory ships it. ``pretrained/index.json`` says where each came from; its ``steps``
-entry, when present, is the number of processing steps the model was validated and tested at (a
-model trained over a range of k, see ``GrMPNImitationLoss(train_steps=...)``), and becomes the
+``torch.load(weights_only=True)``. ``grmpn reproduce`` writes the rows' best models, and
+``python -m torchrl_grmpn.report.ship NAME PRESET`` ships one: it copies the model here and writes its
+entry in ``pretrained/index.json``, refusing a run that its preset no longer matches. The index says
+where each checkpoint came from. Its ``steps`` entry, when present, is the number of processing steps
+the model was validated and tested at (a model trained over a range of k, see
+``GrMPNImitationLoss(train_steps=...)``), and becomes the
 loaded planner's default ``k``.
 """
 from __future__ import annotations

@@ -1,0 +1,102 @@
+"""Ship a reproduced row's selected model as a pretrained checkpoint (a maintainer's step).
+
+Usage::
+
+    python -m torchrl_grmpn.report.ship grmpn-gat-maze12 t1_grmpn_gat_5000_maze12 [--root runs]
+
+The row's run (``<root>/<table>/<preset>``, written by ``grmpn reproduce``) must be finished under
+its current preset: a run that ``grmpn reproduce`` would train or evaluate again is refused. The
+selected checkpoint (``best.pt``, else ``final.pt``) is copied to ``torchrl_grmpn/pretrained/<name>.pt``
+and the entry ``<name>`` of ``pretrained/index.json`` is rewritten from the run's metrics.json: the
+env, epochs run, best validation epoch, the test metrics of the paper's columns, the preset that
+trained it and, for a row validated at another k than it was built with, that k (the loaded
+planner's default). Both files are written atomically.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import logging
+import os
+import pathlib
+import shutil
+from typing import Sequence
+
+from torchrl_grmpn.pretrained import PRETRAINED_DIR
+from torchrl_grmpn.report.reproduce import _config, _find_row, _run_changes, _selected_checkpoint
+
+__all__ = ["ship_pretrained", "main"]
+
+log = logging.getLogger(__name__)
+
+#: the metrics of each test split that the index records
+INDEX_METRICS = ("acc", "diff_grmpn", "diff_gvin", "succ")
+
+
+def _write_atomically(path: pathlib.Path, write) -> None:
+    tmp = path.with_name(f".{path.name}.tmp")
+    write(tmp)
+    os.replace(tmp, path)
+
+
+def ship_pretrained(
+    name: str, preset: str, *, root: str = "runs", target: str | os.PathLike = PRETRAINED_DIR
+) -> dict:
+    """Copy the selected model of ``preset``'s finished run into ``target`` as ``<name>.pt``; return its index entry.
+
+    Raises:
+        ValueError: ``name`` is not a valid checkpoint name, ``preset`` is no table row (or a zero-shot
+            one, which trains nothing), its run is missing, or its run is not finished under the current
+            preset (the message says what changed).
+    """
+    from torchrl_grmpn.pretrained import _NAME
+
+    if not isinstance(name, str) or not _NAME.match(name):
+        raise ValueError(f"name must be a checkpoint name like 'grmpn-gat-maze16', got {name!r}")
+    row = _find_row(preset)
+    if row.train_from is not None:
+        raise ValueError(f"preset {preset!r} is zero-shot: ship the row that trains its model, {row.train_from!r}")
+    cfg = _config(row, quick=False, root=root, data_root="data", epochs=None, patience=None)
+    run = pathlib.Path(cfg.trainer.checkpoint_dir)
+    if not (run / "metrics.json").is_file():
+        raise ValueError(f"preset {preset!r} has no finished run under {str(run)!r}: run `grmpn reproduce` first")
+    res = json.loads((run / "metrics.json").read_text())
+    changes = _run_changes(res, cfg)
+    if changes:
+        raise ValueError(f"the run of {preset!r} is not its preset's result: done under {' and '.join(changes.values())}")
+    proto = res.get("protocol", {})
+    entry = {
+        "best_val_epoch": proto.get("best_epoch"),
+        "env": cfg.env.name,
+        "epochs_run": proto.get("epochs_run"),
+        "test": {split: {m: round(float(res[split][m]), 4) for m in INDEX_METRICS if m in res[split]}
+                 for split in row.test_splits if isinstance(res.get(split), dict)},
+        "trained_by": f"grmpn train trainer={preset}",
+    }
+    if proto.get("eval_steps") is not None:
+        entry["steps"] = int(proto["eval_steps"])
+    target = pathlib.Path(target)
+    target.mkdir(parents=True, exist_ok=True)
+    _write_atomically(target / f"{name}.pt", lambda tmp: shutil.copyfile(_selected_checkpoint(cfg), tmp))
+    index_path = target / "index.json"
+    index = json.loads(index_path.read_text()) if index_path.is_file() else {}
+    index[name] = dict(sorted(entry.items()))
+    _write_atomically(index_path, lambda tmp: tmp.write_text(json.dumps(dict(sorted(index.items())), indent=2) + "\n"))
+    log.info("shipped %s from %s: %s", name, run, entry["test"])
+    return index[name]
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """``python -m torchrl_grmpn.report.ship NAME PRESET [--root runs]``."""
+    p = argparse.ArgumentParser(prog="python -m torchrl_grmpn.report.ship", description=__doc__.splitlines()[0])
+    p.add_argument("name", help="checkpoint name, e.g. grmpn-gat-maze12")
+    p.add_argument("preset", help="the table row whose run to ship, e.g. t1_grmpn_gat_5000_maze12")
+    p.add_argument("--root", default="runs", help="where grmpn reproduce wrote the runs")
+    a = p.parse_args(argv)
+    logging.basicConfig(level=logging.INFO, format="%(message)s")
+    print(json.dumps(ship_pretrained(a.name, a.preset, root=a.root), indent=1))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
