@@ -23,6 +23,8 @@ def _cfg(preset, env, tmp_path):
     cfg = compose([f"trainer={preset}", "trainer.epochs=1", "trainer.batch_size=2", "trainer.logger=none",
                    "trainer.progress_bar=false", f"trainer.checkpoint_dir={tmp_path / 'ck'}"])
     OmegaConf.update(cfg, "env", env, merge=False)
+    for name in cfg.get("test_sets") or {}:  # the preset's extra test sets too: nothing written outside tmp
+        OmegaConf.update(cfg, f"test_sets.{name}.env", env, merge=False)
     return cfg
 
 
