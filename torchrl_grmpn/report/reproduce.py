@@ -373,9 +373,13 @@ def previous_results(section: str) -> dict[str, dict]:
 _NAMES = {"acc": "Acc", "succ": "Succ", "diff": "Diff"}
 
 
-def _ours(res: dict | None, key: str, metric: str) -> str:
+def _ours_cell(res: dict | None, key: str, metric: str, kept: str | None = None) -> str:
+    """Our cell of ``metric`` ("acc", "succ", "diff" (GrMPN convention) or "diff_gvin") on test set ``key``.
+
+    A row without a result shows ``kept`` (what an earlier results section showed), else "not run".
+    """
     if res is None:
-        return "not run"
+        return kept or "not run"
     if "error" in res:
         return "error"
     m = res.get(key)
@@ -384,7 +388,7 @@ def _ours(res: dict | None, key: str, metric: str) -> str:
     v = m.get("diff_grmpn" if metric == "diff" else metric)
     if v is None or v != v:
         return "-"
-    return f"{v:.4f}" if metric == "diff" else f"{100 * v:.2f}"
+    return f"{v:.4f}" if metric.startswith("diff") else f"{100 * v:.2f}"
 
 
 def _paper(nums: dict, metric: str) -> str:
@@ -448,24 +452,16 @@ def _metrics_table(groups: dict, cols: list, metrics: tuple, *, with_paper: bool
         cells = [label]
         for c in cols:
             hit = next(((r, key, nums) for r in grp for cc, key, nums in columns(r) if cc == c), None)
-            res = None if hit is None else done.get(hit[0].preset)
-
-            def ours_cell(header: str, metric: str, gvin: bool = False) -> str:
-                if hit is None:
-                    return "-"
-                if res is None:
-                    return kept.get((header, label), "not run")
-                if gvin and "error" not in res and isinstance(res.get(hit[1]), dict):
-                    v = res[hit[1]].get("diff_gvin")
-                    return "-" if v is None or v != v else f"{v:.4f}"
-                return _ours(res, hit[1], metric)
-
+            if hit is None:  # the row's presets report nothing in this column
+                cells += ["-"] * (len(metrics) * (2 if with_paper else 1) + has_diff)
+                continue
+            res = done.get(hit[0].preset)
             for m in metrics:
                 if with_paper:
-                    cells.append("-" if hit is None else _paper(hit[2], m))
-                cells.append(ours_cell(f"{c} {_NAMES[m]}{ours}", m))
+                    cells.append(_paper(hit[2], m))
+                cells.append(_ours_cell(res, hit[1], m, kept.get((f"{c} {_NAMES[m]}{ours}", label))))
             if has_diff:
-                cells.append(ours_cell(f"{c} Diff GVIN conv.{ours}", "diff", gvin=True))
+                cells.append(_ours_cell(res, hit[1], "diff_gvin", kept.get((f"{c} Diff GVIN conv.{ours}", label))))
         lines.append("| " + " | ".join(cells) + " |")
     return lines
 
