@@ -22,7 +22,7 @@ import pathlib
 import shutil
 from typing import Sequence
 
-from torchrl_grmpn.pretrained import PRETRAINED_DIR
+from torchrl_grmpn.pretrained import _NAME, PRETRAINED_DIR
 from torchrl_grmpn.report.reproduce import _config, _find_row, _run_changes, _selected_checkpoint
 
 __all__ = ["ship_pretrained", "main"]
@@ -49,8 +49,6 @@ def ship_pretrained(
             one, which trains nothing), its run is missing, or its run is not finished under the current
             preset (the message says what changed).
     """
-    from torchrl_grmpn.pretrained import _NAME
-
     if not isinstance(name, str) or not _NAME.match(name):
         raise ValueError(f"name must be a checkpoint name like 'grmpn-gat-maze16', got {name!r}")
     row = _find_row(preset)
