@@ -26,7 +26,7 @@ if __name__ == "__main__":
     import torch
 
     import torchrl_grmpn as tg
-    from torchrl_grmpn.report.paper_tables import GRMPN_RECIPE
+    from torchrl_grmpn.report.paper_tables import GRMPN_RECIPE, steps_range_recipe
     from torchrl_grmpn.objectives import GrMPNImitationLoss
     from torchrl_grmpn.trainers import ImitationTrainer
 
@@ -43,12 +43,12 @@ if __name__ == "__main__":
         spec = {"_target_": "torchrl_grmpn.modules.GrMPN", "variant": "gat", "hidden": 16, "steps": k,
                 **recipe["model"]}
         net = tg.trainers.build_model(spec)
-        steps_range = a.recipe == "ours"  # as the Table 1 presets: k..2k, horizon-masked, validated at 2k
-        loss = GrMPNImitationLoss(net, nodes="demo", train_steps=(k, 2 * k) if steps_range else None,
-                                  horizon_mask=steps_range)
+        # as the Table 1 presets: k..2k, horizon-masked, validated at 2k
+        steps_range = steps_range_recipe(k) if a.recipe == "ours" else {"loss": {}, "trainer": {"eval_steps": k}}
+        loss = GrMPNImitationLoss(net, nodes="demo", **steps_range["loss"])
         tr = ImitationTrainer(loss, ds.split("train"), ds.split("val"), epochs=epochs, batch_size=32,
                               **recipe["trainer"], logger="none", progress_bar=False,
-                              eval_kwargs={"steps": 2 * k if steps_range else k},
+                              eval_kwargs={"steps": steps_range["trainer"]["eval_steps"]},
                               target=None if a.quick else a.target, seed=0)
         t0 = time.perf_counter()
         tr.train()

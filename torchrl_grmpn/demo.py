@@ -29,7 +29,7 @@ def run_demo(out: str | pathlib.Path = "demo_out", *, train: int = 300, val: int
     from torchrl_grmpn import data
     from torchrl_grmpn.objectives import GrMPNImitationLoss
     from torchrl_grmpn.report.figures import value_maps
-    from torchrl_grmpn.report.paper_tables import GRMPN_RECIPE, STEPS_RANGE_FACTOR
+    from torchrl_grmpn.report.paper_tables import GRMPN_RECIPE, steps_range_recipe
     from torchrl_grmpn.trainers import ImitationTrainer, build_model, evaluate_planner, load_model
 
     t0 = time.time()
@@ -44,10 +44,10 @@ def run_demo(out: str | pathlib.Path = "demo_out", *, train: int = 300, val: int
             **GRMPN_RECIPE["model"]}
     torch.manual_seed(seed)
     net = build_model(spec)
-    test_k = STEPS_RANGE_FACTOR * k
+    steps_range = steps_range_recipe(k)
+    test_k = steps_range["trainer"]["eval_steps"]
     trainer = ImitationTrainer(
-        GrMPNImitationLoss(net, nodes="demo", train_steps=(k, test_k), horizon_mask=True),
-        ds.split("train"), ds.split("val"),
+        GrMPNImitationLoss(net, nodes="demo", **steps_range["loss"]), ds.split("train"), ds.split("val"),
         epochs=epochs, batch_size=batch_size, **GRMPN_RECIPE["trainer"], eval_kwargs={"steps": test_k},
         logger="csv", log_dir=out / "logs", exp_name="demo", checkpoint_dir=out / "checkpoints",
         model_spec=spec, seed=seed,

@@ -36,7 +36,7 @@ from typing import NamedTuple
 
 __all__ = ["Row", "TABLES", "GRMPN_RECIPE", "WEIGHTED_GRAPH_RECIPE", "BASELINE_TRAINER", "BASELINE_LOSS",
            "BAXTER_TRAINER", "T1_BUDGET", "STEPS_RANGE_FACTOR", "NODES_BEYOND_K", "MIN_NODES_BEYOND_K", "Roadmap",
-           "ROADMAPS", "rows", "write_presets", "preset_text", "columns"]
+           "ROADMAPS", "rows", "write_presets", "preset_text", "columns", "steps_range_recipe"]
 
 #: our training recipe for every GrMPN row: preset entries of the model (``"gn"``: GrMPN-GN only) and trainer
 GRMPN_RECIPE = {"model": {"state_update": "residual"}, "gn": {"aggregate": "max"},
@@ -207,13 +207,24 @@ def _slug(label: str) -> str:
     return label.lower().replace("grmpn-", "grmpn_").replace("-", "_")
 
 
+def steps_range_recipe(k: int) -> dict:
+    """Loss and trainer entries of training over a range of k: k drawn from k..2k, horizon-masked, tested at 2k.
+
+    Examples:
+        >>> steps_range_recipe(15)
+        {'loss': {'train_steps': [15, 30], 'horizon_mask': True}, 'trainer': {'eval_steps': 30}}
+    """
+    return {"loss": {"train_steps": [k, k * STEPS_RANGE_FACTOR], "horizon_mask": True},
+            "trainer": {"eval_steps": k * STEPS_RANGE_FACTOR}}
+
+
 def _steps_range(model: str, train_set: str, k: int) -> dict:
-    """Loss and trainer entries of a row: GrMPN trains with k from k..2k, horizon-masked, and tests at 2k where
-    enough training nodes are more than k hops out (:data:`NODES_BEYOND_K`), else none."""
+    """Row entries of :func:`steps_range_recipe` for GrMPN where enough training nodes are more than k hops out
+    (:data:`NODES_BEYOND_K`), else none."""
     if not model.startswith("grmpn") or NODES_BEYOND_K[train_set] < MIN_NODES_BEYOND_K:
         return {}
-    return {"loss_params": {"train_steps": [k, k * STEPS_RANGE_FACTOR], "horizon_mask": True},
-            "trainer_params": {"eval_steps": k * STEPS_RANGE_FACTOR}}
+    recipe = steps_range_recipe(k)
+    return {"loss_params": recipe["loss"], "trainer_params": recipe["trainer"]}
 
 
 def _build() -> dict[str, list[Row]]:

@@ -24,6 +24,7 @@ from typing import Sequence
 
 from torchrl_grmpn.pretrained import _NAME, PRETRAINED_DIR
 from torchrl_grmpn.report.reproduce import _config, _find_row, _run_changes, _selected_checkpoint
+from torchrl_grmpn.trainers.cli import write_json
 
 __all__ = ["ship_pretrained", "main"]
 
@@ -31,12 +32,6 @@ log = logging.getLogger(__name__)
 
 #: the metrics of each test split that the index records
 INDEX_METRICS = ("acc", "diff_grmpn", "diff_gvin", "succ")
-
-
-def _write_atomically(path: pathlib.Path, write) -> None:
-    tmp = path.with_name(f".{path.name}.tmp")
-    write(tmp)
-    os.replace(tmp, path)
 
 
 def ship_pretrained(
@@ -75,11 +70,13 @@ def ship_pretrained(
         entry["steps"] = int(proto["eval_steps"])
     target = pathlib.Path(target)
     target.mkdir(parents=True, exist_ok=True)
-    _write_atomically(target / f"{name}.pt", lambda tmp: shutil.copyfile(_selected_checkpoint(cfg), tmp))
+    tmp = target / f".{name}.pt.tmp"  # atomically: a copy, then a rename
+    shutil.copyfile(_selected_checkpoint(cfg), tmp)
+    os.replace(tmp, target / f"{name}.pt")
     index_path = target / "index.json"
     index = json.loads(index_path.read_text()) if index_path.is_file() else {}
     index[name] = dict(sorted(entry.items()))
-    _write_atomically(index_path, lambda tmp: tmp.write_text(json.dumps(dict(sorted(index.items())), indent=2) + "\n"))
+    write_json(index_path, dict(sorted(index.items())))
     log.info("shipped %s from %s: %s", name, run, entry["test"])
     return index[name]
 
