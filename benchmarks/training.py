@@ -42,6 +42,7 @@ if __name__ == "__main__":
         k = 15
         spec = {"_target_": "torchrl_grmpn.modules.GrMPN", "variant": "gat", "hidden": 16, "steps": k,
                 **recipe["model"]}
+        torch.manual_seed(0)  # the initial weights too: the trainer seeds only what follows
         net = tg.trainers.build_model(spec)
         # as the Table 1 presets: k..2k, horizon-masked, validated at 2k
         steps_range = steps_range_recipe(k) if a.recipe == "ours" else {"loss": {}, "trainer": {"eval_steps": k}}
