@@ -34,7 +34,9 @@ def test_ship_copies_the_selected_model_and_writes_its_index_entry(tmp_path):
     assert entry == {"best_val_epoch": 7, "env": "treelike50", "epochs_run": 8, "steps": 40,
                      "test": {"test": {"acc": 0.8891, "diff_grmpn": 0.0091, "diff_gvin": 0.0074, "succ": 0.986}},
                      "trained_by": "grmpn train trainer=t7_grmpn_gat_treelike"}
-    index = json.loads((target / "index.json").read_text())
+    text = (target / "index.json").read_text()
+    assert text.endswith("}\n")  # a text file: it ends with a newline, as the committed index does
+    index = json.loads(text)
     assert list(index) == ["grmpn-gat-irregular-treelike", "other"]  # other entries kept, names sorted
     assert (target / "grmpn-gat-irregular-treelike.pt").read_bytes() == (run / "best.pt").read_bytes()
     assert type(load_model(target / "grmpn-gat-irregular-treelike.pt")).__name__ == "GrMPN"

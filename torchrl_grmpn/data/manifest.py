@@ -11,7 +11,7 @@ import json
 import os
 import tempfile
 from pathlib import Path
-from typing import Any
+from typing import Any, Callable
 
 __all__ = ["ManifestError", "MANIFEST", "FORMAT", "FORMAT_VERSION", "sha256_file", "file_digests", "write_json_atomic", "read_manifest", "verify"]
 
@@ -55,13 +55,18 @@ def file_digests(root: str | os.PathLike) -> dict[str, str]:
     return out
 
 
-def write_json_atomic(path: str | os.PathLike, obj: Any) -> None:
-    """Write ``obj`` as sorted, indented JSON to ``path`` through a temporary file and a rename."""
+def write_json_atomic(path: str | os.PathLike, obj: Any, *, sort_keys: bool = True,
+                      default: Callable[[Any], Any] | None = None) -> None:
+    """Write ``obj`` as indented JSON to ``path`` through a temporary file and a rename.
+
+    Keys are sorted unless ``sort_keys=False``; ``default`` converts what JSON cannot hold (as in
+    :func:`json.dump`). An interrupted write leaves ``path`` as it was.
+    """
     path = Path(path)
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
     try:
         with os.fdopen(fd, "w") as f:
-            json.dump(obj, f, indent=2, sort_keys=True)
+            json.dump(obj, f, indent=2, sort_keys=sort_keys, default=default)
             f.write("\n")
             f.flush()
             os.fsync(f.fileno())

@@ -12,6 +12,8 @@ from typing import TYPE_CHECKING, Any, Mapping, Sequence
 
 import torch.distributed as dist
 
+from torchrl_grmpn.data.manifest import write_json_atomic
+
 if TYPE_CHECKING:
     from torchrl_grmpn.trainers.imitation import ImitationTrainer
 
@@ -113,9 +115,7 @@ def write_json(path: pathlib.Path, obj: Mapping[str, Any]) -> pathlib.Path:
     """Write ``obj`` as JSON atomically (temporary file, then rename)."""
     path = pathlib.Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(json.dumps(obj, indent=2, default=float))
-    tmp.replace(path)
+    write_json_atomic(path, obj, sort_keys=False, default=float)
     return path
 
 
