@@ -28,7 +28,7 @@ if __name__ == "__main__":
     import torchrl_grmpn as tg
     from torchrl_grmpn.report.paper_tables import GRMPN_RECIPE, steps_range_recipe
     from torchrl_grmpn.objectives import GrMPNImitationLoss
-    from torchrl_grmpn.trainers import ImitationTrainer
+    from torchrl_grmpn.trainers import ImitationTrainer, seed_everything
 
     torch.set_num_threads(a.threads)
     ntrain, epochs = (100, 2) if a.quick else (1000, a.epochs)
@@ -42,7 +42,7 @@ if __name__ == "__main__":
         k = 15
         spec = {"_target_": "torchrl_grmpn.modules.GrMPN", "variant": "gat", "hidden": 16, "steps": k,
                 **recipe["model"]}
-        torch.manual_seed(0)  # the initial weights too: the trainer seeds only what follows
+        seed_everything(0)  # the initial weights too: the trainer seeds only what follows
         net = tg.trainers.build_model(spec)
         # as the Table 1 presets: k..2k, horizon-masked, validated at 2k
         steps_range = steps_range_recipe(k) if a.recipe == "ours" else {"loss": {}, "trainer": {"eval_steps": k}}

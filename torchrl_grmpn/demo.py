@@ -24,13 +24,11 @@ log = logging.getLogger(__name__)
 def run_demo(out: str | pathlib.Path = "demo_out", *, train: int = 300, val: int = 50, test: int = 200,
              epochs: int = 20, batch_size: int = 16, seed: int = 0, workers: int = 1) -> dict:
     """Run the demo pipeline into ``out``; returns ``{"metrics", "figure", "checkpoint", "seconds"}``."""
-    import torch
-
     from torchrl_grmpn import data
     from torchrl_grmpn.objectives import GrMPNImitationLoss
     from torchrl_grmpn.report.figures import value_maps
     from torchrl_grmpn.report.paper_tables import GRMPN_RECIPE, steps_range_recipe
-    from torchrl_grmpn.trainers import ImitationTrainer, build_model, evaluate_planner, load_model
+    from torchrl_grmpn.trainers import ImitationTrainer, build_model, evaluate_planner, load_model, seed_everything
 
     t0 = time.time()
     out = pathlib.Path(out)
@@ -42,7 +40,7 @@ def run_demo(out: str | pathlib.Path = "demo_out", *, train: int = 300, val: int
     k = 15
     spec = {"_target_": "torchrl_grmpn.modules.GrMPN", "variant": "gat", "hidden": 16, "steps": k,
             **GRMPN_RECIPE["model"]}
-    torch.manual_seed(seed)
+    seed_everything(seed)  # before building: the initial weights follow from the seed too
     net = build_model(spec)
     steps_range = steps_range_recipe(k)
     test_k = steps_range["trainer"]["eval_steps"]

@@ -143,7 +143,9 @@ class ImitationTrainer(Trainer):
         model_spec: the planner's config (``_target_`` + kwargs), stored in ``best.pt`` so that
             ``grmpn eval`` and :func:`~torchrl_grmpn.trainers.checkpoints.load_model` rebuild it.
         seed: seeds Python/NumPy/torch and the minibatch generator. deterministic: torch
-            deterministic algorithms.
+            deterministic algorithms. The planner exists before the trainer, so its initial weights
+            are not covered: call :func:`seed_everything` with the same seed before building it, as
+            ``grmpn train`` does, for a run whose every byte follows from the seed.
         progress_bar: a tqdm bar over graphs seen.
         clock_start: the :func:`time.perf_counter` value this process's share of the run's wall time
             counts from (default: now); :attr:`clock` adds the time of the processes a resumed run
