@@ -68,14 +68,13 @@ def main(argv: Sequence[str] = ()) -> int:
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--workers", type=int, default=1)
     a = p.parse_args(list(argv))
+    from torchrl_grmpn.data.atomic import write_text_atomic
     from torchrl_grmpn.trainers.cli import format_metrics
 
     r = run_demo(a.out, train=a.train, epochs=a.epochs, seed=a.seed, workers=a.workers)
     table = format_metrics({"GrMPN-GAT (maze 16x16, test)": r["metrics"]})
     table_path = pathlib.Path(a.out) / "metrics.md"
-    tmp = table_path.with_suffix(".md.tmp")
-    tmp.write_text(table + "\n")
-    tmp.replace(table_path)
+    write_text_atomic(table_path, table + "\n")
     print(table)
     print(f"table: {table_path}\nvalue maps: {r['figure']}\nbest model: {r['checkpoint']}\ntime: {r['seconds']:.0f} s")
     return 0

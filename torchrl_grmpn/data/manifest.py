@@ -9,9 +9,9 @@ from __future__ import annotations
 import hashlib
 import json
 import os
-import tempfile
 from pathlib import Path
-from typing import Any, Callable
+
+from torchrl_grmpn.data.atomic import write_json_atomic
 
 __all__ = ["ManifestError", "MANIFEST", "FORMAT", "FORMAT_VERSION", "sha256_file", "file_digests", "write_json_atomic", "read_manifest", "verify"]
 
@@ -53,28 +53,6 @@ def file_digests(root: str | os.PathLike) -> dict[str, str]:
         if p.is_file() and p.name != MANIFEST:
             out[p.relative_to(root).as_posix()] = sha256_file(p)
     return out
-
-
-def write_json_atomic(path: str | os.PathLike, obj: Any, *, sort_keys: bool = True,
-                      default: Callable[[Any], Any] | None = None) -> None:
-    """Write ``obj`` as indented JSON to ``path`` through a temporary file and a rename.
-
-    Keys are sorted unless ``sort_keys=False``; ``default`` converts what JSON cannot hold (as in
-    :func:`json.dump`). An interrupted write leaves ``path`` as it was.
-    """
-    path = Path(path)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w") as f:
-            json.dump(obj, f, indent=2, sort_keys=sort_keys, default=default)
-            f.write("\n")
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
 
 
 def read_manifest(root: str | os.PathLike) -> dict:

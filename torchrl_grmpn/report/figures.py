@@ -10,6 +10,7 @@ import numpy as np
 import torch
 from tensordict import TensorDictBase
 
+from torchrl_grmpn.data.atomic import atomic_path
 from torchrl_grmpn.graphs import keys as K
 
 __all__ = ["value_maps", "plot_graph_paths", "learning_curves", "save_figure"]
@@ -28,9 +29,8 @@ def save_figure(fig, path: str | os.PathLike) -> pathlib.Path:
     """Save ``fig`` atomically (temp file + rename) and close it."""
     path = pathlib.Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.stem}.tmp{path.suffix}")
-    fig.savefig(tmp, dpi=110, bbox_inches="tight")
-    os.replace(tmp, path)
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, dpi=110, bbox_inches="tight")
     _plt().close(fig)
     return path
 

@@ -33,6 +33,7 @@ import pathlib
 import re
 from typing import Any, Sequence
 
+from torchrl_grmpn.data.atomic import write_text_atomic
 from torchrl_grmpn.report.paper_tables import TABLES, Row, columns, rows
 
 __all__ = ["main", "previous_results", "reproduce", "results_markdown", "select_rows", "write_results"]
@@ -326,10 +327,7 @@ def write_results(
     previous = previous_results(parts[1]) if keep_previous and len(parts) > 2 else None
     section = results_markdown(table, done, quick=quick, only_done=only_done, root=root, previous=previous)
     text = parts[0].rstrip() + "\n\n" + marker + "\n" + section + "\n" + marker + (parts[2] if len(parts) > 2 else "\n")
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(text)
-    tmp.replace(path)
-    return path
+    return write_text_atomic(path, text)
 
 
 def _cells(line: str) -> list[str]:

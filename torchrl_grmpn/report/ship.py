@@ -22,9 +22,9 @@ import pathlib
 import shutil
 from typing import Sequence
 
+from torchrl_grmpn.data.atomic import atomic_path, write_json_atomic
 from torchrl_grmpn.pretrained import _NAME, PRETRAINED_DIR
 from torchrl_grmpn.report.reproduce import _config, _find_row, _run_changes, _selected_checkpoint
-from torchrl_grmpn.trainers.cli import write_json
 
 __all__ = ["ship_pretrained", "main"]
 
@@ -70,13 +70,12 @@ def ship_pretrained(
         entry["steps"] = int(proto["eval_steps"])
     target = pathlib.Path(target)
     target.mkdir(parents=True, exist_ok=True)
-    tmp = target / f".{name}.pt.tmp"  # atomically: a copy, then a rename
-    shutil.copyfile(_selected_checkpoint(cfg), tmp)
-    os.replace(tmp, target / f"{name}.pt")
+    with atomic_path(target / f"{name}.pt") as tmp:
+        shutil.copyfile(_selected_checkpoint(cfg), tmp)
     index_path = target / "index.json"
     index = json.loads(index_path.read_text()) if index_path.is_file() else {}
     index[name] = dict(sorted(entry.items()))
-    write_json(index_path, dict(sorted(index.items())))
+    write_json_atomic(index_path, index)  # names sorted, as every key
     log.info("shipped %s from %s: %s", name, run, entry["test"])
     return index[name]
 

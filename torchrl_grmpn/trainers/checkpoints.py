@@ -10,11 +10,12 @@ from __future__ import annotations
 
 import os
 import pathlib
-import tempfile
 from typing import Any, Mapping
 
 import torch
 from torch import nn
+
+from torchrl_grmpn.data.atomic import atomic_path
 
 __all__ = ["save_model", "load_model", "read_model_file", "build_model"]
 
@@ -57,14 +58,8 @@ def save_model(
         "state_dict": {k: v.detach().cpu().clone() for k, v in net.state_dict().items()},
         "meta": _plain(dict(meta or {})),
     }
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
-    os.close(fd)
-    try:
+    with atomic_path(path) as tmp:
         torch.save(payload, tmp)
-        os.replace(tmp, path)
-    except BaseException:
-        pathlib.Path(tmp).unlink(missing_ok=True)
-        raise
     return path
 
 

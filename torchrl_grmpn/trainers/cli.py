@@ -12,7 +12,7 @@ from typing import TYPE_CHECKING, Any, Mapping, Sequence
 
 import torch.distributed as dist
 
-from torchrl_grmpn.data.manifest import write_json_atomic
+from torchrl_grmpn.data.atomic import write_json_atomic
 
 if TYPE_CHECKING:
     from torchrl_grmpn.trainers.imitation import ImitationTrainer
@@ -113,10 +113,8 @@ def init_distributed() -> bool:
 
 def write_json(path: pathlib.Path, obj: Mapping[str, Any]) -> pathlib.Path:
     """Write ``obj`` as JSON atomically (temporary file, then rename)."""
-    path = pathlib.Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
     write_json_atomic(path, obj, sort_keys=False, default=float)
-    return path
+    return pathlib.Path(path)
 
 
 def carry_recorded_wall_time(trainer: ImitationTrainer, metrics_path: str | os.PathLike) -> bool:
