@@ -74,7 +74,7 @@ def ship_pretrained(
         shutil.copyfile(_selected_checkpoint(cfg), tmp)
     index_path = target / "index.json"
     index = json.loads(index_path.read_text()) if index_path.is_file() else {}
-    index[name] = dict(sorted(entry.items()))
+    index[name] = entry
     write_json_atomic(index_path, index)  # names sorted, as every key
     log.info("shipped %s from %s: %s", name, run, entry["test"])
     return index[name]
@@ -88,7 +88,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     p.add_argument("--root", default="runs", help="where grmpn reproduce wrote the runs")
     a = p.parse_args(argv)
     logging.basicConfig(level=logging.INFO, format="%(message)s")
-    print(json.dumps(ship_pretrained(a.name, a.preset, root=a.root), indent=1))
+    print(json.dumps(ship_pretrained(a.name, a.preset, root=a.root), indent=1, sort_keys=True))
     return 0
 
 
