@@ -14,6 +14,7 @@ GRAPH_MODELS = {
     ),
     "grmpn-gn": lambda: tg.modules.GrMPN(variant="gn", hidden=16, steps=6),
     "grmpn-gat-q-readout": lambda: tg.modules.GrMPN(variant="gat", hidden=16, steps=6, heads=2, readout="q"),
+    "grmpn-gat-log-degree": lambda: tg.modules.GrMPN(variant="gat", steps=6, heads=2, attention_scale="log_degree"),
     "grmpn-gat-residual": lambda: tg.modules.GrMPN(variant="gat", steps=6, heads=2, state_update="residual"),
     "grmpn-gn-gru": lambda: tg.modules.GrMPN(variant="gn", steps=6, state_update="gru"),
     "grmpn-gn-max-residual": lambda: tg.modules.GrMPN(variant="gn", steps=6, aggregate="max", state_update="residual"),
@@ -208,6 +209,35 @@ def test_gn_max_aggregation_is_the_max_over_real_slots():
         GNStep(4, aggregate="mean")
     with pytest.raises(ValueError, match="aggregate"):
         tg.modules.GrMPN(variant="gat", aggregate="max")
+
+
+def test_gat_log_degree_attention_is_the_paper_attention_sharpened_by_the_degree():
+    """On a graph whose nodes all have out-degree d, ``attention_scale="log_degree"`` equals the plain
+    attention with its score vectors multiplied by log(1 + d) (the LeakyReLU is positively homogeneous)."""
+    from torchrl_grmpn.modules.gat import GATStep
+    from torchrl_grmpn.modules.ops import flat_index
+
+    torch.manual_seed(0)
+    scaled = GATStep(8, heads=2, attention_scale="log_degree")
+    plain = GATStep(8, heads=2)
+    plain.load_state_dict(scaled.state_dict())
+    nbr = torch.tensor([[[1, 2, 3], [0, 2, 3], [0, 1, 3], [0, 1, 2]]])  # K4: every out-degree 3
+    mask = torch.ones(1, 4, 3, dtype=torch.bool)
+    x, e = torch.randn(1, 4, 8), torch.randn(1, 4, 3, 8)
+    with torch.no_grad():
+        for p in (plain.att_src, plain.att_dst, plain.att_edge):
+            p.mul_(torch.log1p(torch.tensor(3.0)))
+    args = (x, x, x, None)
+    out_scaled, _ = scaled(*args, scaled.prepare_edges(e), flat_index(nbr), mask, torch.tensor(0.9))
+    out_plain, _ = plain(*args, plain.prepare_edges(e), flat_index(nbr), mask, torch.tensor(0.9))
+    torch.testing.assert_close(out_scaled, out_plain)
+    plain.load_state_dict(scaled.state_dict())  # the same weights unscaled give another output
+    out_unscaled, _ = plain(*args, plain.prepare_edges(e), flat_index(nbr), mask, torch.tensor(0.9))
+    assert not torch.allclose(out_unscaled, out_scaled)
+    with pytest.raises(ValueError, match="attention_scale"):
+        GATStep(8, attention_scale="sqrt")
+    with pytest.raises(ValueError, match="attention_scale"):
+        tg.modules.GrMPN(variant="gn", attention_scale="log_degree")
 
 
 def test_gat_slot_contraction_paths_agree():

@@ -175,3 +175,17 @@ def test_the_status_says_when_a_zero_shot_row_evaluated_an_older_model(tmp_path)
     res["protocol"]["checkpoint_sha256"] = sha256_file(source / "final.pt")
     text = results_markdown("table4", {"t4_grmpn_gat_t": res}, root=str(tmp_path))
     assert "| t4_grmpn_gat_t | done (zero-shot, model of t7_grmpn_gat_treelike) |" in text
+
+
+def test_recipe_column_names_every_model_option_a_run_set():
+    """The protocol's recipe column reads the run's own record: optimiser, loss steps and GrMPN's options."""
+    from torchrl_grmpn.report.reproduce import _recipe
+
+    run = {"config": {"trainer": {"optimizer": "rmsprop", "lr": 0.003, "lr_schedule": "cosine"},
+                      "model": {"_target_": "torchrl_grmpn.modules.GrMPN", "variant": "gat", "readout": "q",
+                                "state_update": "residual", "attention_scale": "log_degree"}},
+           "protocol": {"horizon_mask": True, "train_steps": [20, 40]}}
+    assert _recipe(run) == ("rmsprop 0.003, cosine, horizon-masked steps, k drawn from 20..40; residual update, "
+                            "Q readout, log-degree attention")
+    run["config"]["model"]["attention_scale"] = "none"
+    assert _recipe(run).endswith("; residual update, Q readout")

@@ -15,6 +15,13 @@ For node :math:`i`, out-neighbour :math:`j` (slot :math:`k`) and head :math:`a =
 (``head_reduce="mean"``, as the original code averaged separate cores). The softmax runs over the
 ``K`` padded slots with padding masked out.
 
+With ``attention_scale="log_degree"`` the scores are multiplied by :math:`\log(1 + d_i)`, with
+:math:`d_i` the out-degree of :math:`i`: :math:`\alpha^a_{ij} \propto \exp\big(\log(1 + d_i)\, s^a_{ij}\big)`.
+A softmax over more neighbours spreads its mass wider, so an attention learnt on graphs of low
+degree blurs the backup toward a mean on graphs of high degree; the factor keeps the weight of the
+best-scored neighbour against the others of the same order as the degree grows (the log-n scaling
+of attention, Chiang and Cholak, 2022).
+
 The messages :math:`q^a_{ij}` are never materialised (``[B, N, K, A, H]`` would dominate time and
 memory): since :math:`W^a` is linear,
 
@@ -34,7 +41,10 @@ from torch import nn
 from torchrl_grmpn.modules.mlp import MLP
 from torchrl_grmpn.modules.ops import gather_nodes, masked_softmax
 
-__all__ = ["GATStep"]
+__all__ = ["GATStep", "ATTENTION_SCALES"]
+
+#: how the attention scores are scaled before the softmax (see the module docstring)
+ATTENTION_SCALES = ("none", "log_degree")
 
 #: up to this many slots the per-head sums use a broadcast product (measured on the CPU: faster than
 #: ``bmm`` over ``B*N`` tiny blocks for K <= 8, several times slower and memory-bound for K ~ 45)
@@ -51,6 +61,7 @@ class GATStep(nn.Module):
         activation: activation of the MLP.
         head_reduce: ``"sum"`` (paper) or ``"mean"`` (original code).
         negative_slope: slope of the attention LeakyReLU.
+        attention_scale: ``"none"`` (paper) or ``"log_degree"`` (scores times :math:`\log(1 + d_i)`).
 
     Shapes:
         - **r**, **h**, **v**: ``[B, N, H]``; **edges**: the output of :meth:`prepare_edges`;
@@ -77,13 +88,17 @@ class GATStep(nn.Module):
         activation: str = "relu",
         head_reduce: str = "sum",
         negative_slope: float = 0.2,
+        attention_scale: str = "none",
     ) -> None:
         super().__init__()
         if heads < 1:
             raise ValueError(f"heads must be >= 1, got {heads}")
         if head_reduce not in ("sum", "mean"):
             raise ValueError(f"head_reduce must be 'sum' or 'mean', got {head_reduce!r}")
+        if attention_scale not in ATTENTION_SCALES:
+            raise ValueError(f"attention_scale must be one of {ATTENTION_SCALES}, got {attention_scale!r}")
         self.hidden, self.heads, self.head_reduce = hidden, heads, head_reduce
+        self.attention_scale = attention_scale
         self.negative_slope = negative_slope
         self.lin = nn.Linear(hidden, heads * hidden)
         self.lin_edge = nn.Linear(hidden, heads * hidden, bias=False)
@@ -118,6 +133,8 @@ class GATStep(nn.Module):
         # one gather for the neighbours' backups and their attention terms
         nb = gather_nodes(torch.cat([xb, sc[..., A:]], -1), index, mask.shape)  # [B, N, K, H + A]
         s = nn.functional.leaky_relu(sc[..., :A].unsqueeze(2) + nb[..., H:] + se, self.negative_slope)
+        if self.attention_scale == "log_degree":
+            s = s * torch.log1p(mask.sum(-1, dtype=s.dtype)).view(B, N, 1, 1)
         alpha = masked_softmax(s, mask.unsqueeze(-1), dim=2)  # [B, N, K, A]
         # per-head attention-weighted sums of the backups and edge encodings: [B*N, A, 2H]
         x = torch.cat([nb[..., :H], e_hat], -1)  # [B, N, K, 2H]

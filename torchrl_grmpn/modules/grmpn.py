@@ -74,6 +74,7 @@ class GrMPNCore(PlannerCore):
         readout: str = "value",
         state_update: str = "mlp",
         aggregate: str = "sum",
+        attention_scale: str = "none",
     ) -> None:
         super().__init__(steps)
         if readout not in ("value", "q"):
@@ -107,7 +108,9 @@ class GrMPNCore(PlannerCore):
         elif aggregate != "sum":
             raise ValueError(f"aggregate={aggregate!r} is a GrMPN-GN option; GrMPN-GAT aggregates by attention")
         else:
-            self.step = GATStep(hidden, heads, layers, activation, head_reduce)
+            self.step = GATStep(hidden, heads, layers, activation, head_reduce, attention_scale=attention_scale)
+        if variant == "gn" and attention_scale != "none":
+            raise ValueError(f"attention_scale={attention_scale!r} is a GrMPN-GAT option; GrMPN-GN has no attention")
         self.gamma = Discount(gamma, learn_gamma)
         self.decode = MLP(hidden, 1, hidden, layers, activation)
         self.readout = readout
@@ -187,6 +190,8 @@ class GrMPN(PlannerModule):
             (``"residual"``, ``"gru"``; see the module docstring).
         aggregate: GrMPN-GN's aggregation over out-neighbours, ``"sum"`` (paper) or ``"max"``
             (:class:`~torchrl_grmpn.modules.gn.GNStep`).
+        attention_scale: GrMPN-GAT's attention scores as they are (``"none"``, paper) or times
+            :math:`\log(1 + d_i)` (``"log_degree"``, :mod:`~torchrl_grmpn.modules.gat`).
 
     Examples:
         >>> import torchrl_grmpn as tg
@@ -219,9 +224,10 @@ class GrMPN(PlannerModule):
         readout: str = "value",
         state_update: str = "mlp",
         aggregate: str = "sum",
+        attention_scale: str = "none",
     ) -> None:
         core = GrMPNCore(
             variant, hidden, steps, heads, layers, activation, pos_dim, node_inputs, edge_inputs, edge_parity,
-            node_encoder, gamma, learn_gamma, head_reduce, readout, state_update, aggregate,
+            node_encoder, gamma, learn_gamma, head_reduce, readout, state_update, aggregate, attention_scale,
         )
         super().__init__(core)

@@ -427,6 +427,8 @@ def _recipe(res: dict) -> str:
             text += f", {get('aggregate', 'sum')} aggregation"
         if m.get("readout") == "q":
             text += ", Q readout"
+        if m.get("attention_scale", "none") != "none":
+            text += f", {m['attention_scale'].replace('_', '-')} attention"
     return text
 
 

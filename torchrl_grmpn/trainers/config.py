@@ -93,6 +93,7 @@ class GrMPNConfig:
     readout: str = "value"
     state_update: str = "mlp"
     aggregate: str = "sum"
+    attention_scale: str = "none"
 
 
 @dataclass
