@@ -466,6 +466,44 @@ def _metrics_table(groups: dict, cols: list, metrics: tuple, *, with_paper: bool
     return lines
 
 
+def _below_paper(table_lines: list[str]) -> str:
+    """One sentence naming every GrMPN cell of a paper-beside-ours table that is worse than the paper's.
+
+    Acc and Succ are worse when lower, Diff when higher; cells without two numbers are skipped.
+
+    Examples:
+        >>> lines = ["| row | A Acc (paper) | A Acc (ours) | A Diff (paper) | A Diff (ours) |", "|---|---|---|---|---|",
+        ...          "| GVIN | 50.0 | 40.00 | 0.1 | 0.2 |", "| GrMPN-GN | 80.0 | 79.50 | 0.1 | 0.05 |"]
+        >>> _below_paper(lines)
+        'GrMPN cells below the paper: GrMPN-GN, A Acc 79.50 (paper 80.0).'
+        >>> _below_paper(lines[:3] + ["| GrMPN-GAT | 80.0 | 80.00 | 0.1 | 0.10 |"])
+        'Every GrMPN cell is at or above the paper.'
+        >>> _below_paper(lines[:3] + ["| GrMPN-GAT | 80.0 | not run | 0.1 | not run |"])
+        'No GrMPN cell has a result yet.'
+    """
+    head = _cells(table_lines[0])
+    worse, compared = [], 0
+    for line in table_lines[2:]:
+        cells, row = _cells(line), []
+        if "GrMPN" not in cells[0]:
+            continue
+        for i, name in enumerate(head):
+            if not name.endswith(" (paper)") or i + 1 >= len(cells) or head[i + 1] != name[:-8] + " (ours)":
+                continue
+            try:
+                paper, ours = float(cells[i]), float(cells[i + 1])
+            except ValueError:
+                continue
+            compared += 1
+            if (ours > paper) if name[:-8].endswith("Diff") else (ours < paper):
+                row.append(f"{name[:-8]} {cells[i + 1]} (paper {cells[i]})")
+        if row:
+            worse.append(f"{cells[0]}, " + ", ".join(row))
+    if worse:
+        return "GrMPN cells below the paper: " + "; ".join(worse) + "."
+    return "Every GrMPN cell is at or above the paper." if compared else "No GrMPN cell has a result yet."
+
+
 def results_markdown(
     table: str, done: dict, *, quick: bool = False, only_done: bool = False, root: str = "runs",
     previous: dict | None = None,
@@ -486,10 +524,17 @@ def results_markdown(
         (True, True)
         >>> "| GrMPN-GAT | t7_grmpn_gat_treelike | not run | - / 8 | 8 |" in text  # the preset's budget
         True
+        >>> "No GrMPN cell has a result yet." in text
+        True
         >>> done = {"t7_grmpn_gn_treelike": {"test": {"acc": 0.9, "succ": 0.95, "diff": 0.03}}}
         >>> text = results_markdown("table7", done, only_done=True)
         >>> "| GrMPN-GN | 87.1 | 90.00 |" in text, "GrMPN-GAT" in text
         (True, False)
+        >>> "Every GrMPN cell is at or above the paper." in text
+        True
+        >>> done["t7_grmpn_gn_treelike"]["test"]["diff_grmpn"] = 0.05  # Diff: lower is better
+        >>> "below the paper: GrMPN-GN, Tree-like (150 nodes) Diff 0.0500 (paper 0.032)." in results_markdown("table7", done)
+        True
     """
     previous = previous or {"cells": {}, "protocol": {}}
     kept = [r.preset for r in rows(table) if r.preset not in done and r.preset in previous["protocol"]]
@@ -520,7 +565,8 @@ def results_markdown(
         lines[-1:-1] = ["", f"{len(kept)} of the {len(rows(table))} rows were kept from the earlier version of this "
                         "section: their run directories were not on the machine that wrote this one "
                         "(`grmpn reproduce --fresh` shows them as 'not run')."]
-    lines += _metrics_table(groups, paper_cols, metrics, with_paper=True, done=done, kept=previous["cells"])
+    paper_table = _metrics_table(groups, paper_cols, metrics, with_paper=True, done=done, kept=previous["cells"])
+    lines += paper_table + ["", _below_paper(paper_table)]
     if ours_cols:
         lines += ["", "Ours only (test sets the paper does not report):", ""]
         lines += _metrics_table(groups, ours_cols, metrics, with_paper=False, done=done, kept=previous["cells"])
