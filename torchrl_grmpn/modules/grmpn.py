@@ -104,13 +104,13 @@ class GrMPNCore(PlannerCore):
         self.encode_edge = MLP(edge_input_dim(self.edge_mode, pos_dim), hidden, hidden, layers, activation)
         self.reward = MLP(hidden + 1, hidden, hidden, layers, activation)
         if variant == "gn":
+            if attention_scale != "none":
+                raise ValueError(f"attention_scale={attention_scale!r} is a GrMPN-GAT option; GrMPN-GN has no attention")
             self.step = GNStep(hidden, layers, activation, aggregate)
         elif aggregate != "sum":
             raise ValueError(f"aggregate={aggregate!r} is a GrMPN-GN option; GrMPN-GAT aggregates by attention")
         else:
             self.step = GATStep(hidden, heads, layers, activation, head_reduce, attention_scale=attention_scale)
-        if variant == "gn" and attention_scale != "none":
-            raise ValueError(f"attention_scale={attention_scale!r} is a GrMPN-GAT option; GrMPN-GN has no attention")
         self.gamma = Discount(gamma, learn_gamma)
         self.decode = MLP(hidden, 1, hidden, layers, activation)
         self.readout = readout

@@ -28,8 +28,7 @@ def _plt():
 def save_figure(fig, path: str | os.PathLike) -> pathlib.Path:
     """Save ``fig`` atomically (temp file + rename) and close it."""
     path = pathlib.Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    with atomic_path(path) as tmp:
+    with atomic_path(path) as tmp:  # creates the parent directory
         fig.savefig(tmp, dpi=110, bbox_inches="tight")
     _plt().close(fig)
     return path

@@ -69,7 +69,6 @@ def ship_pretrained(
     if proto.get("eval_steps") is not None:
         entry["steps"] = int(proto["eval_steps"])
     target = pathlib.Path(target)
-    target.mkdir(parents=True, exist_ok=True)
     with atomic_path(target / f"{name}.pt") as tmp:
         shutil.copyfile(_selected_checkpoint(cfg), tmp)
     index_path = target / "index.json"
