@@ -159,3 +159,46 @@ def test_train_steps_draws_each_calls_number_of_steps_from_the_range():
 def test_train_steps_rejects_bad_ranges(bad, err):
     with pytest.raises(err, match="train_steps"):
         GrMPNImitationLoss(_net(), train_steps=bad)
+
+
+def _diamond():
+    """0 -> {1, 2} -> 3 (goal): via 1 costs 1 + 1, via 2 costs 1 + 1.5; 0 -> 3 directly costs 3."""
+    edges = [[0, 1], [0, 2], [0, 3], [1, 3], [2, 3]]
+    g = tg.graphs.from_edge_list(edges, goal=3, cost=[1.0, 1.0, 3.0, 1.0, 1.5])
+    return tg.graphs.with_expert(tg.graphs.stack([g]))
+
+
+def test_soft_targets_are_boltzmann_over_hand_computed_excess_costs():
+    gb = _diamond()
+    loss = GrMPNImitationLoss(_net(), nodes="all", target_temperature=0.5)
+    p = loss.soft_targets(gb)[0]
+    slots = gb[K.NBR][0, 0][gb[K.NBR_MASK][0, 0]].tolist()
+    excess = {1: 0.0, 2: 0.5, 3: 1.0}  # d = [2, 1, 1.5, 0]
+    want = torch.tensor([torch.exp(torch.tensor(-excess[j] / 0.5)).item() for j in slots])
+    assert torch.allclose(p[0][gb[K.NBR_MASK][0, 0]], want / want.sum(), atol=1e-6)
+    assert torch.allclose(p[1].sum(), torch.tensor(1.0)) and p[3].sum() == 0  # the goal has no target
+    assert (p[~gb[K.NBR_MASK][0]] == 0).all()
+
+
+def test_soft_target_loss_is_the_cross_entropy_against_them_and_tends_to_the_expert_slot():
+    gb = _diamond()
+    net = _net(k=2)
+    td = net(gb.copy())
+    mask = gb[K.NODE_MASK] & (gb[K.EXPERT_ACTION] >= 0)
+    soft = GrMPNImitationLoss(net, nodes="all", target_temperature=0.5)
+    p = soft.soft_targets(gb)
+    logp = torch.log_softmax(td[K.STEP_LOGITS].clamp_min(-1e9), -1)
+    want = (-(p.unsqueeze(1) * logp.masked_fill(p.unsqueeze(1) == 0, 0)).sum(-1))[:, :, mask[0]].mean()
+    assert torch.allclose(soft(gb)["loss_imitation"], want, atol=1e-6)
+    # no ties here: a cold temperature gives the expert slot's cross-entropy
+    cold = GrMPNImitationLoss(net, nodes="all", target_temperature=1e-4)(gb)["loss_imitation"]
+    hard = GrMPNImitationLoss(net, nodes="all")(gb)["loss_imitation"]
+    assert torch.allclose(cold, hard, atol=1e-5)
+    assert K.EDGE_COST in soft.in_keys and K.EXPERT_DIST in soft.in_keys
+
+
+@pytest.mark.parametrize("bad, err", [(0.0, ValueError), (-1.0, ValueError), (float("inf"), ValueError),
+                                      (True, TypeError), ("0.1", TypeError)])
+def test_target_temperature_rejects_bad_values(bad, err):
+    with pytest.raises(err, match="target_temperature"):
+        GrMPNImitationLoss(_net(), target_temperature=bad)

@@ -41,6 +41,12 @@ def masked_slot_nll(logits: torch.Tensor, target: torch.Tensor) -> torch.Tensor:
     return torch.where(target >= 0, nll, torch.zeros_like(nll))
 
 
+def _soft_nll(logits: torch.Tensor, target: torch.Tensor) -> torch.Tensor:
+    """Cross-entropy ``-sum_k target_k log softmax(logits)_k`` over the last dim (0 where target is 0)."""
+    logp = torch.log_softmax(logits.clamp_min(_NEG), dim=-1)
+    return -torch.where(target > 0, target * logp, torch.zeros_like(logp)).sum(-1)
+
+
 class GrMPNImitationLoss(LossModule):
     r"""Imitation loss of graph planners: cross-entropy of the expert's next-node slot.
 
@@ -69,6 +75,23 @@ class GrMPNImitationLoss(LossModule):
 
     which is the loss above when no node is masked.
 
+    With ``target_temperature=tau``, the target of node :math:`s` is no longer its expert slot but a
+    Boltzmann distribution over the expert's own action values: with :math:`d` the expert's
+    cost-to-go and :math:`\Delta_{sj} = c_{sj} + d_j - d_s \ge 0` the excess cost of moving to
+    :math:`j`,
+
+    .. math::
+        p^*_{sj} = \frac{\exp(-\Delta_{sj} / \tau)}{\sum_{j' \in \mathcal{N}(s)} \exp(-\Delta_{sj'} / \tau)},
+        \qquad -\log \operatorname{softmax}(\ell)_{a^*_s} \;\to\;
+        -\textstyle\sum_j p^*_{sj} \log \operatorname{softmax}(\ell)_{j}.
+
+    A move that costs :math:`\Delta \ll \tau` more than the best is then taught as almost as good
+    as the best, and one that costs :math:`\Delta \gg \tau` more as wrong: the loss spends the
+    model's capacity on the choices that change the path's cost rather than on near-ties (on the
+    irregular graphs a quarter of the nodes have a runner-up within 1% of the best cost-to-go). As
+    :math:`\tau \to 0` the target is uniform over the optimal slots (the expert slot when it is the
+    only one).
+
     With ``train_steps=(lo, hi)``, each call draws :math:`k \sim \mathcal{U}\{lo, \dots, hi\}`
     (torch's global generator, so a seeded run repeats) and runs the planner for :math:`k` steps:
     weights shared across steps then learn an update that keeps improving past the default
@@ -94,6 +117,10 @@ class GrMPNImitationLoss(LossModule):
         train_steps (tuple of two ints, optional): the range ``(lo, hi)`` the number of
             processing steps of each call is drawn from; ``None`` (default) runs the planner's own
             ``k``. Needs a planner whose call takes ``steps=`` (every planner of this package).
+        target_temperature (float, optional): the temperature :math:`\tau > 0` (in cost units) of
+            Boltzmann targets over the expert's excess costs; ``None`` (default) supervises the
+            expert's slot. Needs ``("expert", "dist")``, ``("graph", "edge_cost")``, ``("graph", "nbr")``
+            and ``("graph", "nbr_mask")`` in the batch.
 
     Shapes:
         - **logits**: ``[B, N, K]``; **step_logits**: ``[B, k, N, K]``
@@ -138,7 +165,12 @@ class GrMPNImitationLoss(LossModule):
             demo_mask (NestedKey): demonstration nodes ``[B, N]``. Defaults to ``("demo", "mask")``.
             node_mask (NestedKey): real nodes ``[B, N]``. Defaults to ``("graph", "node_mask")``.
             expert_dist (NestedKey): cost-to-go ``[B, N]`` (``horizon_mask``). Defaults to ``("expert", "dist")``.
-            nbr (NestedKey): out-neighbours ``[B, N, K]`` (``horizon_mask``). Defaults to ``("graph", "nbr")``.
+            nbr (NestedKey): out-neighbours ``[B, N, K]`` (``horizon_mask``, ``target_temperature``).
+                Defaults to ``("graph", "nbr")``.
+            nbr_mask (NestedKey): real slots ``[B, N, K]`` (``target_temperature``). Defaults to
+                ``("graph", "nbr_mask")``.
+            edge_cost (NestedKey): slot costs ``[B, N, K]`` (``target_temperature``). Defaults to
+                ``("graph", "edge_cost")``.
         """
 
         logits: NestedKey = K.LOGITS
@@ -149,6 +181,8 @@ class GrMPNImitationLoss(LossModule):
         node_mask: NestedKey = K.NODE_MASK
         expert_dist: NestedKey = K.EXPERT_DIST
         nbr: NestedKey = K.NBR
+        nbr_mask: NestedKey = K.NBR_MASK
+        edge_cost: NestedKey = K.EDGE_COST
 
     tensor_keys: _AcceptedKeys
     default_keys = _AcceptedKeys
@@ -166,6 +200,7 @@ class GrMPNImitationLoss(LossModule):
         deep_supervision: bool = True,
         horizon_mask: bool = False,
         train_steps: tuple[int, int] | None = None,
+        target_temperature: float | None = None,
     ) -> None:
         if not isinstance(actor_network, TensorDictModule) and not hasattr(actor_network, "in_keys"):
             raise TypeError(
@@ -183,7 +218,14 @@ class GrMPNImitationLoss(LossModule):
             if not 1 <= lo <= hi:
                 raise ValueError(f"train_steps must satisfy 1 <= lo <= hi, got {train_steps!r}")
             train_steps = (lo, hi)
+        if target_temperature is not None:
+            if isinstance(target_temperature, bool) or not isinstance(target_temperature, (int, float)):
+                raise TypeError(f"target_temperature must be None or a positive number, got {target_temperature!r}")
+            if not 0 < target_temperature < float("inf"):
+                raise ValueError(f"target_temperature must be a positive finite number, got {target_temperature!r}")
+            target_temperature = float(target_temperature)
         super().__init__()
+        self.target_temperature = target_temperature
         self.train_steps = train_steps
         self._in_keys = None
         self.nodes = nodes
@@ -200,6 +242,9 @@ class GrMPNImitationLoss(LossModule):
             keys.append(self.tensor_keys.demo_mask)
         if self.horizon_mask:
             keys += [self.tensor_keys.expert_dist, self.tensor_keys.nbr]
+        if self.target_temperature is not None:
+            keys += [self.tensor_keys.expert_dist, self.tensor_keys.nbr, self.tensor_keys.nbr_mask,
+                     self.tensor_keys.edge_cost]
         self._in_keys = list(dict.fromkeys(keys))
 
     def set_keys(self, **kwargs) -> None:
@@ -230,6 +275,23 @@ class GrMPNImitationLoss(LossModule):
             mask = mask & demo
         return mask
 
+    def soft_targets(self, tensordict: TensorDictBase) -> torch.Tensor:
+        """The Boltzmann targets :math:`p^*` ``[B, N, K]`` over the expert's excess costs (see above).
+
+        Slots that are padded or lead to a node that cannot reach the goal get 0; a node without any
+        such slot (the goal, unreachable nodes) gets all zeros.
+        """
+        dist = tensordict.get(self.tensor_keys.expert_dist)
+        nbr, real = tensordict.get(self.tensor_keys.nbr), tensordict.get(self.tensor_keys.nbr_mask)
+        cost = tensordict.get(self.tensor_keys.edge_cost).to(dist.dtype)
+        B, N, Kk = nbr.shape
+        d_next = dist.gather(1, nbr.clamp(0, N - 1).reshape(B, N * Kk)).view(B, N, Kk)
+        ok = real & torch.isfinite(d_next) & torch.isfinite(dist).unsqueeze(-1)
+        excess = torch.where(ok, cost + d_next - dist.unsqueeze(-1), torch.zeros_like(cost))
+        score = (-excess.clamp_min(0) / self.target_temperature).masked_fill(~ok, float("-inf"))
+        p = torch.softmax(score, -1)
+        return torch.where(ok, p, torch.zeros_like(p))
+
     @dispatch
     def forward(self, tensordict: TensorDictBase) -> TensorDictBase:
         """Run the planner on a graph batch and compute the imitation loss.
@@ -253,8 +315,12 @@ class GrMPNImitationLoss(LossModule):
             raise KeyError(f"horizon_mask=True needs the planner's {self.tensor_keys.step_logits!r} (per-step logits)")
         count = mask.sum()
         denom = count.clamp_min(1).to(logits.dtype)
+        soft = None if self.target_temperature is None else self.soft_targets(tensordict).to(logits.dtype)
         if step_logits is not None:
-            nll = masked_slot_nll(step_logits, action.unsqueeze(1).expand(step_logits.shape[:-1]))
+            if soft is None:
+                nll = masked_slot_nll(step_logits, action.unsqueeze(1).expand(step_logits.shape[:-1]))
+            else:
+                nll = _soft_nll(step_logits, soft.unsqueeze(1))
             step_mask = mask.unsqueeze(1).expand(nll.shape)
             if self.horizon_mask:
                 reach = torch.isfinite(tensordict.get(self.tensor_keys.expert_dist)) & mask
@@ -263,7 +329,7 @@ class GrMPNImitationLoss(LossModule):
                 step_mask = step_mask & (hops.unsqueeze(1) <= step)
             loss = (nll * step_mask).sum() / step_mask.sum().clamp_min(1).to(logits.dtype)
         else:
-            nll = masked_slot_nll(logits, action)
+            nll = masked_slot_nll(logits, action) if soft is None else _soft_nll(logits, soft)
             loss = (nll * mask).sum() / denom
         with torch.no_grad():
             pred = logits.argmax(-1)

@@ -419,6 +419,8 @@ def _recipe(res: dict) -> str:
     if p.get("train_steps"):
         lo, hi = p["train_steps"]
         text += f", k drawn from {lo}..{hi}"
+    if p.get("target_temperature") is not None:
+        text += f", soft targets (tau {p['target_temperature']})"
     if "GVIN" in str(m.get("_target_", "")):
         text += f"; {m.get('kernel_norm', 'degree')} kernel"  # runs before the option had the degree kernel
     if "GrMPN" in str(m.get("_target_", "")):

@@ -77,6 +77,7 @@ def protocol(cfg, trainer, *, train_size: int, val_size: int, resumed: bool) -> 
         "deep_supervision": bool(cfg.loss.get("deep_supervision", True)),
         "horizon_mask": bool(cfg.loss.get("horizon_mask", False)),
         "train_steps": None if cfg.loss.get("train_steps") is None else [int(v) for v in cfg.loss.train_steps],
+        "target_temperature": cfg.loss.get("target_temperature"),
         "selection": f"best validation {t.eval_metric} ({t.eval_mode}); the test split is never used for selection",
         "best_epoch": None if trainer.validation is None else trainer.validation.best_epoch,
         "steps": cfg.model.get("steps"),

@@ -146,6 +146,7 @@ class ImitationLossConfig:
     deep_supervision: bool = True
     horizon_mask: bool = False  # step t supervises only nodes at most t expert hops from the goal
     train_steps: Optional[List[int]] = None  # [lo, hi]: draw each batch's number of steps from lo..hi
+    target_temperature: Optional[float] = None  # tau > 0: Boltzmann targets over the expert's excess costs
 
 
 @dataclass
