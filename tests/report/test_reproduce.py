@@ -189,3 +189,5 @@ def test_recipe_column_names_every_model_option_a_run_set():
                             "Q readout, log-degree attention")
     run["config"]["model"]["attention_scale"] = "none"
     assert _recipe(run).endswith("; residual update, Q readout")
+    run["protocol"]["target_temperature"] = 0.02
+    assert "k drawn from 20..40, soft targets (tau 0.02); residual" in _recipe(run)
