@@ -88,9 +88,10 @@ class GrMPNImitationLoss(LossModule):
     A move that costs :math:`\Delta \ll \tau` more than the best is then taught as almost as good
     as the best, and one that costs :math:`\Delta \gg \tau` more as wrong: the loss spends the
     model's capacity on the choices that change the path's cost rather than on near-ties (on the
-    irregular graphs a quarter of the nodes have a runner-up within 1% of the best cost-to-go). As
-    :math:`\tau \to 0` the target is uniform over the optimal slots (the expert slot when it is the
-    only one).
+    100-node Sparse test graphs a quarter of the nodes have a runner-up within 0.01 of the best
+    cost-to-go). As :math:`\tau \to 0` the target is uniform over the optimal slots (the expert slot
+    when it is the only one). It is an ablation setting: on Tables 2 and 3 it lowered Succ
+    (docs/design.md).
 
     With ``train_steps=(lo, hi)``, each call draws :math:`k \sim \mathcal{U}\{lo, \dots, hi\}`
     (torch's global generator, so a seeded run repeats) and runs the planner for :math:`k` steps:
