@@ -4,7 +4,7 @@ from torchrl_grmpn.graphs.batching import pad, stack, trim
 from torchrl_grmpn.graphs.build import from_edge_list, from_networkx, from_scipy, to_edge_list, to_networkx
 from torchrl_grmpn.graphs.flat import from_flat, to_flat
 from torchrl_grmpn.graphs.hops import goal_hops
-from torchrl_grmpn.graphs.expert import cost_to_go, optimal_slots, shortest_path, with_expert
+from torchrl_grmpn.graphs.expert import cost_to_go, cost_through_slots, optimal_slots, shortest_path, with_expert
 from torchrl_grmpn.graphs.pyg import HAS_PYG, from_pyg, to_pyg
 from torchrl_grmpn.graphs.validation import check_graph_batch
 

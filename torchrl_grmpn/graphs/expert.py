@@ -22,7 +22,7 @@ from tensordict import TensorDictBase
 from torchrl_grmpn.graphs import keys as K
 from torchrl_grmpn.graphs.validation import check_graph_batch
 
-__all__ = ["cost_to_go", "optimal_slots", "with_expert", "shortest_path", "TIE_RTOL"]
+__all__ = ["cost_to_go", "cost_through_slots", "optimal_slots", "with_expert", "shortest_path", "TIE_RTOL"]
 
 #: relative tolerance under which two path costs count as tied
 TIE_RTOL = 1e-9
@@ -96,14 +96,32 @@ def _acyclic(td: TensorDictBase, action: torch.Tensor, has: torch.Tensor) -> tor
     return torch.where(stuck, _tree_slots(td), action)
 
 
+def cost_through_slots(edge_cost: torch.Tensor, nbr: torch.Tensor, nbr_mask: torch.Tensor,
+                       dist: torch.Tensor) -> torch.Tensor:
+    """The cost to the goal through each slot, :math:`c_{ij} + d(j)`, in the dtype of ``dist``.
+
+    Shapes:
+        - **edge_cost**, **nbr**, **nbr_mask**: ``[B, N, K]``; **dist**: ``[B, N]``
+        - **output**: ``[B, N, K]`` (``inf`` on padded slots)
+
+    Examples:
+        >>> import torchrl_grmpn as tg
+        >>> g = tg.graphs.from_edge_list([[0, 1], [1, 2], [0, 2]], goal=2, cost=[1.0, 1.0, 3.0])
+        >>> cost_through_slots(g[K.EDGE_COST], g[K.NBR], g[K.NBR_MASK], cost_to_go(g))[0, 0].tolist()
+        [2.0, 3.0]
+    """
+    through = edge_cost.to(dist.dtype) + torch.gather(dist, 1, nbr.flatten(1)).view_as(nbr)
+    return through.masked_fill(~nbr_mask, float("inf"))
+
+
 def optimal_slots(td: TensorDictBase, dist: torch.Tensor) -> torch.Tensor:
     """Every optimal slot ``[B, N, K]`` (bool) given the cost-to-go ``dist`` ``[B, N]``.
 
     The goal and unreachable nodes have no optimal slot.
     """
-    nbr, mask = td.get(K.NBR), td.get(K.NBR_MASK)
+    mask = td.get(K.NBR_MASK)
     dist = dist.double()
-    q = td.get(K.EDGE_COST).double() + torch.gather(dist, 1, nbr.flatten(1)).view_as(nbr)
+    q = cost_through_slots(td.get(K.EDGE_COST), td.get(K.NBR), mask, dist)
     d = dist.unsqueeze(-1)
     tol = TIE_RTOL * torch.clamp(d.abs(), min=1.0)
     optimal = mask & torch.isfinite(q) & torch.isfinite(d) & (q <= d + tol)

@@ -11,11 +11,17 @@ from tensordict.utils import NestedKey
 from torchrl.objectives.common import LossModule
 
 from torchrl_grmpn.graphs import keys as K
+from torchrl_grmpn.graphs.expert import cost_through_slots
 from torchrl_grmpn.graphs.hops import expert_hops
 
 __all__ = ["GrMPNImitationLoss", "masked_slot_nll"]
 
 _NEG = -1e9  # finite stand-in for -inf logits: keeps log-softmax and its gradient finite
+
+
+def _slot_log_probs(logits: torch.Tensor) -> torch.Tensor:
+    """Log-softmax over the slots, ``-inf`` logits clamped to :data:`_NEG` so that nothing is NaN."""
+    return torch.log_softmax(logits.clamp_min(_NEG), dim=-1)
 
 
 def masked_slot_nll(logits: torch.Tensor, target: torch.Tensor) -> torch.Tensor:
@@ -35,7 +41,7 @@ def masked_slot_nll(logits: torch.Tensor, target: torch.Tensor) -> torch.Tensor:
         >>> [round(v, 4) for v in masked_slot_nll(logits, torch.tensor([[0, 1]]))[0].abs().tolist()]
         [0.0, 0.6931]
     """
-    logp = torch.log_softmax(logits.clamp_min(_NEG), dim=-1)
+    logp = _slot_log_probs(logits)
     idx = target.clamp_min(0).unsqueeze(-1)
     nll = -logp.gather(-1, idx).squeeze(-1)
     return torch.where(target >= 0, nll, torch.zeros_like(nll))
@@ -43,7 +49,7 @@ def masked_slot_nll(logits: torch.Tensor, target: torch.Tensor) -> torch.Tensor:
 
 def _soft_nll(logits: torch.Tensor, target: torch.Tensor) -> torch.Tensor:
     """Cross-entropy ``-sum_k target_k log softmax(logits)_k`` over the last dim (0 where target is 0)."""
-    logp = torch.log_softmax(logits.clamp_min(_NEG), dim=-1)
+    logp = _slot_log_probs(logits)
     return -torch.where(target > 0, target * logp, torch.zeros_like(logp)).sum(-1)
 
 
@@ -283,12 +289,11 @@ class GrMPNImitationLoss(LossModule):
         such slot (the goal, unreachable nodes) gets all zeros.
         """
         dist = tensordict.get(self.tensor_keys.expert_dist)
-        nbr, real = tensordict.get(self.tensor_keys.nbr), tensordict.get(self.tensor_keys.nbr_mask)
-        cost = tensordict.get(self.tensor_keys.edge_cost).to(dist.dtype)
-        B, N, Kk = nbr.shape
-        d_next = dist.gather(1, nbr.clamp(0, N - 1).reshape(B, N * Kk)).view(B, N, Kk)
-        ok = real & torch.isfinite(d_next) & torch.isfinite(dist).unsqueeze(-1)
-        excess = torch.where(ok, cost + d_next - dist.unsqueeze(-1), torch.zeros_like(cost))
+        get = tensordict.get
+        through = cost_through_slots(get(self.tensor_keys.edge_cost), get(self.tensor_keys.nbr),
+                                     get(self.tensor_keys.nbr_mask), dist)
+        ok = torch.isfinite(through) & torch.isfinite(dist).unsqueeze(-1)
+        excess = torch.where(ok, through - dist.unsqueeze(-1), torch.zeros_like(through))
         score = (-excess.clamp_min(0) / self.target_temperature).masked_fill(~ok, float("-inf"))
         p = torch.softmax(score, -1)
         return torch.where(ok, p, torch.zeros_like(p))

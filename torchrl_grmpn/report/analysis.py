@@ -46,7 +46,7 @@ import torch
 from tensordict import TensorDictBase
 
 from torchrl_grmpn.graphs import keys as K
-from torchrl_grmpn.graphs.expert import cost_to_go
+from torchrl_grmpn.graphs.expert import cost_through_slots, cost_to_go
 from torchrl_grmpn.graphs.hops import goal_hops
 from torchrl_grmpn.graphs.validation import check_graph_batch
 from torchrl_grmpn.metrics import counted_nodes, optimal_moves
@@ -123,8 +123,7 @@ def _runner_up_gaps(gb: TensorDictBase, dist: torch.Tensor | None = None) -> tup
     """Per node ``(gap [B, N], counted [B, N])``; ``gap`` is ``inf`` without a runner-up."""
     gb = check_graph_batch(gb, "gb")
     dist = cost_to_go(gb) if dist is None else dist
-    nbr, mask = gb.get(K.NBR), gb.get(K.NBR_MASK)
-    through = (gb.get(K.EDGE_COST) + dist.gather(1, nbr.flatten(1)).view(nbr.shape)).masked_fill(~mask, math.inf)
+    through = cost_through_slots(gb.get(K.EDGE_COST), gb.get(K.NBR), gb.get(K.NBR_MASK), dist)
     counted = counted_nodes(gb, dist)
     if through.shape[-1] < 2:
         return torch.full_like(dist, math.inf), counted
