@@ -7,6 +7,7 @@ import torch
 import torchrl_grmpn as tg
 from torchrl_grmpn.graphs import keys as K
 from torchrl_grmpn.modules import lattice
+from torchrl_grmpn.modules.gppn import GPPNCore
 
 
 def test_slot_actions_point_at_the_neighbour(lattices):
@@ -87,3 +88,35 @@ def test_lattice_models_share_labels_with_graph_models(lattices):
 def test_image_planners_reject_bad_kernels(make, kernel):
     with pytest.raises(ValueError, match="kernel must be a positive odd int"):
         make(kernel)
+
+
+def _gppn_by_the_definition(core: GPPNCore, x: torch.Tensor, steps: int):
+    """GPPN's update as written in its docstring: a convolution over ``[R, h]``, then the LSTM cell."""
+    B, _, H, W = x.shape
+    eta = core.eta(x)
+    r, h, c = core.r(eta), core.h0(eta), core.c0(eta)
+    cells = lambda t: t.permute(0, 2, 3, 1).reshape(B * H * W, -1)  # noqa: E731
+    hc, cc = cells(h), cells(c)
+    qs = []
+    for _ in range(steps):
+        i = core.inp(torch.cat([r, h], 1))
+        hc, cc = core.lstm(cells(i), (hc, cc))
+        h = hc.view(B, H, W, -1).permute(0, 3, 1, 2)
+        qs.append(core.policy(h))
+    return torch.stack(qs, 1)
+
+
+@pytest.mark.parametrize("kernel,l_i,size", [(3, 1, (5, 7)), (5, 2, (6, 4)), (7, 1, (8, 8))])
+def test_gppn_matches_its_update_rule(kernel, l_i, size):
+    """The matmul-and-fold step gives the convolution's outputs and gradients."""
+    torch.manual_seed(0)
+    core = GPPNCore(steps=4, l_h=6, kernel=kernel, l_i=l_i)
+    x = (torch.rand(3, 2, *size) > 0.5).float()
+    q, v = core._image_plan(x, 4)
+    q_ref = _gppn_by_the_definition(core, x, 4)
+    torch.testing.assert_close(q, q_ref, rtol=1e-5, atol=1e-6)
+    torch.testing.assert_close(v, q_ref.amax(2))
+    grads = torch.autograd.grad(q.square().sum(), list(core.parameters()))
+    grads_ref = torch.autograd.grad(q_ref.square().sum(), list(core.parameters()))
+    for g, g_ref in zip(grads, grads_ref):
+        torch.testing.assert_close(g, g_ref, rtol=1e-4, atol=1e-6)

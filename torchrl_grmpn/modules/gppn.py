@@ -36,18 +36,30 @@ class GPPNCore(ImagePlannerCore):
 
     def _image_plan(self, x: torch.Tensor, steps: int):
         B, _, H, W = x.shape
-        eta = self.eta(x)
-        r = self.r(eta)
-        h, c = self.h0(eta), self.c0(eta)
+        k, pad = self.inp.kernel_size[0], self.inp.padding
         to_cells = lambda t: t.permute(0, 2, 3, 1).reshape(B * H * W, -1)  # noqa: E731
-        to_map = lambda t: t.view(B, H, W, -1).permute(0, 3, 1, 2)  # noqa: E731
-        hc, cc = to_cells(h), to_cells(c)
+        eta = self.eta(x)
+        hc, cc = to_cells(self.h0(eta)), to_cells(self.c0(eta))
+        # W * [R, h] = W_R * R + W_h * h: the reward half is the same at every step.
+        w_r, w_h = self.inp.weight[:, :1], self.inp.weight[:, 1:]
+        i_r = to_cells(nn.functional.conv2d(self.r(eta), w_r, self.inp.bias, padding=pad))
+        # One matmul per step reads the policy logits and the k*k taps of W_h * h off the cell
+        # states; fold sums each cell's taps into its neighbours (the kernel flipped, so the sum
+        # is the convolution). This avoids the NCHW copies and mkldnn's slow one-channel conv.
+        taps = w_h.flip(-1, -2).transpose(0, 1).reshape(self.l_h, -1)  # [l_h, l_i*k*k]
+        readout = torch.cat([self.policy.weight.flatten(1), taps.t()], 0)
+        n_pi = self.policy.out_channels
+
+        def conv_h(cell_taps: torch.Tensor) -> torch.Tensor:
+            cols = cell_taps.reshape(B, H * W, -1).transpose(1, 2)
+            return to_cells(nn.functional.fold(cols, (H, W), k, padding=pad))
+
+        out = hc @ readout.t()
         qs, vs = [], []
         for _ in range(steps):
-            i = self.inp(torch.cat([r, h], 1))
-            hc, cc = self.lstm(to_cells(i), (hc, cc))
-            h = to_map(hc)
-            q = self.policy(h)
+            hc, cc = self.lstm(i_r + conv_h(out[:, n_pi:]), (hc, cc))
+            out = hc @ readout.t()
+            q = (out[:, :n_pi] + self.policy.bias).view(B, H, W, n_pi).permute(0, 3, 1, 2)
             qs.append(q)
             vs.append(q.amax(1))
         return torch.stack(qs, 1), torch.stack(vs, 1)
