@@ -12,25 +12,11 @@ from __future__ import annotations
 import argparse
 import math
 import statistics
-import time
 
 import torch
 
+from _timing import timeit
 from torchrl_grmpn.modules.gppn import GPPNCore
-
-
-def timeit(fn, warmup: int, repeat: int, device: str) -> list[float]:
-    sync = torch.cuda.synchronize if device.startswith("cuda") else (lambda: None)
-    for _ in range(warmup):
-        fn()
-    sync()
-    times = []
-    for _ in range(repeat):
-        t = time.perf_counter()
-        fn()
-        sync()
-        times.append(time.perf_counter() - t)
-    return times
 
 
 def main(argv=None) -> int:

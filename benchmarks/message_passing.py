@@ -11,10 +11,10 @@ from __future__ import annotations
 
 import argparse
 import statistics
-import time
 
 import torch
 
+from _timing import timeit
 from torchrl_grmpn.modules.gat import GATStep
 from torchrl_grmpn.modules.mlp import MLP
 from torchrl_grmpn.modules.ops import flat_index
@@ -30,20 +30,6 @@ def make_data(B: int, N: int, K: int, H: int, device: str, seed: int = 0):
     e_hat = torch.randn(B, N, K, H, generator=g)
     to = lambda t: t.to(device)  # noqa: E731
     return to(nbr), to(mask), [to(f) for f in feats], to(e_hat)
-
-
-def timeit(fn, warmup: int, repeat: int, device: str) -> list[float]:
-    sync = torch.cuda.synchronize if device.startswith("cuda") else (lambda: None)
-    for _ in range(warmup):
-        fn()
-    sync()
-    times = []
-    for _ in range(repeat):
-        t = time.perf_counter()
-        fn()
-        sync()
-        times.append(time.perf_counter() - t)
-    return times
 
 
 def main(argv=None) -> int:
