@@ -28,6 +28,7 @@ steps. :math:`C_s` is the cost walked until the goal is first reached and
 with threshold :math:`\tau` (3.0 on lattices, 0.1 on irregular graphs in the original evaluation).
 With ``starts="demo"`` :math:`\mathcal{S}` keeps only the nodes of the demonstration paths (a test
 set labelled by one expert path per graph, as the paper's Table 4).
+
 A failed start contributes :math:`f_s`, the excess when its rollout was abandoned: the walked cost
 minus :math:`d(s)` at the first step where it exceeded :math:`\tau` (so :math:`f_s > \tau`), or, for a
 rollout that never exceeded it (stuck or out of steps), :math:`\max(C^{\text{end}}_s - d(s), 0)`.
@@ -40,6 +41,19 @@ With :math:`n = \sum_s \mathrm{succ}(s)`:
 
 The GrMPN code divides the total excess over **all** starts by the number of successes; GVIN
 averages over successful starts only. Both are ``nan`` when :math:`n = 0`.
+
+*Succ under the GrMPN code's rule* (``succ_grmpn``). The original evaluation walks on while the cost
+walked so far is below :math:`d(s) + \tau` and counts the walk as a success if it stands on the goal
+when it stops, so the step that reaches the goal counts however much it adds. With :math:`C^{-}_s` the
+cost walked before that last step:
+
+.. math::
+    \mathrm{succ}_{\text{grmpn}}(s) = \mathbb{1}[\text{goal reached}] \cdot \mathbb{1}[C^{-}_s - d(s) < \tau].
+
+With positive edge costs it is never below ``succ``; it equals ``succ`` where every edge costs 1 and
+:math:`\tau` is an integer (Table 1's mazes), and is higher where one edge can carry a walk from below
+the threshold to far past it (irregular graphs and roadmaps, :math:`\tau = 0.1`). ``diff_grmpn``
+divides by ``succ``'s count of successes, not by this one, so it is at least the original code's Diff.
 
 GPPN's metrics (lattices, no threshold): ``gppn_succ`` is the share of starts whose greedy path
 reaches the goal within ``max_steps``; ``opt`` (%Opt) the share that reach it at optimal cost,
@@ -206,8 +220,9 @@ def greedy_rollout(
     Returns a dict of ``[B, N]`` tensors: ``start`` (the rollout counts: real, reachable, not the
     goal, and in ``starts`` when that ``[B, N]`` bool mask is given), ``reached`` (goal reached
     within ``max_steps``), ``cost`` (walked cost when the goal was first reached, or at the end),
-    ``excess`` (``cost - d``), ``abandon`` (the failure excess :math:`f_s` of the module docstring)
-    and ``steps``.
+    ``excess`` (``cost - d``), ``abandon`` (the failure excess :math:`f_s` of the module docstring),
+    ``reached_open`` (the goal reached by a step that began with the walked excess below
+    ``threshold``: the GrMPN code's success) and ``steps``.
 
     Shapes:
         - **logits**: [B, N, K]; **dist**: [B, N]; every output: [B, N].
@@ -247,6 +262,7 @@ def greedy_rollout(
     steps = torch.zeros(B, N, dtype=torch.long)
     active = start.clone()
     reached = torch.zeros_like(start)
+    reached_open = torch.zeros_like(start)
     crossed = torch.zeros_like(start)
     abandon = torch.zeros(B, N, dtype=torch.float64)
     tol = 1e-9 * torch.clamp(d0, min=1.0)
@@ -254,6 +270,7 @@ def greedy_rollout(
         if not bool(active.any()):
             break
         active = active & torch.gather(legal, 1, cur)
+        open_ = walked - d0 < threshold - tol  # the GrMPN code takes this step
         walked = walked + torch.where(active, torch.gather(step_cost, 1, cur), 0.0)
         cur = torch.where(active, torch.gather(nxt, 1, cur), cur)
         steps = steps + active.long()
@@ -262,10 +279,12 @@ def greedy_rollout(
         crossed = crossed | over
         at_goal = active & (cur == goal)
         reached = reached | at_goal
+        reached_open = reached_open | (at_goal & open_)
         active = active & ~at_goal
     excess = torch.where(start, walked - d0, torch.zeros_like(walked))
     abandon = torch.where(crossed, abandon, torch.clamp(excess, min=0.0))
-    return {"start": start, "reached": reached, "cost": walked, "excess": excess, "abandon": abandon, "steps": steps}
+    return {"start": start, "reached": reached, "reached_open": reached_open, "cost": walked, "excess": excess,
+            "abandon": abandon, "steps": steps}
 
 
 def evaluate(
@@ -298,7 +317,7 @@ def evaluate(
         **call_kwargs: passed to the policy (e.g. ``steps=40``).
 
     Returns:
-        ``{"acc", "succ", "diff", "diff_grmpn", "diff_gvin", "opt", "gppn_succ", "num_nodes",
+        ``{"acc", "succ", "succ_grmpn", "diff", "diff_grmpn", "diff_gvin", "opt", "gppn_succ", "num_nodes",
         "num_starts", "num_success"}``; rates are fractions in ``[0, 1]``.
 
     Examples:
@@ -340,6 +359,7 @@ def evaluate(
         "diff_grmpn": (succ_excess + fail_excess) / n_succ if n_succ else nan,
         "diff_gvin": succ_excess / n_succ if n_succ else nan,
         "opt": int(optimal_path.sum()) / n_start if n_start else nan,
+        "succ_grmpn": int((start & roll["reached_open"]).sum()) / n_start if n_start else nan,
         "gppn_succ": int((start & roll["reached"]).sum()) / n_start if n_start else nan,
         "num_nodes": num_nodes,
         "num_starts": n_start,

@@ -1,11 +1,14 @@
 """Metrics equal hand-computed values on small hand-built graphs (issue 2, "Must show")."""
 import math
 
+import numpy as np
 import pytest
 import torch
 from tensordict.nn import TensorDictModule
 
 import torchrl_grmpn as tg
+from torchrl_grmpn.data.collate import collate
+from torchrl_grmpn.domains.maze import maze
 from torchrl_grmpn.graphs import keys as K
 
 NINF = float("-inf")
@@ -174,3 +177,30 @@ def test_no_success_gives_nan_diff():
     logits[0, :4] = NINF
     m = tg.metrics.evaluate(logits, graph_a())
     assert m["succ"] == 0.0 and math.isnan(m["diff"]) and math.isnan(m["diff_gvin"])
+
+
+def test_grmpn_code_rule_counts_the_step_that_reaches_the_goal():
+    # start 0 takes the 5.0 edge straight to the goal (d = 2): excess 3 on arrival, -2 before the step
+    strict = tg.metrics.evaluate(LOGITS_A, graph_a(), threshold=2.9, max_steps=20)
+    assert strict["succ"] == 0.25  # start 1 only
+    assert strict["succ_grmpn"] == 0.5  # the original code also counts start 0
+    roll = tg.metrics.greedy_rollout(LOGITS_A, graph_a(), threshold=2.9, max_steps=20)
+    assert roll["reached_open"].tolist() == [[True, True, False, False, False]]
+    # at threshold 0 both still count: the excess walked before their last step is -2 and -1
+    assert tg.metrics.evaluate(LOGITS_A, graph_a(), threshold=0.0, max_steps=20)["succ_grmpn"] == 0.5
+    never = tg.metrics.greedy_rollout(LOGITS_A, graph_a(), threshold=-3.0, max_steps=20)
+    assert not never["reached_open"].any() and never["reached"][0, :2].all()
+
+
+def test_grmpn_code_rule_equals_succ_on_unit_cost_lattices():
+    # random policies on GPPN mazes (every move costs 1): the two rules agree at integer thresholds
+    samples = [maze(np.random.default_rng(i), size=8, cost="gppn") for i in range(4)]
+    gb = collate(samples)
+    logits = torch.randn(gb.get(K.NBR).shape, generator=torch.Generator().manual_seed(0))
+    for tau in (1.0, 3.0, 6.0):
+        m = tg.metrics.evaluate(logits, gb, threshold=tau)
+        assert 0 < m["succ"] < 1 and m["succ_grmpn"] == m["succ"]
+    # with VIN's sqrt(2) diagonals the code's rule can count more
+    vin = collate([maze(np.random.default_rng(i), size=8, cost="vin") for i in range(4)])
+    m = tg.metrics.evaluate(logits, vin, threshold=3.0)
+    assert m["succ_grmpn"] >= m["succ"]

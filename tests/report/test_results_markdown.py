@@ -5,7 +5,8 @@ from torchrl_grmpn.report.results_markdown import _recipe, results_markdown, wri
 
 def test_results_markdown_both_diff_conventions_and_missing_rows():
     r = rows("table4")[4]  # GrMPN-GAT on 200-node roadmaps
-    done = {r.preset: {"prm2d_200": {"acc": 0.9, "succ": 0.8, "diff_grmpn": 0.2, "diff_gvin": 0.05, "steps": 20.0},
+    done = {r.preset: {"prm2d_200": {"acc": 0.9, "succ": 0.8, "diff_grmpn": 0.2, "diff_gvin": 0.05, "succ_grmpn": 0.85,
+                                     "steps": 20.0},
                        "prm2d_500": {"acc": 0.7, "succ": 0.6, "diff_grmpn": 0.5, "diff_gvin": 0.1, "steps": 40.0},
                        "protocol": {"epochs_run": 3, "epochs_budget": 5, "steps": 20, "seed": 0,
                                     "wall_time_s": 12.5, "resumed": True}}}
@@ -14,7 +15,10 @@ def test_results_markdown_both_diff_conventions_and_missing_rows():
     done[r.preset]["protocol"]["wall_time_complete"] = True  # the clock carried the earlier processes' time
     assert "| 0 | 12.5 |" in results_markdown("table4", done)
     line = next(ln for ln in text.splitlines() if ln.startswith("| GrMPN-GAT |"))
-    assert line.startswith("| GrMPN-GAT | 82.2 | 90.00 | 84.4 | 80.00 | 0.164 | 0.2000 | 0.0500 | 62.3 | 70.00 |")
+    # Diff under both conventions, then Succ under the GrMPN code's rule ('-': a run that did not record it)
+    assert line.startswith("| GrMPN-GAT | 82.2 | 90.00 | 84.4 | 80.00 | 0.164 | 0.2000 | 0.0500 | 85.00 | 62.3 | 70.00 |")
+    assert line.endswith("| 0.1000 | - |")
+    assert "GrMPN-GAT, 200 configurations Succ 80.00 (paper 84.4; 85.00 under the GrMPN code's rule)" in text
     assert "| GrMPN-GN | 82.7 | not run |" in text
     assert "20; prm2d_200: 20; prm2d_500: 40" in text and "| 3 / 5 |" in text
     assert f"| done under an earlier budget (preset: {r.epochs} epochs, patience {r.patience}) | 3 / 5 |" in text
@@ -59,6 +63,29 @@ def test_rows_without_a_run_keep_what_the_results_file_shows(tmp_path):
     text = results.read_text()
     assert "| GrMPN-GAT-200 | 94.9 | not run |" in text and f"| {gat12} | not run |" in text
     assert "were kept" not in text
+
+
+def test_a_row_kept_from_before_the_code_rule_column_shows_a_dash_there(tmp_path):
+    results = tmp_path / "results.md"
+    gat, gn = "t3_grmpn_gat_sparse10", "t3_grmpn_gn_sparse10"
+    proto = {"epochs_run": 8, "epochs_budget": 8, "patience": 8, "seed": 0}
+    write_results(results, "table3", {gat: {"test": {"acc": 0.75, "succ": 0.88, "diff_grmpn": 0.03, "diff_gvin": 0.01},
+                                            "protocol": proto}}, root=str(tmp_path))
+    old = results.read_text()
+    table = [ln.strip("|").split("|") for ln in old.splitlines()]
+    head = next(cells for cells in table if cells[0].strip() == "row")
+    cut = [c.strip() for c in head].index("Sparse (100 nodes) Succ, GrMPN code's rule (ours)")
+    # the section as it was written before the column existed: that column dropped from the table's lines
+    lines = ["|" + "|".join(c for i, c in enumerate(cells) if i != cut) + "|" if len(cells) == len(head) else ln
+             for ln, cells in zip(old.splitlines(), table)]
+    results.write_text("\n".join(lines) + "\n")
+    write_results(results, "table3", {gn: {"test": {"acc": 0.7, "succ": 0.8, "diff_grmpn": 0.05, "diff_gvin": 0.02,
+                                                    "succ_grmpn": 0.86}, "protocol": proto}}, root=str(tmp_path))
+    text = results.read_text()
+    kept = next(ln for ln in text.splitlines() if ln.startswith("| GrMPN-GAT-10 |"))
+    assert kept == "| GrMPN-GAT-10 | 61.7 | 75.00 | 91.2 | 88.00 | 0.048 | 0.0300 | 0.0100 | - |"
+    assert next(ln for ln in text.splitlines() if ln.startswith("| GrMPN-GN-10 |")).endswith("| 0.0200 | 86.00 |")
+    assert "GrMPN-GN-10, Sparse (100 nodes) Succ 80.00 (paper 85.1; 86.00 under the GrMPN code's rule)" in text
 
 
 def test_the_status_says_when_a_zero_shot_row_evaluated_an_older_model(tmp_path):

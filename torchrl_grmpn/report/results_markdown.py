@@ -74,10 +74,12 @@ def previous_results(section: str) -> dict[str, dict]:
 
 
 _NAMES = {"acc": "Acc", "succ": "Succ", "diff": "Diff"}
+#: header suffix of our Succ under the GrMPN code's rule (``metrics`` module: ``succ_grmpn``)
+CODE_RULE = ", GrMPN code's rule"
 
 
 def _ours_cell(res: dict | None, key: str, metric: str, kept: str | None = None) -> str:
-    """Our cell of ``metric`` ("acc", "succ", "diff" (GrMPN convention) or "diff_gvin") on test set ``key``.
+    """Our cell of ``metric`` ("acc", "succ", "succ_grmpn", "diff" (GrMPN convention) or "diff_gvin") on ``key``.
 
     A row without a result shows ``kept`` (what an earlier results section showed), else "not run".
     """
@@ -153,14 +155,14 @@ def _metrics_table(groups: dict, cols: list, metrics: tuple, *, with_paper: bool
         for m in metrics:
             head += [f"{c} {_NAMES[m]} (paper)", f"{c} {_NAMES[m]}{ours}"] if with_paper else [f"{c} {_NAMES[m]}"]
         if has_diff:
-            head.append(f"{c} Diff GVIN conv.{ours}")
+            head += [f"{c} Diff GVIN conv.{ours}", f"{c} Succ{CODE_RULE}{ours}"]
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for label, grp in groups.items():
         cells = [label]
         for c in cols:
             hit = next(((r, key, nums) for r in grp for cc, key, nums in columns(r) if cc == c), None)
             if hit is None:  # the row's presets report nothing in this column
-                cells += ["-"] * (len(metrics) * (2 if with_paper else 1) + has_diff)
+                cells += ["-"] * (len(metrics) * (2 if with_paper else 1) + 2 * has_diff)
                 continue
             res = done.get(hit[0].preset)
             for m in metrics:
@@ -169,6 +171,10 @@ def _metrics_table(groups: dict, cols: list, metrics: tuple, *, with_paper: bool
                 cells.append(_ours_cell(res, hit[1], m, kept.get((f"{c} {_NAMES[m]}{ours}", label))))
             if has_diff:
                 cells.append(_ours_cell(res, hit[1], "diff_gvin", kept.get((f"{c} Diff GVIN conv.{ours}", label))))
+                code_kept = kept.get((f"{c} Succ{CODE_RULE}{ours}", label))
+                if code_kept is None and kept.get((f"{c} Succ{ours}", label)):  # kept from before the column
+                    code_kept = "-"
+                cells.append(_ours_cell(res, hit[1], "succ_grmpn", code_kept))
         lines.append("| " + " | ".join(cells) + " |")
     return lines
 
@@ -203,7 +209,9 @@ def _below_paper(table_lines: list[str]) -> str:
                 continue
             compared += 1
             if (ours > paper) if name[:-8].endswith("Diff") else (ours < paper):
-                row.append(f"{name[:-8]} {cells[i + 1]} (paper {cells[i]})")
+                code = head.index(name[:-8] + CODE_RULE + " (ours)") if name[:-8] + CODE_RULE + " (ours)" in head else None
+                rule = f"; {cells[code]} under the GrMPN code's rule" if code is not None and code < len(cells) else ""
+                row.append(f"{name[:-8]} {cells[i + 1]} (paper {cells[i]}{rule})")
         if row:
             worse.append(f"{cells[0]}, " + ", ".join(row))
     if worse:

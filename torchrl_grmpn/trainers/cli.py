@@ -22,7 +22,8 @@ __all__ = ["train_main", "eval_main", "plan_main", "format_metrics", "run_traini
 
 log = logging.getLogger(__name__)
 
-_COLUMNS = (("acc", "Acc", 100), ("succ", "Succ", 100), ("diff_grmpn", "Diff (GrMPN)", 1),
+_COLUMNS = (("acc", "Acc", 100), ("succ", "Succ", 100), ("succ_grmpn", "Succ (GrMPN code)", 100),
+            ("diff_grmpn", "Diff (GrMPN)", 1),
             ("diff_gvin", "Diff (GVIN)", 1), ("opt", "%Opt", 100), ("gppn_succ", "GPPN %Succ", 100))
 
 
