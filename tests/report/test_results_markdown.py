@@ -86,6 +86,7 @@ def test_a_row_kept_from_before_the_code_rule_column_shows_a_dash_there(tmp_path
     assert kept == "| GrMPN-GAT-10 | 61.7 | 75.00 | 91.2 | 88.00 | 0.048 | 0.0300 | 0.0100 | - |"
     assert next(ln for ln in text.splitlines() if ln.startswith("| GrMPN-GN-10 |")).endswith("| 0.0200 | 86.00 |")
     assert "GrMPN-GN-10, Sparse (100 nodes) Succ 80.00 (paper 85.1; 86.00 under the GrMPN code's rule)" in text
+    assert "GrMPN-GAT-10, Sparse (100 nodes) Succ 88.00 (paper 91.2);" in text  # its '-' is not quoted
 
 
 def test_the_status_says_when_a_zero_shot_row_evaluated_an_older_model(tmp_path):

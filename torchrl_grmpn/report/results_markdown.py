@@ -179,6 +179,19 @@ def _metrics_table(groups: dict, cols: list, metrics: tuple, *, with_paper: bool
     return lines
 
 
+def _code_rule(head: list[str], cells: list[str], name: str) -> str:
+    """``"; <x> under the GrMPN code's rule"`` when the table has a numeric such cell for ``name``, else ``""``."""
+    header = f"{name}{CODE_RULE} (ours)"
+    if header not in head or head.index(header) >= len(cells):
+        return ""
+    cell = cells[head.index(header)]
+    try:
+        float(cell)
+    except ValueError:
+        return ""
+    return f"; {cell} under the GrMPN code's rule"
+
+
 def _below_paper(table_lines: list[str]) -> str:
     """One sentence naming every GrMPN cell of a paper-beside-ours table that is worse than the paper's.
 
@@ -209,9 +222,7 @@ def _below_paper(table_lines: list[str]) -> str:
                 continue
             compared += 1
             if (ours > paper) if name[:-8].endswith("Diff") else (ours < paper):
-                code = head.index(name[:-8] + CODE_RULE + " (ours)") if name[:-8] + CODE_RULE + " (ours)" in head else None
-                rule = f"; {cells[code]} under the GrMPN code's rule" if code is not None and code < len(cells) else ""
-                row.append(f"{name[:-8]} {cells[i + 1]} (paper {cells[i]}{rule})")
+                row.append(f"{name[:-8]} {cells[i + 1]} (paper {cells[i]}{_code_rule(head, cells, name[:-8])})")
         if row:
             worse.append(f"{cells[0]}, " + ", ".join(row))
     if worse:
