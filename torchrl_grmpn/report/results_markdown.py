@@ -242,7 +242,9 @@ def results_markdown(
     retrained).
 
     Rates are percentages; "ours Diff" uses the GrMPN convention (total excess over successes,
-    the original code's), and a column gives ours under GVIN's (mean excess over successes).
+    the original code's), and a column gives ours under GVIN's (mean excess over successes); another
+    gives our Succ under the GrMPN code's rule (``succ_grmpn``), which the sentence naming the cells
+    below the paper quotes beside a Succ it names.
 
     Examples:
         >>> text = results_markdown("table7", {})
