@@ -165,16 +165,19 @@ def _metrics_table(groups: dict, cols: list, metrics: tuple, *, with_paper: bool
                 cells += ["-"] * (len(metrics) * (2 if with_paper else 1) + 2 * has_diff)
                 continue
             res = done.get(hit[0].preset)
+            # a row kept from an earlier section shows '-' in the columns that section did not have
+            was_kept = any((f"{c} {_NAMES[m]}{ours}", label) in kept for m in metrics)
+
+            def ours_cell(metric: str, header: str) -> str:
+                return _ours_cell(res, hit[1], metric, kept.get((header, label), "-" if was_kept else None))
+
             for m in metrics:
                 if with_paper:
                     cells.append(_paper(hit[2], m))
-                cells.append(_ours_cell(res, hit[1], m, kept.get((f"{c} {_NAMES[m]}{ours}", label))))
+                cells.append(ours_cell(m, f"{c} {_NAMES[m]}{ours}"))
             if has_diff:
-                cells.append(_ours_cell(res, hit[1], "diff_gvin", kept.get((f"{c} Diff GVIN conv.{ours}", label))))
-                code_kept = kept.get((f"{c} Succ{CODE_RULE}{ours}", label))
-                if code_kept is None and kept.get((f"{c} Succ{ours}", label)):  # kept from before the column
-                    code_kept = "-"
-                cells.append(_ours_cell(res, hit[1], "succ_grmpn", code_kept))
+                cells += [ours_cell("diff_gvin", f"{c} Diff GVIN conv.{ours}"),
+                          ours_cell("succ_grmpn", f"{c} Succ{CODE_RULE}{ours}")]
         lines.append("| " + " | ".join(cells) + " |")
     return lines
 
@@ -182,9 +185,8 @@ def _metrics_table(groups: dict, cols: list, metrics: tuple, *, with_paper: bool
 def _code_rule(head: list[str], cells: list[str], name: str) -> str:
     """``"; <x> under the GrMPN code's rule"`` when the table has a numeric such cell for ``name``, else ``""``."""
     header = f"{name}{CODE_RULE} (ours)"
-    if header not in head or head.index(header) >= len(cells):
-        return ""
-    cell = cells[head.index(header)]
+    at = head.index(header) if header in head else len(cells)
+    cell = cells[at] if at < len(cells) else ""
     try:
         float(cell)
     except ValueError:
