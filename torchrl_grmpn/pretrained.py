@@ -2,7 +2,8 @@
 
 Each checkpoint is a small :func:`~torchrl_grmpn.trainers.checkpoints.save_model` file
 ``torchrl_grmpn/pretrained/<name>.pt`` (weights + the model config), loaded with
-``torch.load(weights_only=True)``. ``grmpn reproduce`` writes the rows' best models, and
+``torch.load(weights_only=True)``, which carries the checksum of its content: a damaged copy is
+refused with a :class:`~torchrl_grmpn.trainers.checkpoints.CheckpointError` that names it. ``grmpn reproduce`` writes the rows' best models, and
 ``python -m torchrl_grmpn.report.ship NAME PRESET`` ships one: it copies the model here and writes its
 entry in ``pretrained/index.json``, refusing a run that its preset no longer matches. The index says
 where each checkpoint came from. Its ``steps`` entry, when present, is the number of processing steps
@@ -42,6 +43,7 @@ def load_pretrained(name: str) -> nn.Module:
 
     Raises:
         ValueError: ``name`` is not a shipped checkpoint (the message lists those that are).
+        CheckpointError: the shipped file is damaged (a ``ValueError``; reinstall the package).
 
     Examples:
         >>> load_pretrained("no-such-model")
@@ -58,7 +60,10 @@ def load_pretrained(name: str) -> nn.Module:
 
     net = load_model(PRETRAINED_DIR / f"{name}.pt")
     index = PRETRAINED_DIR / "index.json"
-    steps = json.loads(index.read_text()).get(name, {}).get("steps") if index.is_file() else None
+    try:
+        steps = json.loads(index.read_text()).get(name, {}).get("steps") if index.is_file() else None
+    except (json.JSONDecodeError, AttributeError) as err:
+        raise ValueError(f"{str(index)!r} is not a valid pretrained index (reinstall the package): {err}") from err
     if steps is not None:
         net.steps = int(steps)
     return net

@@ -9,11 +9,24 @@ from __future__ import annotations
 import json
 import os
 import pathlib
+import stat
 import tempfile
+import threading
 from contextlib import contextmanager
 from typing import Any, Callable, Iterator
 
 __all__ = ["atomic_path", "write_json_atomic", "write_text_atomic"]
+
+
+_UMASK_LOCK = threading.Lock()
+
+
+def _umask() -> int:
+    """The process umask (read by setting and restoring it, under a lock)."""
+    with _UMASK_LOCK:
+        mask = os.umask(0o022)
+        os.umask(mask)
+    return mask
 
 
 @contextmanager
@@ -36,6 +49,12 @@ def atomic_path(path: str | os.PathLike) -> Iterator[pathlib.Path]:
     fd, name = tempfile.mkstemp(dir=path.parent, prefix=f".{path.stem}.", suffix=f".tmp{path.suffix}")
     os.close(fd)
     tmp = pathlib.Path(name)
+    # mkstemp makes the file private (0600); give it the mode a plain open() would (0666 less the umask),
+    # or the mode of the file it replaces, so that shipped or shared files stay readable
+    try:
+        os.chmod(tmp, stat.S_IMODE(path.stat().st_mode) if path.exists() else 0o666 & ~_umask())
+    except OSError:  # pragma: no cover - a filesystem without modes
+        pass
     try:
         yield tmp
         os.replace(tmp, path)
