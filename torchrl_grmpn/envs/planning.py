@@ -110,6 +110,8 @@ class GraphPlanningEnv(EnvBase):
     ) -> None:
         if goal not in ("bank", "random"):
             raise ValueError(f"goal must be 'bank' or 'random', got {goal!r}")
+        if isinstance(graphs, TensorDictBase) and graphs.batch_dims == 0:
+            graphs = graphs.unsqueeze(0)  # a single graph (``gb[0]``): a bank of one
         if not hasattr(graphs, "__len__") or not hasattr(graphs, "__getitem__"):
             raise TypeError(f"graphs must be a graph batch TensorDict or an indexable bank, got {type(graphs).__name__}")
         if len(graphs) == 0:
@@ -288,10 +290,49 @@ class GraphPlanningEnv(EnvBase):
             out.set(K.EXPERT_OPTIMAL, graphs.get(K.EXPERT_OPTIMAL))
         return out
 
-    def _step(self, tensordict: TensorDictBase) -> TensorDictBase:
-        node, action = tensordict.get(NODE), tensordict.get("action")
+    def _check_action(self, action: torch.Tensor, node: torch.Tensor) -> torch.Tensor:
+        """The action as a long ``[*B]`` tensor of slots in ``[0, K)``, or a ``TypeError``/``ValueError``.
+
+        One host sync per step (the range check): an out-of-range slot would otherwise fail deep in a
+        gather (or, on a GPU, as a device-side assert that ends the process).
+        """
+        Kk = self.num_slots
+        if action is None:
+            raise ValueError("the TensorDict given to step has no 'action' entry (a [*batch_size] slot index)")
+        if not torch.is_tensor(action):
+            raise TypeError(f"action must be a long tensor of slot indices, got {type(action).__name__}")
+        if action.dtype == torch.bool or action.is_floating_point() or action.is_complex():
+            raise TypeError(
+                f"action must be an integer tensor of neighbour slots in [0, {Kk}) (Categorical({Kk}), "
+                f"not one-hot), got dtype {action.dtype}"
+            )
         if action.shape != node.shape:
+            if action.numel() != node.numel():
+                raise ValueError(
+                    f"action must have shape {list(node.shape)} (one slot index per episode, the env "
+                    f"batch size), got {list(action.shape)}"
+                )
             action = action.reshape(node.shape)
+        action = action.long()
+        bad = (action < 0) | (action >= Kk)
+        if bool(bad.any()):
+            where = bad.nonzero()[0].tolist()
+            raise ValueError(
+                f"action must hold neighbour slots in [0, {Kk}) (K = {Kk} slots), got {int(action[tuple(where)])} "
+                f"at batch index {where}"
+            )
+        return action
+
+    def _step(self, tensordict: TensorDictBase) -> TensorDictBase:
+        present = tensordict.keys(include_nested=True)
+        missing = [k for k in (NODE, K.GOAL, K.NBR, K.NBR_MASK, K.EDGE_COST, K.POS) if k not in present]
+        if missing:
+            raise ValueError(
+                f"the TensorDict given to step lacks the episode state {missing}; step the TensorDict "
+                "that reset (or the previous step) returned"
+            )
+        node = tensordict.get(NODE)
+        action = self._check_action(tensordict.get("action", None), node)
         nbr, nbr_mask = tensordict.get(K.NBR), tensordict.get(K.NBR_MASK)
         legal = torch.gather(_row(nbr_mask, node), -1, action.unsqueeze(-1)).squeeze(-1)
         if self.check_actions and not bool(legal.all()):

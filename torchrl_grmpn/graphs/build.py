@@ -24,10 +24,36 @@ from torchrl_grmpn.graphs.validation import check_graph_batch
 __all__ = ["from_edge_list", "from_networkx", "from_scipy", "to_networkx", "to_edge_list"]
 
 
+def _as_int(value, name: str, *, low: int) -> int:
+    """``value`` as a Python int ``>= low`` (ints, numpy ints, 0-d integer tensors), else a clear error."""
+    if torch.is_tensor(value) and value.dim() == 0 and not value.is_floating_point() and value.dtype != torch.bool:
+        value = int(value)
+    if isinstance(value, np.ndarray) and value.ndim == 0 and np.issubdtype(value.dtype, np.integer):
+        value = int(value)
+    if not isinstance(value, (int, np.integer)) or isinstance(value, (bool, np.bool_)):
+        raise TypeError(f"{name} must be an int, got {type(value).__name__} {value!r}")
+    if value < low:
+        raise ValueError(f"{name} must be >= {low}, got {int(value)}")
+    return int(value)
+
+
+def _as_float_array(value, name: str) -> np.ndarray:
+    """``np.asarray(value, float64)`` with an error that names ``name`` (ragged rows, non-numbers)."""
+    if isinstance(value, torch.Tensor):
+        if value.is_complex():
+            raise TypeError(f"{name} must hold real numbers, got dtype {value.dtype}")
+        value = value.detach().cpu().numpy()
+    try:
+        arr = np.asarray(value, dtype=np.float64)
+    except (ValueError, TypeError) as err:
+        raise ValueError(f"{name} must be a numeric array with rows of one length: {err}") from err
+    return arr
+
+
 def _as_pos(pos, num_nodes: int | None) -> np.ndarray | None:
     if pos is None:
         return None
-    arr = np.asarray(pos, dtype=np.float64)
+    arr = _as_float_array(pos, "pos")
     if arr.ndim == 1:
         arr = arr[:, None]
     if arr.ndim != 2:
@@ -75,40 +101,64 @@ def from_edge_list(
         >>> g["graph", "nbr_mask"][0, 2].tolist()    # node 2 has no out-edge: a padded slot
         [False]
     """
-    e = torch.as_tensor(edges).cpu().numpy() if isinstance(edges, torch.Tensor) else np.asarray(edges)
+    if not isinstance(dtype, torch.dtype) or not dtype.is_floating_point:
+        raise TypeError(f"dtype must be a torch float dtype (torch.float32, torch.float64, ...), got {dtype!r}")
+    if num_nodes is not None:
+        num_nodes = _as_int(num_nodes, "num_nodes", low=0)
+    if max_degree is not None:
+        max_degree = _as_int(max_degree, "max_degree", low=1)
+    if isinstance(edges, torch.Tensor):
+        e = edges.detach().cpu().numpy()
+    else:
+        try:
+            e = np.asarray(edges)
+        except ValueError as err:
+            raise ValueError(f"edges must be [E, 2] pairs of node indices: {err}") from err
+    if e.dtype == object:
+        raise ValueError("edges must be [E, 2] pairs of node indices; got ragged or non-numeric entries")
     if e.size == 0:
         e = e.reshape(0, 2)
     if e.ndim != 2 or e.shape[1] != 2:
         raise ValueError(f"edges must have shape [E, 2], got {list(e.shape)}")
     if not np.issubdtype(e.dtype, np.integer):
-        if np.issubdtype(e.dtype, np.floating) and np.all(np.mod(e, 1) == 0):
+        if np.issubdtype(e.dtype, np.floating) and np.isfinite(e).all() and np.all(np.mod(e, 1) == 0):
             e = e.astype(np.int64)
         else:
             raise TypeError(f"edges must hold integer node indices, got dtype {e.dtype}")
     e = e.astype(np.int64)
-    p = _as_pos(pos.cpu().numpy() if isinstance(pos, torch.Tensor) else pos, num_nodes)
+    p = _as_pos(pos, num_nodes)
     if num_nodes is None:
         num_nodes = p.shape[0] if p is not None else (int(e.max()) + 1 if len(e) else 0)
     if num_nodes <= 0:
         raise ValueError("the graph has no nodes: give num_nodes > 0, pos, or a non-empty edge list")
     if len(e) and (e.min() < 0 or e.max() >= num_nodes):
-        raise ValueError(f"edges hold a node index outside [0, {num_nodes})")
-    if not isinstance(goal, (int, np.integer)) or isinstance(goal, bool):
-        raise TypeError(f"goal must be an int node index, got {type(goal).__name__}")
-    if not 0 <= int(goal) < num_nodes:
+        bad = e[(e < 0) | (e >= num_nodes)][0]
+        raise ValueError(f"edges hold a node index outside [0, {num_nodes}): {int(bad)} (num_nodes={num_nodes})")
+    try:
+        goal = _as_int(goal, "goal", low=0)
+    except ValueError:
+        raise ValueError(f"goal={goal} is outside [0, {num_nodes})") from None
+    if not goal < num_nodes:
         raise ValueError(f"goal={goal} is outside [0, {num_nodes})")
+    if not isinstance(directed, (bool, np.bool_)):
+        raise TypeError(f"directed must be a bool, got {type(directed).__name__}")
     if cost is None:
         if p is None:
             raise ValueError("cost is required when pos is None (costs default to Euclidean edge lengths)")
         c = np.linalg.norm(p[e[:, 1]] - p[e[:, 0]], axis=-1)
     else:
-        c = np.asarray(cost.cpu() if isinstance(cost, torch.Tensor) else cost, dtype=np.float64).reshape(-1)
+        c = _as_float_array(cost, "cost")
+        if c.ndim > 1 and not (c.ndim == 2 and c.shape[1] == 1):
+            raise ValueError(f"cost must have shape [E] (one cost per edge), got {list(c.shape)}")
+        c = c.reshape(-1)
         if c.shape[0] != e.shape[0]:
             raise ValueError(f"cost must have one entry per edge ({e.shape[0]}), got {c.shape[0]}")
         if not np.isfinite(c).all():
-            raise ValueError("cost holds NaN or inf")
+            i = int(np.flatnonzero(~np.isfinite(c))[0])
+            raise ValueError(f"cost holds NaN or inf ({c[i]} at edge {i} {e[i].tolist()}); edge costs must be finite")
         if (c < 0).any():
-            raise ValueError("cost holds a negative value; edge costs must be >= 0")
+            i = int(np.flatnonzero(c < 0)[0])
+            raise ValueError(f"cost holds a negative value {c[i]} at edge {i} {e[i].tolist()}; edge costs must be >= 0")
     if not directed:
         e = np.concatenate([e, e[:, ::-1]], 0)
         c = np.concatenate([c, c], 0)
@@ -190,8 +240,16 @@ def from_networkx(
     if not nodes:
         raise ValueError("G has no nodes")
     index = {n: i for i, n in enumerate(nodes)}
-    if goal not in index:
+    try:
+        known = goal in index
+    except TypeError:
+        raise TypeError(f"goal must be a node of G (hashable), got {type(goal).__name__}") from None
+    if not known:
         raise ValueError(f"goal={goal!r} is not a node of G")
+    if pos is not None and not isinstance(pos, (str, dict)):
+        raise TypeError(f"pos must be a node attribute name, a {{node: coords}} dict or None, got {type(pos).__name__}")
+    if weight is not None and not isinstance(weight, str):
+        raise TypeError(f"weight must be an edge attribute name or None, got {type(weight).__name__}")
     coords = None
     if pos is not None:
         mapping = pos if isinstance(pos, dict) else nx.get_node_attributes(G, pos)
@@ -199,7 +257,21 @@ def from_networkx(
             missing = [n for n in nodes if n not in mapping]
             if missing:
                 raise ValueError(f"pos is missing for nodes {missing[:5]}")
-            coords = np.asarray([np.asarray(mapping[n], dtype=np.float64).reshape(-1) for n in nodes])
+            rows = []
+            for n in nodes:
+                try:
+                    row = np.asarray(mapping[n], dtype=np.float64).reshape(-1)
+                except (TypeError, ValueError) as err:
+                    raise ValueError(f"pos of node {n!r} must be a sequence of numbers, got {mapping[n]!r}") from err
+                if rows and row.shape != rows[0].shape:
+                    raise ValueError(
+                        f"pos of node {n!r} has {row.size} coordinates but pos of node {nodes[0]!r} has "
+                        f"{rows[0].size}; every node needs coordinates of one length"
+                    )
+                if not np.isfinite(row).all():
+                    raise ValueError(f"pos of node {n!r} holds NaN or inf: {mapping[n]!r}")
+                rows.append(row)
+            coords = np.stack(rows)
     src, dst, cost = [], [], []
     for u, v, data in G.edges(data=True):
         w = data.get(weight) if weight is not None else None
@@ -209,6 +281,13 @@ def from_networkx(
                     f"edge ({u!r}, {v!r}) has no {weight!r} attribute and G has no positions for a Euclidean cost"
                 )
             w = float(np.linalg.norm(coords[index[v]] - coords[index[u]]))
+        else:
+            try:
+                w = float(w)
+            except (TypeError, ValueError):
+                raise ValueError(f"edge ({u!r}, {v!r}) has {weight}={w!r}; expected a number") from None
+            if not np.isfinite(w) or w < 0:
+                raise ValueError(f"edge ({u!r}, {v!r}) has {weight}={w!r}; edge costs must be finite and >= 0")
         src.append(index[u])
         dst.append(index[v])
         cost.append(float(w))
@@ -249,8 +328,21 @@ def from_scipy(
         raise TypeError(f"adjacency must be a scipy sparse matrix, got {type(adjacency).__name__}")
     if adjacency.shape[0] != adjacency.shape[1]:
         raise ValueError(f"adjacency must be square, got shape {adjacency.shape}")
+    if adjacency.shape[0] == 0:
+        raise ValueError("adjacency has no nodes (shape (0, 0))")
     coo = sp.coo_matrix(adjacency)
     edges = np.stack([coo.row, coo.col], -1).astype(np.int64)
+    if use_weights:
+        if not np.issubdtype(coo.data.dtype, np.number) or np.issubdtype(coo.data.dtype, np.complexfloating):
+            raise TypeError(f"adjacency must hold real edge costs, got dtype {coo.data.dtype}")
+        bad = ~np.isfinite(coo.data.astype(np.float64)) | (coo.data < 0)
+        if bad.any():
+            i = int(np.flatnonzero(bad)[0])
+            raise ValueError(
+                f"adjacency[{int(coo.row[i])}, {int(coo.col[i])}] = {coo.data[i]}; edge costs must be finite and >= 0"
+            )
+    elif pos is None:
+        raise ValueError("use_weights=False takes the costs from pos (Euclidean lengths): pass pos")
     return from_edge_list(
         edges,
         adjacency.shape[0],

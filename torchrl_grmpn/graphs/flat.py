@@ -164,6 +164,23 @@ def from_flat(
             raise ValueError(f"flat is missing the key {key!r}; expected the layout of to_flat")
     edge_index, ptr = flat.get("edge_index"), flat.get("ptr")
     nodes, edges, graphs = flat.get("nodes"), flat.get("edges"), flat.get("graphs")
+    for name, sub in (("nodes", nodes), ("edges", edges), ("graphs", graphs)):
+        if not isinstance(sub, TensorDictBase) or sub.batch_dims != 1:
+            raise ValueError(f"flat[{name!r}] must be a TensorDict with one batch dimension (see to_flat)")
+    if ptr.dtype != torch.long or edge_index.dtype != torch.long:
+        raise TypeError(f"flat['ptr'] and flat['edge_index'] must be long tensors, got {ptr.dtype}, {edge_index.dtype}")
+    for key, sub, name in (("index", nodes, "nodes"), ("slot", edges, "edges"), ("goal", graphs, "graphs")):
+        if key in sub.keys():
+            v = sub.get(key)
+            if v.dtype != torch.long or v.dim() != 1:
+                raise TypeError(f"flat[({name!r}, {key!r})] must be a long tensor [{name[0].upper()}], got {v.dtype} {list(v.shape)}")
+            if v.numel() and int(v.min()) < 0:
+                raise ValueError(f"flat[({name!r}, {key!r})] holds a negative index {int(v.min())}")
+    pos = nodes.get("pos")
+    if not pos.is_floating_point() or pos.dim() != 2:
+        raise ValueError(f"flat[('nodes','pos')] must be a float tensor [V, D], got {pos.dtype} {list(pos.shape)}")
+    if not edges.get("cost").is_floating_point():
+        raise TypeError(f"flat[('edges','cost')] must be a float tensor, got {edges.get('cost').dtype}")
     if edge_index.dim() != 2 or edge_index.shape[0] != 2 or edge_index.dtype != torch.long:
         raise ValueError(f"flat['edge_index'] must be a long tensor [2, E], got {edge_index.dtype} {list(edge_index.shape)}")
     B = graphs.batch_size[0]
@@ -182,6 +199,13 @@ def from_flat(
     eb = nb[src]
     if (nb[dst] != eb).any():
         raise ValueError("flat['edge_index'] holds an edge between two different graphs")
+    if V and ni.shape != (V,):
+        raise ValueError(f"flat[('nodes','index')] must have shape [{V}], got {list(ni.shape)}")
+    if V:
+        # two nodes of one graph must not share a padded position
+        key = nb * (int(ni.max()) + 1) + ni
+        if torch.unique(key).numel() != V:
+            raise ValueError("flat[('nodes','index')] gives two nodes of one graph the same index")
     N = int(ni.max()) + 1 if V else 1
     goal = graphs.get("goal")
     N = max(N, int(goal.max()) + 1) if B else N
@@ -200,6 +224,10 @@ def from_flat(
         start = torch.cummax(torch.where(first, torch.arange(E), torch.zeros_like(srt)), 0).values
         ek = torch.empty_like(src)
         ek[order] = torch.arange(E) - start
+    if E:
+        pair = (src * (int(ek.max()) + 1) + ek)
+        if torch.unique(pair).numel() != E:
+            raise ValueError("flat[('edges','slot')] gives two edges of one node the same slot")
     Kk = max(int(ek.max()) + 1 if E else 1, 1)
     if num_slots is not None:
         if num_slots < Kk:

@@ -121,7 +121,20 @@ def from_pyg(data: Any, goal: int | None = None, *, with_expert: bool = False) -
             if goal is None:
                 raise ValueError(f"data[{idx}] has no 'goal' attribute: pass goal=")
             g = goal
-        g = int(torch.as_tensor(g).reshape(-1)[0])
+        g = torch.as_tensor(g).reshape(-1)
+        if g.numel() != 1 or g.is_floating_point() or g.dtype == torch.bool:
+            raise ValueError(f"data[{idx}].goal must be one integer node index, got {g.tolist()}")
+        g = int(g[0])
+        ei = getattr(d, "edge_index", None)
+        if ei is None:
+            ei = torch.zeros(2, 0, dtype=torch.long)
+        if not torch.is_tensor(ei) or ei.dim() != 2 or ei.shape[0] != 2 or ei.is_floating_point() or ei.dtype == torch.bool:
+            raise ValueError(
+                f"data[{idx}].edge_index must be an integer tensor [2, E], got "
+                f"{getattr(ei, 'dtype', type(ei).__name__)} {list(getattr(ei, 'shape', []))}"
+            )
+        if d.num_nodes is None:
+            raise ValueError(f"data[{idx}] has no nodes to count: give it pos or num_nodes")
         cost = getattr(d, "edge_attr", None)
         if cost is not None:
             cost = torch.as_tensor(cost)
@@ -131,9 +144,10 @@ def from_pyg(data: Any, goal: int | None = None, *, with_expert: bool = False) -
                 raise ValueError(f"data[{idx}].edge_attr must be [E] or [E, 1] edge costs, got {list(cost.shape)}")
         pos = getattr(d, "pos", None)
         dtype = pos.dtype if pos is not None and pos.is_floating_point() else torch.float32
-        graphs.append(
-            from_edge_list(d.edge_index.t(), d.num_nodes, goal=g, cost=cost, pos=pos, dtype=dtype)
-        )
+        try:
+            graphs.append(from_edge_list(ei.t(), d.num_nodes, goal=g, cost=cost, pos=pos, dtype=dtype))
+        except (TypeError, ValueError) as err:  # name the Data object (edges = edge_index.t(), cost = edge_attr)
+            raise type(err)(f"data[{idx}]: {err}") from err
     out = stack(graphs)
     if with_expert:
         from torchrl_grmpn.graphs.expert import with_expert as _label
