@@ -71,6 +71,7 @@ from tensordict import TensorDictBase
 from torchrl_grmpn.graphs import keys as K
 from torchrl_grmpn.graphs.expert import cost_to_go, optimal_slots
 from torchrl_grmpn.graphs.validation import check_graph_batch
+from torchrl_grmpn.modules.base import PlannerModule
 
 __all__ = ["evaluate", "values_to_logits", "greedy_rollout", "accuracy", "optimal_moves", "counted_nodes", "THRESHOLDS",
            "OPT_RTOL"]
@@ -127,6 +128,8 @@ def _logits_of(policy_or_logits: Any, gb: TensorDictBase, call_kwargs: dict) -> 
             f"or a logits [B, N, K] / values [B, N] tensor, got {type(policy_or_logits).__name__}"
         )
     td = gb.exclude(K.EXPERT, "demo")  # a policy never sees the labels
+    if isinstance(policy_or_logits, PlannerModule):
+        call_kwargs = {"history": False, **call_kwargs}  # only the last step is scored
     with torch.no_grad():
         out = policy_or_logits(td, **call_kwargs)
     out = out if isinstance(out, TensorDictBase) else td
@@ -314,11 +317,13 @@ def evaluate(
             ``"demo"``, the demonstration-path nodes among them. ``nodes="demo", starts="demo"`` is
             the protocol of a test set labelled by one expert path per graph (the paper's Table 4).
         max_steps: rollout step cap (default ``N``).
-        **call_kwargs: passed to the policy (e.g. ``steps=40``).
+        **call_kwargs: passed to the policy (e.g. ``steps=40`` or ``steps="auto"``). A planner of
+            this package runs with ``history=False`` unless told otherwise: only its last step is scored.
 
     Returns:
         ``{"acc", "succ", "succ_grmpn", "diff", "diff_grmpn", "diff_gvin", "opt", "gppn_succ", "num_nodes",
-        "num_starts", "num_success"}``; rates are fractions in ``[0, 1]``.
+        "num_starts", "num_success"}``, and ``"steps"`` (the processing steps it ran) for a planner of
+        this package; rates are fractions in ``[0, 1]``.
 
     Examples:
         >>> import torch, torchrl_grmpn as tg
@@ -366,5 +371,7 @@ def evaluate(
         "num_success": n_succ,
     }
     out["diff"] = out[f"diff_{convention}"]
+    if isinstance(policy_or_logits, PlannerModule):
+        out["steps"] = policy_or_logits.last_steps
     logger.debug("evaluate: %s", out)
     return out

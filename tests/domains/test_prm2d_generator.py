@@ -17,9 +17,9 @@ from torchrl_grmpn.domains.prm2d import (
     prm_star_k,
     random_scene,
     segments_in_collision,
-    suggest_steps,
 )
 from torchrl_grmpn.domains.prm2d.collision import as_obstacles, single_threaded
+from torchrl_grmpn.modules.steps import suggest_steps
 
 
 @pytest.fixture(autouse=True)

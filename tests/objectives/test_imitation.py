@@ -161,6 +161,39 @@ def test_train_steps_rejects_bad_ranges(bad, err):
         GrMPNImitationLoss(_net(), train_steps=bad)
 
 
+def test_warmup_steps_supervise_the_steps_after_an_ungraded_warm_up_with_the_horizon_shifted():
+    """Progressive training: the loss of a warm-up of n steps equals the horizon-masked loss of
+    steps n+1..n+k of one full run, computed by hand."""
+    from torchrl_grmpn.graphs.hops import expert_hops
+    from torchrl_grmpn.objectives.imitation import masked_slot_nll
+
+    gb = maze_batch(2)
+    torch.manual_seed(0)
+    net = tg.modules.GrMPN(variant="gat", hidden=8, steps=3)
+    loss = GrMPNImitationLoss(net, nodes="all", horizon_mask=True, warmup_steps=(1, 6))
+    seen = set()
+    for seed in range(8):
+        torch.manual_seed(seed)
+        out = loss(gb)
+        torch.manual_seed(seed)
+        n = int(torch.randint(1, 7, ()))
+        seen.add(n)
+        logits = net(gb.copy(), steps=n + 3)[K.STEP_LOGITS][:, n:]
+        action, mask = gb[K.EXPERT_ACTION], gb[K.NODE_MASK] & (gb[K.EXPERT_ACTION] >= 0)
+        hops = expert_hops(gb[K.NBR], action, mask & torch.isfinite(gb[K.EXPERT_DIST]))
+        step_mask = mask.unsqueeze(1) & (hops.unsqueeze(1) <= torch.arange(n + 1, n + 4).view(1, -1, 1))
+        nll = masked_slot_nll(logits, action.unsqueeze(1).expand(logits.shape[:-1]))
+        want = (nll * step_mask).sum() / step_mask.sum()
+        assert torch.allclose(out["loss_imitation"], want, atol=1e-6)
+    assert len(seen) > 1
+
+
+@pytest.mark.parametrize("bad, err", [((-1, 3), ValueError), ((4, 2), ValueError), (5, TypeError)])
+def test_warmup_steps_rejects_bad_ranges(bad, err):
+    with pytest.raises(err, match="warmup_steps"):
+        GrMPNImitationLoss(_net(), warmup_steps=bad)
+
+
 def _diamond():
     """0 -> {1, 2} -> 3 (goal): via 1 costs 1 + 1, via 2 costs 1 + 1.5; 0 -> 3 directly costs 3."""
     edges = [[0, 1], [0, 2], [0, 3], [1, 3], [2, 3]]

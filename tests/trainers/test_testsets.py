@@ -5,7 +5,7 @@ import pytest
 from omegaconf import OmegaConf
 
 import torchrl_grmpn as tg
-from torchrl_grmpn.domains.prm2d import suggest_steps
+from torchrl_grmpn.modules.steps import suggest_steps
 from torchrl_grmpn.trainers.build import load_splits
 from torchrl_grmpn.trainers.cli import run_training
 from torchrl_grmpn.trainers.config import compose

@@ -167,6 +167,10 @@ class PlannerTransform(ModuleTransform):
             the episode (``False``, default: the graph and the goal do not change within an
             episode; only ``action_logits`` is re-read at the new node).
         no_grad: run the module without gradients (default ``True``).
+        steps: ``None`` (default) calls the module as it is; an int or ``"auto"`` calls a planner
+            of this package as ``module(td, steps=steps, history=False)``: ``"auto"`` lets it choose
+            its steps from the graph (:mod:`torchrl_grmpn.modules.steps`), and only its last step
+            is kept.
 
     Shapes:
         - **value_key**: [*B, N]; **logits_key**: [*B, N, K]; **action_logits_key**: [*B, K].
@@ -193,6 +197,7 @@ class PlannerTransform(ModuleTransform):
         action_logits_key: NestedKey | None = ("planner", "action_logits"),
         every_step: bool = False,
         no_grad: bool = True,
+        steps: int | str | None = None,
     ) -> None:
         if not callable(module):
             raise TypeError(f"module must be a callable TensorDict module, got {type(module).__name__}")
@@ -201,6 +206,9 @@ class PlannerTransform(ModuleTransform):
         super().__init__(module=module, no_grad=no_grad)
         self.value_key, self.logits_key, self.action_logits_key = value_key, logits_key, action_logits_key
         self.every_step = bool(every_step)
+        if steps is not None and steps != "auto" and (isinstance(steps, bool) or not isinstance(steps, int) or steps < 1):
+            raise ValueError(f"steps must be None, a positive int or 'auto', got {steps!r}")
+        self.call_kwargs = {} if steps is None else {"steps": steps, "history": False}
 
     def _in_keys(self):
         return [K.POS, K.NODE_MASK, K.NBR, K.NBR_MASK, K.EDGE_COST, K.GOAL, NODE]
@@ -215,7 +223,7 @@ class PlannerTransform(ModuleTransform):
             flat = flat.unsqueeze(0)
         nbr, nbr_mask = flat.get(K.NBR), flat.get(K.NBR_MASK)
         with torch.no_grad() if self.no_grad else torch.enable_grad():
-            out = self.module(flat.copy())
+            out = self.module(flat.copy(), **self.call_kwargs)
         out = out if isinstance(out, TensorDictBase) else flat
         keys = out.keys(include_nested=True)
         if K.VALUE not in keys and K.LOGITS not in keys:

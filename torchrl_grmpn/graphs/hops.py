@@ -2,7 +2,7 @@ r"""Hops from every node of a graph batch to its goal: along the expert's optima
 
 One message-passing step carries value information one hop, so a planner with :math:`k` processing
 steps knows nothing of the goal at a node :math:`i` with :math:`h(i) > k`. The hop counts choose
-:math:`k` at test time (:func:`torchrl_grmpn.domains.prm2d.suggest_steps`), mask the step outputs that
+:math:`k` at test time (:mod:`torchrl_grmpn.modules.steps`), mask the step outputs that
 cannot know the expert's move yet (:class:`~torchrl_grmpn.objectives.GrMPNImitationLoss` with
 ``horizon_mask=True``) and split a planner's Acc by distance (:mod:`torchrl_grmpn.report.analysis`).
 """
@@ -19,7 +19,7 @@ from tensordict import TensorDictBase
 from torchrl_grmpn.graphs import keys as K
 from torchrl_grmpn.graphs.validation import check_graph_batch
 
-__all__ = ["goal_hops", "expert_hops"]
+__all__ = ["goal_hops", "expert_hops", "fewest_hops"]
 
 
 def goal_hops(gb: TensorDictBase, mode: str = "auto") -> torch.Tensor:
@@ -40,15 +40,9 @@ def goal_hops(gb: TensorDictBase, mode: str = "auto") -> torch.Tensor:
     has_expert = K.EXPERT_ACTION in gb.keys(include_nested=True)
     if mode == "expert" and not has_expert:
         raise ValueError("mode='expert' needs ('expert', 'action'): run tg.graphs.with_expert first")
-    nbr, mask = gb.get(K.NBR), gb.get(K.NBR_MASK)
-    B, N, _ = nbr.shape
+    nbr = gb.get(K.NBR)
     if mode == "fewest" or not has_expert:
-        b, i, k = mask.nonzero(as_tuple=True)
-        src, dst = (b * N + i).numpy(), (b * N + nbr[b, i, k]).numpy()
-        rev = sp.csr_matrix((np.ones(len(src)), (dst, src)), shape=(B * N, B * N))
-        goals = (torch.arange(B) * N + gb.get(K.GOAL)).numpy()
-        hops = dijkstra(rev, directed=True, unweighted=True, indices=goals, min_only=True)
-        return torch.from_numpy(hops).view(B, N).masked_fill(~gb.get(K.NODE_MASK), math.inf)
+        return fewest_hops(nbr, gb.get(K.NBR_MASK), gb.get(K.NODE_MASK), gb.get(K.GOAL))
     reach = torch.isfinite(gb.get(K.EXPERT_DIST)) & gb.get(K.NODE_MASK)
     return expert_hops(nbr, gb.get(K.EXPERT_ACTION), reach)
 
@@ -79,3 +73,29 @@ def expert_hops(nbr: torch.Tensor, action: torch.Tensor, reach: torch.Tensor) ->
         depth = depth + torch.gather(depth, 1, nxt)
         nxt = torch.gather(nxt, 1, nxt)
     return depth.masked_fill(~reach, math.inf)
+
+
+def fewest_hops(nbr: torch.Tensor, nbr_mask: torch.Tensor, node_mask: torch.Tensor, goal: torch.Tensor) -> torch.Tensor:
+    """Fewest hops from every node to its goal along real edges, ``[B, N]`` float64 (``inf`` if none).
+
+    One breadth-first search from every goal over the reversed edges of the whole batch
+    (:func:`scipy.sparse.csgraph.dijkstra` with ``unweighted=True``); padded nodes get ``inf``.
+
+    Shapes:
+        - **nbr**, **nbr_mask**: ``[B, N, K]``; **node_mask**: ``[B, N]``; **goal**: ``[B]``
+        - **output**: ``[B, N]`` float64
+
+    Examples:
+        >>> nbr = torch.tensor([[[1], [2], [2]]])  # the path 0 -> 1 -> 2
+        >>> fewest_hops(nbr, torch.tensor([[[True], [True], [False]]]), torch.ones(1, 3, dtype=torch.bool),
+        ...             torch.tensor([2])).tolist()
+        [[2.0, 1.0, 0.0]]
+    """
+    B, N, _ = nbr.shape
+    nbr, nbr_mask, goal = nbr.detach().cpu(), nbr_mask.detach().cpu(), goal.detach().cpu()
+    b, i, k = nbr_mask.nonzero(as_tuple=True)
+    src, dst = (b * N + i).numpy(), (b * N + nbr[b, i, k]).numpy()
+    rev = sp.csr_matrix((np.ones(len(src)), (dst, src)), shape=(B * N, B * N))
+    goals = (torch.arange(B) * N + goal.reshape(B)).numpy()
+    hops = dijkstra(rev, directed=True, unweighted=True, indices=goals, min_only=True)
+    return torch.from_numpy(hops).view(B, N).masked_fill(~node_mask.detach().cpu(), math.inf)

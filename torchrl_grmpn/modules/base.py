@@ -1,64 +1,94 @@
 r"""The shared shell of every planner: a :class:`~tensordict.nn.TensorDictModule` over a graph batch.
 
-A planner's *core* is a plain :class:`torch.nn.Module` whose ``forward`` takes the graph tensors
-(``pos, node_mask, nbr, nbr_mask, edge_cost, goal`` and, for lattice models, ``free``) and a
-``steps`` keyword, and returns ``(value, values, logits, step_logits)``. :class:`PlannerModule` reads
-those tensors from the graph batch (design.md §3), forwards call-time keywords (``net(gb, steps=30)``)
-and writes the outputs under the keys of :mod:`torchrl_grmpn.graphs.keys`.
+A planner's *core* is a plain :class:`torch.nn.Module` that encodes the graph tensors
+(``pos, node_mask, nbr, nbr_mask, edge_cost, goal`` and, for lattice models, ``free``) once and then
+gives, one processing step at a time, the step's node values :math:`V^{(t)}` ``[B, N]`` and slot
+logits :math:`\ell^{(t)}` ``[B, N, K]`` (:meth:`PlannerCore._iterate`). :class:`PlannerCore` drives
+that iteration and decides, per call, how many steps run and what is kept:
 
+- ``steps=k`` runs :math:`k` steps; ``steps="auto"`` lets the planner choose from the graph
+  (:class:`~torchrl_grmpn.modules.steps.AutoSteps`: at least the goal's hop eccentricity, then until
+  the greedy policy settles, with a cap);
+- ``history=False`` keeps only the last step (``values [B, 1, N]``, ``step_logits [B, 1, N, K]``), so
+  inference on thousands of nodes for hundreds of steps never builds the ``[B, k, N, K]`` stack;
+- ``warmup=n`` first runs :math:`n` steps without gradient and returns the :math:`k` steps after
+  them (progressive training: the update learns to improve a state that iteration reached, not a
+  step index).
+
+:class:`PlannerModule` reads those tensors from the graph batch (design.md §3), forwards the call-time
+keywords (``net(gb, steps=30)``) and writes the outputs under the keys of :mod:`torchrl_grmpn.graphs.keys`.
 Leading batch dimensions are flattened, so a planner also runs on a ``[T, B]`` rollout or a ``[]``
 single graph.
 """
 from __future__ import annotations
 
-from typing import Sequence
+from typing import Iterator, Sequence, Union
 
 import torch
 from tensordict.nn import TensorDictModule
 from torch import nn
 
 from torchrl_grmpn.graphs import keys as K
+from torchrl_grmpn.modules.steps import AutoSteps, hop_eccentricity
 
-__all__ = ["PlannerCore", "PlannerModule", "GRAPH_IN_KEYS", "PLANNER_OUT_KEYS"]
+__all__ = ["PlannerCore", "PlannerModule", "GRAPH_IN_KEYS", "PLANNER_OUT_KEYS", "Steps"]
 
 #: graph tensors a core reads, in the order of its ``forward`` arguments
 GRAPH_IN_KEYS = [K.POS, K.NODE_MASK, K.NBR, K.NBR_MASK, K.EDGE_COST, K.GOAL]
 #: what every planner writes
 PLANNER_OUT_KEYS = [K.VALUE, K.VALUES, K.LOGITS, K.STEP_LOGITS]
 
+#: a number of processing steps: a positive int or ``"auto"``
+Steps = Union[int, str]
+
+
+def _check_count(name: str, value, minimum: int) -> int:
+    if isinstance(value, bool) or not isinstance(value, int):
+        raise TypeError(f"{name} must be an int, got {type(value).__name__}")
+    if value < minimum:
+        raise ValueError(f"{name} must be >= {minimum}, got {value}")
+    return value
+
 
 class PlannerCore(nn.Module):
-    """Base of planner cores: ``steps`` handling and flattening of leading batch dimensions.
+    """Base of planner cores: the step loop, ``steps`` / ``history`` / ``warmup`` and batch flattening.
 
-    Subclasses implement ``_plan(*tensors, steps)`` on ``[B, ...]`` tensors. ``_trailing`` gives, for
-    every input, how many trailing (non-batch) dimensions it has.
+    Subclasses implement :meth:`_iterate` on ``[B, ...]`` tensors: it encodes the graph and returns an
+    endless iterator of per-step outputs. ``_trailing`` gives, for every
+    input, how many trailing (non-batch) dimensions it has. After every call, :attr:`last_steps`
+    holds the number of steps the call returned the outputs of (after its warm-up).
     """
 
     _trailing: tuple[int, ...] = (2, 1, 2, 2, 2, 0)
 
-    def __init__(self, steps: int) -> None:
+    def __init__(self, steps: Steps, auto: AutoSteps | None = None) -> None:
         super().__init__()
         self.steps = steps
+        self.auto = AutoSteps() if auto is None else auto
+        self.last_steps: int | None = None
 
     @property
-    def steps(self) -> int:
-        """Default number of processing steps ``k`` (overridable per call)."""
+    def steps(self) -> Steps:
+        """Default number of processing steps ``k`` (an int, or ``"auto"``; overridable per call)."""
         return self._steps
 
     @steps.setter
-    def steps(self, value: int) -> None:
+    def steps(self, value: Steps) -> None:
         self._steps = self._check_steps(value)
 
     @staticmethod
-    def _check_steps(value) -> int:
-        if isinstance(value, bool) or not isinstance(value, int):
-            raise TypeError(f"steps must be an int, got {type(value).__name__}")
-        if value < 1:
-            raise ValueError(f"steps must be >= 1, got {value}")
-        return value
+    def _check_steps(value) -> Steps:
+        if value == "auto":
+            return "auto"
+        if isinstance(value, str):
+            raise ValueError(f"steps must be a positive int or 'auto', got {value!r}")
+        return _check_count("steps", value, 1)
 
-    def forward(self, *tensors: torch.Tensor, steps: int | None = None):
+    def forward(self, *tensors: torch.Tensor, steps: Steps | None = None, history: bool = True, warmup: int = 0):
         steps = self.steps if steps is None else self._check_steps(steps)
+        warmup = _check_count("warmup", warmup, 0)
+        if not isinstance(history, bool):
+            raise TypeError(f"history must be a bool, got {type(history).__name__}")
         if len(tensors) != len(self._trailing):
             raise TypeError(f"{type(self).__name__} takes {len(self._trailing)} graph tensors, got {len(tensors)}")
         for i, t in enumerate(tensors):
@@ -66,29 +96,69 @@ class PlannerCore(nn.Module):
                 raise KeyError(f"{type(self).__name__}: input {i} of the graph batch is missing")
         lead = tensors[5].shape  # the goal: one per graph
         flat = [t.reshape(-1, *t.shape[t.dim() - n :]) for t, n in zip(tensors, self._trailing)]
-        outs = self._plan(*flat, steps=steps)
+        outs = self._drive(self._iterate(*flat), flat, steps, history, warmup)
         if len(lead) == 1:
             return outs
         return tuple(o.reshape(*lead, *o.shape[1:]) for o in outs)
 
-    def _plan(self, *tensors: torch.Tensor, steps: int):  # pragma: no cover - abstract
+    def _drive(self, it: Iterator, flat: list, steps: Steps, history: bool, warmup: int):
+        if warmup:
+            with torch.no_grad():
+                for _ in range(warmup):
+                    next(it)
+        if steps == "auto":
+            _, node_mask, nbr, nbr_mask, _, goal = flat[:6]
+            k0, cap, patience = self.auto.bounds(hop_eccentricity(nbr, nbr_mask, node_mask, goal))
+        else:
+            k0, cap, patience = steps, steps, 0
+        values, logits, policy, settled = [], [], None, 0
+        for t in range(1, cap + 1):
+            v, lg = next(it)
+            if history or t == 1:
+                values.append(v)
+                logits.append(lg)
+            else:
+                values[0], logits[0] = v, lg
+            if patience:
+                greedy = lg.argmax(-1)
+                settled = settled + 1 if policy is not None and torch.equal(greedy, policy) else 0
+                policy = greedy
+                if t >= k0 and settled >= patience:
+                    break
+        self.last_steps = t
+        return v, torch.stack(values, 1), lg, torch.stack(logits, 1)
+
+    def _iterate(self, *tensors: torch.Tensor) -> Iterator[tuple[torch.Tensor, torch.Tensor]]:  # pragma: no cover
+        """Encode the graph now; return an iterator of ``(value [B, N], logits [B, N, K])`` after each step.
+
+        The encoding runs in the call, not at the first ``next``, so that it keeps its gradient
+        when the first steps run as a warm-up without one.
+        """
         raise NotImplementedError
 
 
 class PlannerModule(TensorDictModule):
     """A :class:`~tensordict.nn.TensorDictModule` around a :class:`PlannerCore`.
 
-    ``steps`` is an attribute (the core's default) and a call-time keyword: ``net(gb, steps=30)``.
+    ``steps`` is an attribute (the core's default) and a call-time keyword, ``net(gb, steps=30)`` or
+    ``net(gb, steps="auto")``; so are ``history=False`` (keep only the last step's outputs) and
+    ``warmup=n`` (run ``n`` steps without gradient first). :attr:`last_steps` is the number of steps
+    the last call returned.
     """
 
     def __init__(self, core: PlannerCore, in_keys: Sequence = GRAPH_IN_KEYS, out_keys: Sequence = PLANNER_OUT_KEYS):
         super().__init__(core, in_keys=list(in_keys), out_keys=list(out_keys))
 
     @property
-    def steps(self) -> int:
-        """Default number of processing steps ``k``; set it to change ``k`` for later calls."""
+    def steps(self) -> Steps:
+        """Default number of processing steps ``k`` (an int or ``"auto"``); set it to change later calls."""
         return self.module.steps
 
     @steps.setter
-    def steps(self, value: int) -> None:
+    def steps(self, value: Steps) -> None:
         self.module.steps = value
+
+    @property
+    def last_steps(self) -> int | None:
+        """How many processing steps the last call returned the outputs of (``None`` before any call)."""
+        return self.module.last_steps

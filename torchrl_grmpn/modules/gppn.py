@@ -34,7 +34,7 @@ class GPPNCore(ImagePlannerCore):
         self.lstm = nn.LSTMCell(l_i, l_h)
         self.policy = nn.Conv2d(l_h, 8, 1)
 
-    def _image_plan(self, x: torch.Tensor, steps: int):
+    def _image_steps(self, x: torch.Tensor):
         B, _, H, W = x.shape
         k, pad = self.inp.kernel_size[0], self.inp.padding
         to_cells = lambda t: t.permute(0, 2, 3, 1).reshape(B * H * W, -1)  # noqa: E731
@@ -54,15 +54,15 @@ class GPPNCore(ImagePlannerCore):
             cols = cell_taps.reshape(B, H * W, -1).transpose(1, 2)
             return to_cells(nn.functional.fold(cols, (H, W), k, padding=pad))
 
-        out = hc @ readout.t()
-        qs, vs = [], []
-        for _ in range(steps):
-            hc, cc = self.lstm(i_r + conv_h(out[:, n_pi:]), (hc, cc))
+        def iterate(hc, cc):
             out = hc @ readout.t()
-            q = (out[:, :n_pi] + self.policy.bias).view(B, H, W, n_pi).permute(0, 3, 1, 2)
-            qs.append(q)
-            vs.append(q.amax(1))
-        return torch.stack(qs, 1), torch.stack(vs, 1)
+            while True:
+                hc, cc = self.lstm(i_r + conv_h(out[:, n_pi:]), (hc, cc))
+                out = hc @ readout.t()
+                q = (out[:, :n_pi] + self.policy.bias).view(B, H, W, n_pi).permute(0, 3, 1, 2)
+                yield q, q.amax(1)
+
+        return iterate(hc, cc)
 
 
 class GPPN(PlannerModule):

@@ -132,7 +132,7 @@ class GrMPNCore(PlannerCore):
             return self.gru(update.reshape(-1, update.shape[-1]), v.reshape(-1, v.shape[-1])).view_as(v)
         return update
 
-    def _plan(self, pos, node_mask, nbr, nbr_mask, edge_cost, goal, *, steps: int):
+    def _iterate(self, pos, node_mask, nbr, nbr_mask, edge_cost, goal):
         if pos.shape[-1] != self.pos_dim:
             raise ValueError(f"('graph', 'pos') has {pos.shape[-1]} coordinates but the model was built with pos_dim={self.pos_dim}")
         B, N, _ = nbr.shape
@@ -143,20 +143,20 @@ class GrMPNCore(PlannerCore):
         r = self.reward(torch.cat([h, flag], -1))
         e_hat = self.encode_edge(edge_inputs(self.edge_mode, pos, edge_cost, index))
         edges = self.step.prepare_edges(e_hat)
+        edge_term = None if self.edge_readout is None else self.edge_readout(e_hat).squeeze(-1)
         gamma = self.gamma()
-        v = torch.zeros_like(h)
-        e = e_hat
         node = node_mask.to(h.dtype)
-        values = []
-        for _ in range(steps):
-            update, e = self.step(r, h, v, e, edges, index, nbr_mask, gamma)
-            v = self._update_state(v, update)
-            values.append(self.decode(v).squeeze(-1) * node)
-        values = torch.stack(values, 1)
-        step_logits = slot_logits(values, nbr, nbr_mask)
-        if self.edge_readout is not None:
-            step_logits = step_logits + self.edge_readout(e_hat).squeeze(-1).unsqueeze(1)
-        return values[:, -1], values, step_logits[:, -1], step_logits
+
+        def iterate():
+            v, e = torch.zeros_like(h), e_hat
+            while True:
+                update, e = self.step(r, h, v, e, edges, index, nbr_mask, gamma)
+                v = self._update_state(v, update)
+                value = self.decode(v).squeeze(-1) * node
+                logits = slot_logits(value, nbr, nbr_mask)
+                yield value, logits if edge_term is None else logits + edge_term
+
+        return iterate()
 
 
 class GrMPN(PlannerModule):

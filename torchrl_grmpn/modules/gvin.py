@@ -56,7 +56,7 @@ class GVINCore(PlannerCore):
             self.reward.bias.zero_()
         self.gamma = Discount(gamma, learn_gamma)
 
-    def _plan(self, pos, node_mask, nbr, nbr_mask, edge_cost, goal, *, steps: int):
+    def _iterate(self, pos, node_mask, nbr, nbr_mask, edge_cost, goal):
         if pos.shape[-1] != self.pos_dim:
             raise ValueError(f"('graph', 'pos') has {pos.shape[-1]} coordinates but GVIN was built with pos_dim={self.pos_dim}")
         B, N, Kk = nbr.shape
@@ -74,17 +74,15 @@ class GVINCore(PlannerCore):
         r = self.reward(goal_flag(goal, N, pos.dtype).unsqueeze(-1)).squeeze(-1)  # [B, N]
         gamma = self.gamma()
         node = node_mask.to(pos.dtype)
-        v = torch.zeros_like(r)
-        values, backups = [], []
-        for _ in range(steps):
-            backup = r + gamma * v
-            q = (P * gather_nodes(backup, index, nbr.shape).unsqueeze(-1)).sum(2)  # [B, N, A]
-            v = q.amax(-1) * node
-            values.append(v)
-            backups.append(r + gamma * v)
-        values, backups = torch.stack(values, 1), torch.stack(backups, 1)
-        step_logits = slot_logits(backups, nbr, nbr_mask)
-        return values[:, -1], values, step_logits[:, -1], step_logits
+
+        def iterate():
+            v = torch.zeros_like(r)
+            while True:
+                q = (P * gather_nodes(r + gamma * v, index, nbr.shape).unsqueeze(-1)).sum(2)  # [B, N, A]
+                v = q.amax(-1) * node
+                yield v, slot_logits(r + gamma * v, nbr, nbr_mask)
+
+        return iterate()
 
 
 class GVIN(PlannerModule):

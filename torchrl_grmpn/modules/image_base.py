@@ -1,9 +1,12 @@
 r"""Shared shell of the image planners (VIN, GPPN): graph batch -> image -> per-cell action values -> slots.
 
-A subclass implements ``_image_plan(x [B, 2, H, W], steps) -> (q [B, k, 8, H, W], v [B, k, H, W])``;
-this base turns them into the planner outputs with :mod:`~torchrl_grmpn.modules.lattice`.
+A subclass implements ``_image_steps(x [B, 2, H, W])``, which yields ``(q [B, 8, H, W], v [B, H, W])``
+after each step; this base turns them into the planner outputs with :mod:`~torchrl_grmpn.modules.lattice`.
 """
 from __future__ import annotations
+
+import itertools
+from typing import Iterator
 
 import torch
 
@@ -27,17 +30,20 @@ class ImagePlannerCore(PlannerCore):
         if isinstance(kernel, bool) or not isinstance(kernel, int) or kernel < 1 or kernel % 2 != 1:
             raise ValueError(f"kernel must be a positive odd int, got {kernel!r}")
 
-    def _image_plan(self, x: torch.Tensor, steps: int):  # pragma: no cover - abstract
+    def _image_steps(self, x: torch.Tensor) -> Iterator[tuple[torch.Tensor, torch.Tensor]]:  # pragma: no cover
+        """Encode ``x`` now; return an iterator of ``(q [B, 8, H, W], v [B, H, W])`` after each step, without end."""
         raise NotImplementedError
 
-    def _plan(self, pos, node_mask, nbr, nbr_mask, edge_cost, goal, free, *, steps: int):
+    def _image_plan(self, x: torch.Tensor, steps: int) -> tuple[torch.Tensor, torch.Tensor]:
+        """``steps`` steps of :meth:`_image_steps`, stacked: ``(q [B, k, 8, H, W], v [B, k, H, W])``."""
+        qs, vs = zip(*itertools.islice(self._image_steps(x), steps))
+        return torch.stack(qs, 1), torch.stack(vs, 1)
+
+    def _iterate(self, pos, node_mask, nbr, nbr_mask, edge_cost, goal, free):
         if free.dim() != 3:
             raise ValueError(f"('lattice', 'free') must be [B, H, W], got {list(free.shape)}")
         pos = pos if pos.is_floating_point() else pos.float()
-        x = lattice.images(free, pos, node_mask, goal)
-        q, v = self._image_plan(x, steps)
         cell = lattice.cell_index(pos, node_mask, free.shape[-1])
         actions = lattice.slot_actions(pos, nbr, nbr_mask)
-        values = lattice.node_values(v, cell, node_mask)
-        step_logits = lattice.slot_logits_from_q(q, cell, actions)
-        return values[:, -1], values, step_logits[:, -1], step_logits
+        steps = self._image_steps(lattice.images(free, pos, node_mask, goal))
+        return ((lattice.node_values(v, cell, node_mask), lattice.slot_logits_from_q(q, cell, actions)) for q, v in steps)

@@ -30,17 +30,18 @@ class VINCore(ImagePlannerCore):
         self.q_v = nn.Conv2d(1, l_q, kernel, padding=kernel // 2, bias=False)
         self.policy = nn.Conv2d(l_q, 8, 1, bias=False)
 
-    def _image_plan(self, x: torch.Tensor, steps: int):
+    def _image_steps(self, x: torch.Tensor):
         r = self.r(self.h(x))
         qr = self.q_r(r)
-        v = torch.zeros_like(r)
-        qs, vs = [], []
-        for _ in range(steps):
-            q = qr + self.q_v(v)
-            v = q.amax(1, keepdim=True)
-            qs.append(self.policy(q))
-            vs.append(v[:, 0])
-        return torch.stack(qs, 1), torch.stack(vs, 1)
+
+        def iterate():
+            v = torch.zeros_like(r)
+            while True:
+                q = qr + self.q_v(v)
+                v = q.amax(1, keepdim=True)
+                yield self.policy(q), v[:, 0]
+
+        return iterate()
 
 
 class VIN(PlannerModule):

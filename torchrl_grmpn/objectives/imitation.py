@@ -53,6 +53,19 @@ def _soft_nll(logits: torch.Tensor, target: torch.Tensor) -> torch.Tensor:
     return -torch.where(target > 0, target * logp, torch.zeros_like(logp)).sum(-1)
 
 
+def _step_range(name: str, value, minimum: int) -> tuple[int, int] | None:
+    """``None`` or a validated pair ``(lo, hi)`` with ``minimum <= lo <= hi``."""
+    if value is None:
+        return None
+    try:
+        lo, hi = (int(v) for v in value)
+    except (TypeError, ValueError):
+        raise TypeError(f"{name} must be None or a pair (lo, hi) of ints, got {value!r}") from None
+    if not minimum <= lo <= hi:
+        raise ValueError(f"{name} must satisfy {minimum} <= lo <= hi, got {value!r}")
+    return lo, hi
+
+
 class GrMPNImitationLoss(LossModule):
     r"""Imitation loss of graph planners: cross-entropy of the expert's next-node slot.
 
@@ -105,6 +118,13 @@ class GrMPNImitationLoss(LossModule):
     :math:`k`, so that more steps at test time (for example from the graph's hop diameter) help
     rather than hurt.
 
+    With ``warmup_steps=(lo, hi)`` (progressive training, after Bansal et al., 2022), each call also
+    draws :math:`n \sim \mathcal{U}\{lo, \dots, hi\}` and first runs :math:`n` steps without gradient
+    (``warmup=n``), then supervises the :math:`k` steps after them as above, step :math:`t` counting as
+    step :math:`n + t` for ``horizon_mask``. The update is then taught to improve, or keep, a state
+    that iteration reached, not a state tied to a step index: what a planner needs to go on
+    improving, or stay put, when it runs many more steps than it was trained with.
+
     The returned ``"accuracy"`` is the detached fraction of supervised nodes whose arg-max slot of
     the final logits is optimal (any slot of ``("expert", "optimal")`` when present, ties
     included; otherwise the slot ``("expert", "action")``). ``"num_targets"`` is :math:`|S|`.
@@ -124,6 +144,9 @@ class GrMPNImitationLoss(LossModule):
         train_steps (tuple of two ints, optional): the range ``(lo, hi)`` the number of
             processing steps of each call is drawn from; ``None`` (default) runs the planner's own
             ``k``. Needs a planner whose call takes ``steps=`` (every planner of this package).
+        warmup_steps (tuple of two ints, optional): the range ``(lo, hi)``, ``0 <= lo <= hi``, of the
+            number of steps run without gradient before the supervised ones; ``None`` (default)
+            runs none. Needs a planner whose call takes ``warmup=``.
         target_temperature (float, optional): the temperature :math:`\tau > 0` (in cost units) of
             Boltzmann targets over the expert's excess costs; ``None`` (default) supervises the
             expert's slot. Needs ``("expert", "dist")``, ``("graph", "edge_cost")``, ``("graph", "nbr")``
@@ -208,6 +231,7 @@ class GrMPNImitationLoss(LossModule):
         horizon_mask: bool = False,
         train_steps: tuple[int, int] | None = None,
         target_temperature: float | None = None,
+        warmup_steps: tuple[int, int] | None = None,
     ) -> None:
         if not isinstance(actor_network, TensorDictModule) and not hasattr(actor_network, "in_keys"):
             raise TypeError(
@@ -217,14 +241,8 @@ class GrMPNImitationLoss(LossModule):
             raise ValueError(f"nodes must be 'demo' or 'all', got {nodes!r}")
         if horizon_mask and not deep_supervision:
             raise ValueError("horizon_mask=True masks the step outputs of deep supervision; it needs deep_supervision=True")
-        if train_steps is not None:
-            try:
-                lo, hi = (int(v) for v in train_steps)
-            except (TypeError, ValueError):
-                raise TypeError(f"train_steps must be None or a pair (lo, hi) of ints, got {train_steps!r}") from None
-            if not 1 <= lo <= hi:
-                raise ValueError(f"train_steps must satisfy 1 <= lo <= hi, got {train_steps!r}")
-            train_steps = (lo, hi)
+        train_steps = _step_range("train_steps", train_steps, 1)
+        warmup_steps = _step_range("warmup_steps", warmup_steps, 0)
         if target_temperature is not None:
             if isinstance(target_temperature, bool) or not isinstance(target_temperature, (int, float)):
                 raise TypeError(f"target_temperature must be None or a positive number, got {target_temperature!r}")
@@ -234,6 +252,7 @@ class GrMPNImitationLoss(LossModule):
         super().__init__()
         self.target_temperature = target_temperature
         self.train_steps = train_steps
+        self.warmup_steps = warmup_steps
         self._in_keys = None
         self.nodes = nodes
         self.deep_supervision = bool(deep_supervision)
@@ -313,6 +332,10 @@ class GrMPNImitationLoss(LossModule):
         if self.train_steps is not None:
             lo, hi = self.train_steps
             call["steps"] = int(torch.randint(lo, hi + 1, ()))
+        offset = 0
+        if self.warmup_steps is not None:
+            lo, hi = self.warmup_steps
+            offset = call["warmup"] = int(torch.randint(lo, hi + 1, ()))
         with self.actor_network_params.to_module(self.actor_network, preserve_module_state=False):
             tensordict = self.actor_network(tensordict, **call)
         logits = tensordict.get(self.tensor_keys.logits)
@@ -331,7 +354,7 @@ class GrMPNImitationLoss(LossModule):
             if self.horizon_mask:
                 reach = torch.isfinite(tensordict.get(self.tensor_keys.expert_dist)) & mask
                 hops = expert_hops(tensordict.get(self.tensor_keys.nbr), action, reach)
-                step = torch.arange(1, nll.shape[1] + 1, device=nll.device).view(1, -1, 1)
+                step = torch.arange(offset + 1, offset + nll.shape[1] + 1, device=nll.device).view(1, -1, 1)
                 step_mask = step_mask & (hops.unsqueeze(1) <= step)
             loss = (nll * step_mask).sum() / step_mask.sum().clamp_min(1).to(logits.dtype)
         else:

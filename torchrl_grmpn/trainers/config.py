@@ -147,6 +147,7 @@ class ImitationLossConfig:
     horizon_mask: bool = False  # step t supervises only nodes at most t expert hops from the goal
     train_steps: Optional[List[int]] = None  # [lo, hi]: draw each batch's number of steps from lo..hi
     target_temperature: Optional[float] = None  # tau > 0: Boltzmann targets over the expert's excess costs
+    warmup_steps: Optional[List[int]] = None  # [lo, hi]: steps run without gradient before the supervised ones
 
 
 @dataclass
@@ -196,7 +197,7 @@ class TrainConfig:
     ``test_sets`` adds evaluations on other datasets, ``{name: {env, split, steps, threshold, nodes}}``:
     ``env`` is an env preset name (``prm2d_500``) or an inline :class:`GraphDatasetConfig`;
     ``split`` defaults to ``test``; ``steps`` is an int, ``null`` (the model's own k) or ``"auto"``
-    (:func:`torchrl_grmpn.domains.prm2d.suggest_steps` of each test set); ``threshold`` / ``nodes``
+    (:func:`torchrl_grmpn.modules.steps.suggest_steps` of each test set); ``threshold`` / ``nodes``
     default to the trainer's. The metrics land in ``metrics.json`` under ``name``.
     """
 

@@ -7,13 +7,14 @@ from tensordict.nn import TensorDictModuleBase
 
 from torchrl_grmpn import metrics
 from torchrl_grmpn.graphs import keys as K
+from torchrl_grmpn.modules.base import PlannerModule
 
 __all__ = ["planner_logits", "evaluate_planner"]
 
 
 @torch.no_grad()
 def planner_logits(
-    net: TensorDictModuleBase, graphs: TensorDictBase, *, batch_size: int = 64, steps: int | None = None
+    net: TensorDictModuleBase, graphs: TensorDictBase, *, batch_size: int = 64, steps: int | str | None = None
 ) -> torch.Tensor:
     """Final slot logits ``[B, N, K]`` of ``net`` on ``graphs``, computed ``batch_size`` graphs at a time.
 
@@ -21,8 +22,8 @@ def planner_logits(
         net: a planner writing ``"logits"``.
         graphs: a padded graph batch ``[B]``.
         batch_size: graphs per forward pass.
-        steps: processing steps at test time (passed as ``net(td, steps=steps)``), default the
-            model's own.
+        steps: processing steps at test time (passed as ``net(td, steps=steps)``; an int or
+            ``"auto"``, chosen per chunk), default the model's own.
 
     Examples:
         >>> import torch
@@ -36,6 +37,9 @@ def planner_logits(
     """
     if batch_size <= 0:
         raise ValueError(f"batch_size must be > 0, got {batch_size}")
+    call = {} if steps is None else {"steps": steps}
+    if isinstance(net, PlannerModule):
+        call["history"] = False  # only the last step is read: no [B, k, N, K] stack
     was_training = getattr(net, "training", False)
     if hasattr(net, "eval"):
         net.eval()
@@ -43,7 +47,7 @@ def planner_logits(
         outs = []
         for start in range(0, graphs.batch_size[0], batch_size):
             chunk = graphs[start : start + batch_size].copy()
-            td = net(chunk, steps=steps) if steps is not None else net(chunk)
+            td = net(chunk, **call)
             outs.append(td.get(K.LOGITS))
         return torch.cat(outs, 0)
     finally:
@@ -56,7 +60,7 @@ def evaluate_planner(
     graphs: TensorDictBase,
     *,
     batch_size: int = 64,
-    steps: int | None = None,
+    steps: int | str | None = None,
     convention: str = "grmpn",
     threshold: float = 3.0,
     nodes: str = "all",

@@ -10,7 +10,7 @@ inline dataset config, ``steps`` an int, ``None`` (the model's own k) or ``"auto
     k = \max\bigl(k_{\min},\ \lceil h_{\max} \rceil + m\bigr),
 
 with :math:`h_{\max}` the longest hop count to the goal in that test set
-(:func:`torchrl_grmpn.domains.prm2d.suggest_steps`), so that value information reaches every node.
+(:func:`torchrl_grmpn.modules.steps.suggest_steps`), so that value information reaches every node.
 """
 from __future__ import annotations
 
@@ -86,7 +86,7 @@ def evaluate_test_sets(net, cfg: Any, *, generate: bool = True, workers: int = 1
                             [spec["split"]], f"test_sets.{name}")
         steps = spec["steps"]
         if steps == "auto":
-            from torchrl_grmpn.domains.prm2d import suggest_steps
+            from torchrl_grmpn.modules.steps import suggest_steps
 
             steps = suggest_steps(gb, minimum=int(getattr(net, "steps", 1)))  # never below the trained k
         kw = {**base, "steps": steps}

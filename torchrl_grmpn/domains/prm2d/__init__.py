@@ -6,8 +6,10 @@
 * :mod:`.prm` -- batched roadmaps in torch: PRM* (every free edge to the k nearest) or LaValle's basic
   PRM (edges across components only: a forest);
 * :mod:`.ompl_prm` -- the OMPL PRM* reference on the same scene;
-* :mod:`.generator` -- the ``"prm2d"`` dataset generator (registered on import);
-* :mod:`.steps` -- :func:`suggest_steps`, the number of processing steps from the graph.
+* :mod:`.generator` -- the ``"prm2d"`` dataset generator (registered on import).
+
+The number of processing steps for a roadmap is chosen with the planners
+(:mod:`torchrl_grmpn.modules.steps`).
 """
 from torchrl_grmpn.domains.prm2d.collision import (
     clearance,
@@ -20,8 +22,6 @@ from torchrl_grmpn.domains.prm2d.generator import pick_start_goal, prm2d
 from torchrl_grmpn.domains.prm2d.ompl_prm import ompl_available, ompl_roadmap
 from torchrl_grmpn.domains.prm2d.prm import Roadmap, build_roadmaps, prm_star_k, sample_free
 from torchrl_grmpn.domains.prm2d.scene import BOX, DISC, Scene, random_scene
-from torchrl_grmpn.domains.prm2d.steps import suggest_steps
-from torchrl_grmpn.graphs.hops import goal_hops
 
 __all__ = [
     "BOX",
@@ -41,6 +41,4 @@ __all__ = [
     "ompl_roadmap",
     "prm2d",
     "pick_start_goal",
-    "goal_hops",
-    "suggest_steps",
 ]

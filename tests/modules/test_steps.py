@@ -1,0 +1,130 @@
+"""How many steps a planner runs, and what it keeps: ``steps="auto"``, ``history=False``, ``warmup``."""
+from __future__ import annotations
+
+import itertools
+
+import pytest
+import torch
+
+import torchrl_grmpn as tg
+from torchrl_grmpn.graphs import keys as K
+from torchrl_grmpn.modules.steps import AutoSteps, hop_eccentricity
+
+GRAPH_MODELS = {
+    "grmpn_gat": lambda: tg.modules.GrMPN(variant="gat", hidden=8, steps=6),
+    "grmpn_gn": lambda: tg.modules.GrMPN(variant="gn", hidden=8, steps=6, readout="q"),
+    "grmpn_gru": lambda: tg.modules.GrMPN(variant="gat", hidden=8, steps=6, state_update="gru"),
+    "gvin": lambda: tg.modules.GVIN(steps=6, channels=3, hidden=8),
+}
+IMAGE_MODELS = {
+    "vin": lambda: tg.modules.VIN(steps=6, l_h=8, l_q=4),
+    "gppn": lambda: tg.modules.GPPN(steps=6, l_h=8, kernel=3),
+}
+OUTS = (K.VALUE, K.VALUES, K.LOGITS, K.STEP_LOGITS)
+
+
+def _batch(name, graphs, lattices):
+    return (graphs if name in GRAPH_MODELS else lattices).clone()
+
+
+def _path(n: int):
+    """The path 0 - 1 - ... - (n-1), goal at the end, unit costs."""
+    return tg.graphs.from_edge_list([[i, i + 1] for i in range(n - 1)], cost=[1.0] * (n - 1),
+                                    pos=[[float(i), 0.0] for i in range(n)], goal=n - 1, directed=False)
+
+
+@pytest.mark.parametrize("name", [*GRAPH_MODELS, *IMAGE_MODELS])
+def test_last_step_only_forward_equals_the_last_step_of_the_full_forward(name, graphs, lattices):
+    torch.manual_seed(0)
+    net = {**GRAPH_MODELS, **IMAGE_MODELS}[name]().eval()
+    gb = _batch(name, graphs, lattices)
+    full = net(gb.clone(), steps=7)
+    with torch.no_grad():
+        last = net(gb.clone(), steps=7, history=False)
+    assert last[K.VALUES].shape[1] == last[K.STEP_LOGITS].shape[1] == 1 and net.last_steps == 7
+    torch.testing.assert_close(last[K.VALUE], full[K.VALUE])
+    torch.testing.assert_close(last[K.LOGITS], full[K.LOGITS])
+    torch.testing.assert_close(last[K.VALUES][:, 0], full[K.VALUES][:, -1])
+    torch.testing.assert_close(last[K.STEP_LOGITS][:, 0], full[K.STEP_LOGITS][:, -1])
+
+
+@pytest.mark.parametrize("name", [*GRAPH_MODELS, *IMAGE_MODELS])
+def test_warmup_returns_the_steps_after_it_without_gradient_through_it(name, graphs, lattices):
+    torch.manual_seed(0)
+    net = {**GRAPH_MODELS, **IMAGE_MODELS}[name]()
+    gb = _batch(name, graphs, lattices)
+    full = net(gb.clone(), steps=9)
+    late = net(gb.clone(), steps=4, warmup=5)
+    torch.testing.assert_close(late[K.STEP_LOGITS], full[K.STEP_LOGITS][:, 5:])
+    torch.testing.assert_close(late[K.VALUES], full[K.VALUES][:, 5:])
+    # the warm-up steps carry no gradient, but every parameter the full run trains (encoders
+    # included) still gets one through the steps after them, except GPPN's initial LSTM state,
+    # which acts only before the warm-up
+    def trained(out):
+        net.zero_grad(set_to_none=True)
+        out[K.STEP_LOGITS].clamp_min(-1e4).sum().backward()
+        return {n for n, p in net.named_parameters() if p.grad is not None and p.grad.abs().sum() > 0}
+
+    late_trained, full_trained = trained(late), trained(full)
+    assert late_trained <= full_trained
+    assert all(n.startswith(("module.h0.", "module.c0.")) for n in full_trained - late_trained)
+    assert any(n.startswith(("module.encode_node.", "module.kernel.", "module.h.", "module.eta.")) for n in late_trained)
+
+
+def test_auto_steps_cover_the_hop_count_of_a_path():
+    torch.manual_seed(0)
+    for n in (5, 17, 40):
+        g = _path(n)
+        net = tg.modules.GrMPN(variant="gat", hidden=8, steps="auto")
+        net(g)
+        k0, cap, _ = AutoSteps().bounds(n - 1)
+        assert k0 == n - 1 and k0 <= net.last_steps <= cap
+        m = tg.metrics.evaluate(net, tg.graphs.with_expert(g))
+        assert k0 <= m["steps"] <= cap
+
+
+def test_auto_steps_stop_once_the_policy_settles():
+    """A planner whose greedy policy never changes stops at the hop eccentricity plus the patience."""
+    class Fixed(tg.modules.PlannerCore):
+        def _iterate(self, pos, node_mask, nbr, nbr_mask, edge_cost, goal):
+            value = -pos[..., 0]
+            return iter(lambda: (value, tg.modules.ops.slot_logits(value, nbr, nbr_mask)), None)
+
+    core = Fixed("auto")
+    g = _path(21)
+    core(*(g.get(k) for k in tg.modules.base.GRAPH_IN_KEYS))
+    k0, _, patience = AutoSteps().bounds(20)
+    assert core.last_steps == max(k0, patience + 1) == 20
+
+
+def test_auto_steps_are_capped_when_the_policy_never_settles():
+    class Flipping(tg.modules.PlannerCore):
+        def _iterate(self, pos, node_mask, nbr, nbr_mask, edge_cost, goal):
+            signs = itertools.cycle((-1.0, 1.0))
+            return ((pos[..., 0] * s, tg.modules.ops.slot_logits(pos[..., 0] * s, nbr, nbr_mask)) for s in signs)
+
+    core = Flipping("auto", auto=AutoSteps(cap=2.5))
+    core(*(_path(9).get(k) for k in tg.modules.base.GRAPH_IN_KEYS))
+    assert core.last_steps == 20
+
+
+def test_hop_eccentricity_ignores_unreachable_nodes():
+    g = tg.graphs.from_edge_list([[0, 1], [1, 2], [3, 4]], cost=[1.0] * 3, goal=2, num_nodes=5, directed=False)
+    assert hop_eccentricity(g.get(K.NBR), g.get(K.NBR_MASK), g.get(K.NODE_MASK), g.get(K.GOAL)) == 2
+
+
+@pytest.mark.parametrize("kwargs, error", [
+    ({"steps": "many"}, ValueError), ({"steps": 0}, ValueError), ({"steps": 2.5}, TypeError),
+    ({"warmup": -1}, ValueError), ({"warmup": 1.0}, TypeError), ({"history": "no"}, TypeError),
+])
+def test_bad_step_arguments_name_themselves(kwargs, error, graphs):
+    net = tg.modules.GrMPN(hidden=8, steps=3)
+    with pytest.raises(error, match=next(iter(kwargs))):
+        net(graphs.clone(), **kwargs)
+
+
+def test_auto_rule_rejects_bad_bounds():
+    with pytest.raises(ValueError, match="cap"):
+        AutoSteps(cap=0.5)
+    with pytest.raises(ValueError, match="patience"):
+        AutoSteps(patience=0)
