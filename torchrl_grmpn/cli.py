@@ -1,51 +1,138 @@
-"""The ``grmpn`` command line: ``grmpn <command> [args...]``.
+"""The ``grmpn`` command line: ``grmpn [--quiet | --debug] <command> [args...]``.
 
 Each command lives beside the code it drives and is imported only when called, so that
-``grmpn --help`` stays fast:
-
-=============  =====================================================================
-command        what it does
-=============  =====================================================================
-``demo``       generate a small maze set, train GrMPN, evaluate, write a table and a figure
-``generate``   generate a dataset (``grmpn generate maze --size 16 --num 1000 --out data/maze16``)
-``train``      train with Hydra overrides (``grmpn train env=maze16 model=grmpn_gat``)
-``eval``       evaluate a checkpoint on a dataset (Acc / Succ / Diff)
-``plan``       plan on a graph file with a checkpoint, beside Dijkstra's optimal cost
-``plot``       value maps, roadmaps with paths, learning curves
-``reproduce``  regenerate a table of the paper (``grmpn reproduce table1``)
-=============  =====================================================================
+``grmpn --help`` stays fast. A command's error (an unknown checkpoint, an unreadable file, a node
+that is not in the graph, a goal the start cannot reach) is one line on stderr and exit status 2;
+``--debug`` shows the traceback instead.
 """
 from __future__ import annotations
 
+import argparse
+import contextlib
 import importlib
 import logging
+import os
+import pickle
 import sys
 from typing import Sequence
 
+__all__ = ["main", "COMMANDS", "command_error", "command_parser"]
+
+#: command -> (entry point ``module:function(argv) -> int``, one-line summary, example)
 COMMANDS = {
-    "demo": "torchrl_grmpn.demo:main",
-    "generate": "torchrl_grmpn.data.cli:main",
-    "train": "torchrl_grmpn.trainers.cli:train_main",
-    "eval": "torchrl_grmpn.trainers.cli:eval_main",
-    "plan": "torchrl_grmpn.trainers.cli:plan_main",
-    "plot": "torchrl_grmpn.report.cli:main",
-    "reproduce": "torchrl_grmpn.report.reproduce:main",
+    "demo": ("torchrl_grmpn.demo:main", "generate 16x16 mazes, train GrMPN-GAT, evaluate, write a table and a figure",
+             "grmpn demo --out demo_out"),
+    "generate": ("torchrl_grmpn.data.cli:main", "generate a dataset from a generator or an env preset",
+                 "grmpn generate maze --size 16 --num 1000 --out data/maze16"),
+    "train": ("torchrl_grmpn.trainers.cli:train_main", "train a planner (Hydra overrides)",
+              "grmpn train env=maze16_1000 model=grmpn_gat trainer.epochs=30"),
+    "eval": ("torchrl_grmpn.trainers.cli:eval_main", "evaluate a checkpoint on a dataset split (Acc / Succ / Diff)",
+             "grmpn eval --checkpoint grmpn-gat-maze16 --data data/maze16"),
+    "plan": ("torchrl_grmpn.trainers.cli:plan_main", "plan on a graph file, beside Dijkstra's optimal path",
+             "grmpn plan --checkpoint grmpn-gat-irregular-dense --graph g.graphml --start 0 --goal 7"),
+    "plot": ("torchrl_grmpn.report.cli:main", "value maps, graphs with paths, roadmaps, the arm, learning curves",
+             "grmpn plot values --checkpoint grmpn-gat-maze16 --data data/maze16"),
+    "reproduce": ("torchrl_grmpn.report.reproduce:main", "train a table of the paper and write docs/results.md",
+                  "grmpn reproduce table1 --quick"),
 }
+
+#: the exceptions a command's bad input raises; anything else is a bug and keeps its traceback
+USER_ERRORS = (ValueError, TypeError, OSError, KeyError, IndexError, EOFError, pickle.UnpicklingError)
+
+
+def _parser() -> argparse.ArgumentParser:
+    width = max(map(len, COMMANDS))
+    lines = [f"  {name:<{width}}  {summary}" for name, (_, summary, _) in COMMANDS.items()]
+    examples = [f"  {example}" for _, _, example in COMMANDS.values()]
+    p = argparse.ArgumentParser(
+        prog="grmpn",
+        usage="grmpn [-h] [--quiet | --debug] <command> [args ...]",
+        description="Graph-based Motion Planning Networks (GrMPN) as TorchRL components.\n\ncommands:\n"
+        + "\n".join(lines),
+        epilog="examples:\n" + "\n".join(examples) + "\n\n`grmpn <command> --help` describes a command.",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    mode = p.add_mutually_exclusive_group()
+    mode.add_argument("-q", "--quiet", action="store_true", help="warnings and results only: no progress bars")
+    mode.add_argument("--debug", action="store_true", help="debug logging, and a traceback on errors")
+    p.add_argument("command", choices=list(COMMANDS), metavar="<command>", help=argparse.SUPPRESS)
+    return p
+
+
+def command_parser(prog: str, description: str, examples: Sequence[str]) -> argparse.ArgumentParser:
+    """The parser of a ``grmpn`` command: a wrapped description and an ``examples:`` epilog.
+
+    Examples:
+        >>> p = command_parser("grmpn x", "Do x.", ["grmpn x --n 1"])
+        >>> p.format_help().splitlines()[-1]
+        '  grmpn x --n 1'
+    """
+    import textwrap
+
+    return argparse.ArgumentParser(
+        prog=prog, description=textwrap.fill(description, 100),
+        epilog="examples:\n" + "\n".join(f"  {e}" for e in examples),
+        formatter_class=argparse.RawDescriptionHelpFormatter)
+
+
+def command_error(err: BaseException) -> str:
+    """The one-line message of a command's error.
+
+    Examples:
+        >>> command_error(KeyError("split 'x'"))
+        "split 'x'"
+        >>> command_error(FileNotFoundError(2, "No such file or directory", "g.graphml"))
+        'No such file or directory: g.graphml'
+    """
+    if isinstance(err, KeyError) and err.args:
+        text = str(err.args[0])
+    elif isinstance(err, OSError) and err.strerror and err.filename:
+        text = f"{err.strerror}: {err.filename}"
+    else:
+        text = str(err) or type(err).__name__
+    return " ".join(text.split())  # one line
+
+
+def _split_global(argv: list[str]) -> tuple[list[str], list[str]]:
+    """The global options (wherever they are, before a ``--``) and the rest of ``argv``."""
+    stop = argv.index("--") if "--" in argv else len(argv)
+    flags = [a for a in argv[:stop] if a in ("-q", "--quiet", "--debug")]
+    rest = [a for a in argv[:stop] if a not in flags] + argv[stop:]
+    return flags, rest
+
+
+def _configure_logging(quiet: bool, debug: bool) -> None:
+    level = logging.DEBUG if debug else logging.WARNING if quiet else logging.INFO
+    fmt = "%(asctime)s %(name)s %(levelname)s: %(message)s" if debug else "%(asctime)s %(message)s"
+    logging.basicConfig(level=level, format=fmt, datefmt="%H:%M:%S", force=True)
+    quiet_libs = "DEBUG" if debug else "WARNING"
+    os.environ.setdefault("RL_LOGGING_LEVEL", quiet_libs)  # torchrl sets its logger's level on import
+    for name in ("torchrl", "matplotlib", "PIL"):  # their INFO lines are not the run's
+        logging.getLogger(name).setLevel(quiet_libs)
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Dispatch ``grmpn <command> ...`` to the command's ``main(argv) -> int``."""
-    argv = list(sys.argv[1:] if argv is None else argv)
+    flags, argv = _split_global(list(sys.argv[1:] if argv is None else argv))
+    parser = _parser()
     if not argv or argv[0] in ("-h", "--help"):
-        print(__doc__)
+        parser.print_help()
         return 0
     name, rest = argv[0], argv[1:]
-    if name not in COMMANDS:
-        print(f"grmpn: unknown command {name!r}; choose from {', '.join(COMMANDS)}", file=sys.stderr)
+    args = parser.parse_args([*flags, name])  # an unknown command: usage, one error line, exit status 2
+    _configure_logging(args.quiet, args.debug)
+    module, func = COMMANDS[name][0].split(":")
+    from tqdm.contrib.logging import logging_redirect_tqdm
+
+    redirect = contextlib.nullcontext() if args.quiet else logging_redirect_tqdm()
+    try:
+        with redirect:  # log lines print above a progress bar instead of through it
+            return int(getattr(importlib.import_module(module), func)(rest) or 0)
+    except USER_ERRORS as err:
+        if args.debug:
+            raise
+        print(f"grmpn {name}: error: {command_error(err)}", file=sys.stderr)
         return 2
-    logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s: %(message)s")
-    module, func = COMMANDS[name].split(":")
-    return int(getattr(importlib.import_module(module), func)(rest) or 0)
 
 
 if __name__ == "__main__":

@@ -5,12 +5,13 @@ Generates a small 16x16 maze set (GPPN generator, 7 demonstrations per maze), tr
 cosine schedule, k drawn from 15..30 per batch, step t supervised only within t hops of the goal) on
 the demonstration nodes, selects the best epoch on the validation split at k = 30, evaluates it on the
 test split at k = 30, writes the metrics table
-(``<out>/metrics.md``) and the value maps of a test maze per processing step (``<out>/value_maps.png``).
-A few minutes on 2 CPU cores; a second run resumes from ``<out>/checkpoints``.
+(``<out>/metrics.md``), the value maps of a test maze per processing step with the greedy and the
+optimal path (``<out>/value_maps.png``) and the learning curves (``<out>/curves.png``).
+A few minutes on 2 CPU cores; a second run resumes from ``<out>/checkpoints``. The console shows one
+progress bar per stage and one line per epoch; every metric is in the CSV log under ``<out>/logs``.
 """
 from __future__ import annotations
 
-import argparse
 import logging
 import pathlib
 import time
@@ -22,20 +23,28 @@ log = logging.getLogger(__name__)
 
 
 def run_demo(out: str | pathlib.Path = "demo_out", *, train: int = 300, val: int = 50, test: int = 200,
-             epochs: int = 20, batch_size: int = 16, seed: int = 0, workers: int = 1) -> dict:
-    """Run the demo pipeline into ``out``; returns ``{"metrics", "figure", "checkpoint", "seconds"}``."""
+             epochs: int = 20, batch_size: int = 16, seed: int = 0, workers: int = 1,
+             progress: bool | None = None) -> dict:
+    """Run the demo pipeline into ``out``; returns ``{"metrics", "figure", "curves", "checkpoint", "seconds"}``.
+
+    ``progress`` (default: whether this module logs at INFO) shows the generation, training and
+    evaluation bars.
+    """
     from torchrl_grmpn import data
     from torchrl_grmpn.objectives import GrMPNImitationLoss
     from torchrl_grmpn.report.figures import value_maps
     from torchrl_grmpn.report.paper_tables import GRMPN_RECIPE, steps_range_recipe
-    from torchrl_grmpn.trainers import ImitationTrainer, build_model, evaluate_planner, load_model, seed_everything
+    from torchrl_grmpn.trainers import ImitationTrainer, build_model, load_model, seed_everything
+    from torchrl_grmpn.trainers.cli import evaluate_with_progress
+    from torchrl_grmpn.report.figures import learning_curves
 
     t0 = time.time()
+    progress = log.isEnabledFor(logging.INFO) if progress is None else bool(progress)
     out = pathlib.Path(out)
     ds_path = out / "data" / "maze16"
     if not ds_path.exists():
         data.generate("maze", str(ds_path), splits={"train": train, "val": val, "test": test}, seed=seed,
-                      workers=workers, size=16, cost="gppn", num_demos=7)
+                      workers=workers, size=16, cost="gppn", num_demos=7, progress=progress)
     ds = data.load(str(ds_path))
     k = 15
     spec = {"_target_": "torchrl_grmpn.modules.GrMPN", "variant": "gat", "hidden": 16, "steps": k,
@@ -48,25 +57,32 @@ def run_demo(out: str | pathlib.Path = "demo_out", *, train: int = 300, val: int
         GrMPNImitationLoss(net, nodes="demo", **steps_range["loss"]), ds.split("train"), ds.split("val"),
         epochs=epochs, batch_size=batch_size, **GRMPN_RECIPE["trainer"], eval_kwargs={"steps": test_k},
         logger="csv", log_dir=out / "logs", exp_name="demo", checkpoint_dir=out / "checkpoints",
-        model_spec=spec, seed=seed,
+        model_spec=spec, seed=seed, progress_bar=progress,
     )
     trainer.resume()
     trainer.train()
     best = load_model(out / "checkpoints" / "best.pt")
     test_gb = ds.split("test")[0 : len(ds.split("test"))]
-    metrics = evaluate_planner(best, test_gb, threshold=3.0, steps=test_k)
-    fig = value_maps(best, test_gb[:1], out / "value_maps.png", steps=test_k, title="GrMPN-GAT, 16x16 maze")
-    return {"metrics": metrics, "figure": fig, "checkpoint": out / "checkpoints" / "best.pt",
+    metrics = evaluate_with_progress(best, test_gb, threshold=3.0, steps=test_k, desc="test")
+    fig = value_maps(best, test_gb[:1], out / "value_maps.png", steps=test_k,
+                     title="GrMPN-GAT on a 16x16 test maze: values per processing step, greedy and optimal path")
+    curves = learning_curves(out / "logs" / "demo", out / "curves.png")
+    return {"metrics": metrics, "figure": fig, "curves": curves, "checkpoint": out / "checkpoints" / "best.pt",
             "seconds": time.time() - t0}
 
 
 def main(argv: Sequence[str] = ()) -> int:
-    p = argparse.ArgumentParser(prog="grmpn demo", description=__doc__.splitlines()[0])
-    p.add_argument("--out", default="demo_out")
-    p.add_argument("--train", type=int, default=300)
+    from torchrl_grmpn.cli import command_parser
+
+    p = command_parser("grmpn demo", "Generate a small set of 16x16 mazes, train GrMPN-GAT on it, evaluate it on "
+                       "the test mazes, and write a metrics table, learning curves and a value-map figure "
+                       "(a few minutes on 2 CPU cores; a second run resumes).",
+                       ["grmpn demo", "grmpn demo --out /tmp/demo --train 100 --epochs 5"])
+    p.add_argument("--out", default="demo_out", help="output directory (a second run resumes there)")
+    p.add_argument("--train", type=int, default=300, help="training mazes")
     p.add_argument("--epochs", type=int, default=20)
     p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--workers", type=int, default=1)
+    p.add_argument("--workers", type=int, default=1, help="processes for maze generation")
     a = p.parse_args(list(argv))
     from torchrl_grmpn.data.atomic import write_text_atomic
     from torchrl_grmpn.trainers.cli import format_metrics
@@ -75,6 +91,7 @@ def main(argv: Sequence[str] = ()) -> int:
     table = format_metrics({"GrMPN-GAT (maze 16x16, test)": r["metrics"]})
     table_path = pathlib.Path(a.out) / "metrics.md"
     write_text_atomic(table_path, table + "\n")
-    print(table)
-    print(f"table: {table_path}\nvalue maps: {r['figure']}\nbest model: {r['checkpoint']}\ntime: {r['seconds']:.0f} s")
+    print(f"\n{table}\n")
+    print(f"best model: {r['checkpoint']} ({r['seconds']:.0f} s in all)\ntable: {table_path}\n"
+          f"learning curves: {r['curves']}\nvalue maps: {r['figure']}")
     return 0

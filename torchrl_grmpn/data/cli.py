@@ -16,6 +16,7 @@ from __future__ import annotations
 import argparse
 import json
 import logging
+import sys
 from typing import Sequence
 
 __all__ = ["main"]
@@ -77,7 +78,17 @@ def main(argv: Sequence[str]) -> int:
     from torchrl_grmpn.data.writer import generate
     from torchrl_grmpn.domains import list_generators
 
-    p = argparse.ArgumentParser(prog="grmpn generate", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    from torchrl_grmpn.cli import command_parser
+
+    p = command_parser(
+        "grmpn generate",
+        "Generate a dataset (memmapped graph batches with Dijkstra's labels and a sha256 manifest) from a "
+        "registered generator and its parameters, or from an env preset. Any --name value the command does not "
+        "know is a generator parameter (--num-nodes 10 -> num_nodes=10; values parse as JSON when they can).",
+        ["grmpn generate maze --size 16 --num 1000 --out data/maze16 --workers 2",
+         "grmpn generate irregular --kind sparse --num-nodes 10 --splits train=8571,test=1429 "
+         "--split-param test.num_nodes=100 --out data/sparse10",
+         "grmpn generate --preset maze16_1000", "grmpn generate --list"])
     p.add_argument("generator", nargs="?", help="registered generator name")
     p.add_argument("--preset", help="env preset name (torchrl_grmpn/configs/env/<name>.yaml)")
     p.add_argument("--list", action="store_true", help="list generators and presets")
@@ -117,7 +128,7 @@ def main(argv: Sequence[str]) -> int:
                 **_extra_params(rest),
             )
     except (ValueError, TypeError, FileExistsError) as err:
-        print(f"grmpn generate: error: {err}")
+        print(f"grmpn generate: error: {err}", file=sys.stderr)
         return 2
     print(path)
     return 0

@@ -28,16 +28,26 @@ def _box_edges(c, h, yaw):
     return [(v[i], v[j]) for i in range(8) for j in range(i + 1, 8) if bin(i ^ j).count("1") == 1]
 
 
-def plot_arm_motion(scene, path: np.ndarray, ax=None, arm=None, title: Optional[str] = None):
-    """Draw ``scene`` and the arm at every configuration of ``path [T, 7]``; returns the 3D axes."""
+def plot_arm_motion(scene, path: np.ndarray, ax=None, arm=None, title: Optional[str] = None,
+                    optimal: Optional[np.ndarray] = None, kind: str = "greedy"):
+    """Draw ``scene`` and the arm at every configuration of ``path [T, 7]``; returns the 3D axes.
+
+    The arm fades from the first to the last configuration (a colour bar gives the position along the
+    path). The hand's trajectory is drawn with the conventions of
+    :data:`torchrl_grmpn.report.figures.STYLE`: ``path`` as ``kind`` (``"greedy"``, a planner's motion, or
+    ``"optimal"``, Dijkstra's), ``optimal [T', 7]`` (when given) beside it, the start and the goal marked.
+    """
     import matplotlib.pyplot as plt
+    from matplotlib.cm import ScalarMappable
+    from matplotlib.colors import Normalize
 
     from torchrl_grmpn.domains.baxter.robot import BaxterArm
+    from torchrl_grmpn.report.figures import STYLE
 
     path = np.asarray(path, dtype=np.float64).reshape(-1, 7)
     arm = arm if arm is not None else BaxterArm()
     if ax is None:
-        ax = plt.figure(figsize=(6, 6)).add_subplot(projection="3d")
+        ax = plt.figure(figsize=(6.5, 6)).add_subplot(projection="3d")
     for c, h, y in zip(scene.box_center, scene.box_half, scene.box_yaw):
         for a, b in _box_edges(c, h, y):
             ax.plot(*zip(a, b), color="tab:brown", lw=0.8)
@@ -46,9 +56,20 @@ def plot_arm_motion(scene, path: np.ndarray, ax=None, arm=None, title: Optional[
         for z in (c[2] - h, c[2] + h):
             ax.plot(c[0] + r * np.cos(th), c[1] + r * np.sin(th), np.full_like(th, z), color="tab:blue", lw=0.8)
     T = arm.fk_numpy(path)[:, :, :3, 3]  # [T, F, 3]
-    cmap = plt.get_cmap("viridis")
+    cmap = plt.get_cmap(STYLE["cmap"])
     for i, pts in enumerate(T):
-        ax.plot(*pts.T, "-o", color=cmap(i / max(len(T) - 1, 1)), ms=2, lw=2)
+        ax.plot(*pts.T, "-o", color=cmap(i / max(len(T) - 1, 1)), ms=2, lw=2, alpha=0.8)
+    hands = {kind: T[:, -1]}
+    if optimal is not None and kind != "optimal":
+        hands["optimal"] = arm.fk_numpy(np.asarray(optimal, dtype=np.float64).reshape(-1, 7))[:, -1, :3, 3]
+    for name, h in hands.items():
+        ax.plot(*h.T, **STYLE[name])
+    goal = hands.get("optimal", T[:, -1])[-1]
+    ax.scatter(*T[0, -1], **{k: v for k, v in STYLE["start"].items() if k != "zorder"})
+    ax.scatter(*goal, **{k: v for k, v in STYLE["goal"].items() if k != "zorder"})
+    ax.figure.colorbar(ScalarMappable(norm=Normalize(0, max(len(T) - 1, 1)), cmap=cmap), ax=ax, shrink=0.6,
+                       pad=0.1, label="configuration along the path")
+    ax.legend(loc="upper left", fontsize=7)
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
     ax.set_zlabel("z [m]")

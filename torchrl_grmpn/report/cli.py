@@ -1,7 +1,7 @@
 """``grmpn plot values|paths|curves|roadmap|arm``: the figures of the paper.
 
-``values`` (value maps per processing step, Figs 2-4), ``paths`` (a graph with the predicted and the
-optimal path), ``curves`` (learning curves of a CSV log), ``roadmap`` (a 2D PRM scene: obstacles,
+``values`` (value maps per processing step and the plan, Figs 2-4), ``paths`` (a graph with the greedy and
+the optimal path), ``curves`` (learning curves of a CSV log), ``roadmap`` (a 2D PRM scene: obstacles,
 roadmap, values and paths, Figs 6-8) and ``arm`` (a Baxter scene and the arm along a planned motion,
 Fig 5).
 """
@@ -14,33 +14,53 @@ __all__ = ["main"]
 
 
 def main(argv: Sequence[str]) -> int:
-    p = argparse.ArgumentParser(prog="grmpn plot")
-    sub = p.add_subparsers(dest="what", required=True)
-    v = sub.add_parser("values", help="value maps per processing step (paper Figs 2-4)")
-    v.add_argument("--checkpoint", required=True)
-    v.add_argument("--data", required=True)
+    from torchrl_grmpn.cli import command_parser
+
+    p = command_parser("grmpn plot", "Draw the figures of the paper from a checkpoint and a dataset, or from a "
+                       "training log. Every figure shares one convention: a value colour bar, the start, the goal, "
+                       "the planner's greedy path (red, dashed) beside Dijkstra's optimal one (orange).",
+                       ["grmpn plot values --checkpoint grmpn-gat-maze16 --data data/maze16 --out values.png",
+                        "grmpn plot roadmap --checkpoint grmpn-gat-prm2d --data data/prm2d_200",
+                        "grmpn plot curves --log-dir runs/table1/logs --out curves.png",
+                        "grmpn plot values --help"])
+    sub = p.add_subparsers(dest="what", required=True, metavar="{values,paths,roadmap,arm,curves}")
+
+    def figure(name: str, helptext: str, example: str) -> argparse.ArgumentParser:
+        return sub.add_parser(name, help=helptext, description=helptext[0].upper() + helptext[1:] + ".",
+                              epilog=f"example:\n  {example}", formatter_class=argparse.RawDescriptionHelpFormatter)
+
+    v = figure("values", "value maps per processing step, with the greedy and the optimal path (paper Figs 2-4)",
+               "grmpn plot values --checkpoint grmpn-gat-maze16 --data data/maze16 --index 3 --out values.png")
+    v.add_argument("--checkpoint", required=True, help="a model file or a pretrained name")
+    v.add_argument("--data", required=True, help="dataset directory")
     v.add_argument("--split", default="test")
-    v.add_argument("--index", type=int, default=0)
-    v.add_argument("--steps", type=int, default=None)
+    v.add_argument("--index", type=int, default=0, help="which graph of the split")
+    v.add_argument("--start", type=int, default=None, help="start node (default: the farthest reachable one)")
+    v.add_argument("--steps", type=int, default=None, help="processing steps (default: the model's)")
     v.add_argument("--out", default="values.png")
-    g = sub.add_parser("paths", help="a graph with the predicted and the optimal path")
-    g.add_argument("--checkpoint", required=True)
-    g.add_argument("--data", required=True)
+    g = figure("paths", "a graph with the greedy and the optimal path",
+               "grmpn plot paths --checkpoint grmpn-gat-irregular-dense --data data/dense10 --out paths.png")
+    g.add_argument("--checkpoint", required=True, help="a model file or a pretrained name")
+    g.add_argument("--data", required=True, help="dataset directory")
     g.add_argument("--split", default="test")
-    g.add_argument("--index", type=int, default=0)
-    g.add_argument("--start", type=int, default=None)
+    g.add_argument("--index", type=int, default=0, help="which graph of the split")
+    g.add_argument("--start", type=int, default=None, help="start node (default: the farthest reachable one)")
     g.add_argument("--out", default="paths.png")
-    for name, helptext in (("roadmap", "a 2D PRM roadmap: obstacles, values, predicted and optimal paths"),
-                           ("arm", "a Baxter scene and the arm along the predicted (or optimal) motion")):
-        r = sub.add_parser(name, help=helptext)
+    for name, helptext, example in (
+            ("roadmap", "a 2D PRM roadmap: obstacles, values, greedy and optimal paths (paper Figs 6-8)",
+             "grmpn plot roadmap --checkpoint grmpn-gat-prm2d --data data/prm2d_200 --out roadmap.png"),
+            ("arm", "a Baxter scene and the arm along the greedy (or optimal) motion (paper Fig 5)",
+             "grmpn plot arm --data data/baxter --out arm.png")):
+        r = figure(name, helptext, example)
         r.add_argument("--checkpoint", default=None, help="a planner; without it the expert's path is drawn")
-        r.add_argument("--data", required=True)
+        r.add_argument("--data", required=True, help="dataset directory")
         r.add_argument("--split", default="test")
-        r.add_argument("--index", type=int, default=0)
-        r.add_argument("--start", type=int, default=None)
-        r.add_argument("--steps", type=int, default=None)
+        r.add_argument("--index", type=int, default=0, help="which graph of the split")
+        r.add_argument("--start", type=int, default=None, help="start node (default: the farthest reachable one)")
+        r.add_argument("--steps", type=int, default=None, help="processing steps (default: the model's)")
         r.add_argument("--out", default=f"{name}.png")
-    c = sub.add_parser("curves", help="learning curves from a CSV log directory")
+    c = figure("curves", "learning curves (loss, validation Acc and Succ) from a CSV log directory",
+               "grmpn plot curves --log-dir demo_out/logs --out curves.png")
     c.add_argument("--log-dir", required=True)
     c.add_argument("--out", default="curves.png")
     a = p.parse_args(list(argv))
@@ -52,12 +72,20 @@ def main(argv: Sequence[str]) -> int:
     from torchrl_grmpn import data
     from torchrl_grmpn.trainers.cli import _load_net
 
-    graph = data.load(a.data).split(a.split)[a.index : a.index + 1]
+    try:
+        split = data.load(a.data).split(a.split)
+    except (OSError, ValueError, KeyError) as err:
+        from torchrl_grmpn.cli import command_error
+
+        raise ValueError(f"--data {a.data!r} / --split {a.split!r}: {command_error(err)}") from err
+    if not 0 <= a.index < len(split):
+        raise ValueError(f"--index {a.index}: split {a.split!r} has {len(split)} graphs")
+    graph = split[a.index : a.index + 1]
     if a.what in ("roadmap", "arm"):
         return _plot_scene(a, graph)
     net = _load_net(a.checkpoint)
     if a.what == "values":
-        print(figures.value_maps(net, graph, a.out, steps=a.steps))
+        print(figures.value_maps(net, graph, a.out, steps=a.steps, start=a.start))
         return 0
     import torch
 
@@ -65,11 +93,10 @@ def main(argv: Sequence[str]) -> int:
     from torchrl_grmpn.graphs.expert import shortest_path
     from torchrl_grmpn.trainers.planning import greedy_path
 
-    dist = graph.get(K.EXPERT_DIST)[0]
-    start = a.start if a.start is not None else int(torch.where(torch.isfinite(dist), dist, -1).argmax())
+    start = _start_node(graph, a.start)
     with torch.no_grad():
         pred, _, _ = greedy_path(net(graph.copy()).get(K.LOGITS), graph, start)
-    print(figures.plot_graph_paths(graph, {"predicted": pred, "optimal": shortest_path(graph, start)}, a.out))
+    print(figures.plot_graph_paths(graph, {"optimal": shortest_path(graph, start), "greedy": pred}, a.out))
     return 0
 
 
@@ -115,9 +142,13 @@ def _plot_scene(a, graph) -> int:
         from torchrl_grmpn.domains.baxter.scene import Scene
         from torchrl_grmpn.report.baxter_plot import plot_arm_motion
 
-        path = predicted if predicted is not None else optimal
-        q = graph.get(K.POS)[0, torch.as_tensor(path)].numpy()
-        ax = plot_arm_motion(Scene.from_extra({k: v.numpy() for k, v in extra.items()}), q)
+        pos = graph.get(K.POS)[0]
+        q_opt = None if optimal is None else pos[torch.as_tensor(optimal)].numpy()
+        scene = Scene.from_extra({k: v.numpy() for k, v in extra.items()})
+        if predicted is not None:
+            ax = plot_arm_motion(scene, pos[torch.as_tensor(predicted)].numpy(), optimal=q_opt, kind="greedy")
+        else:
+            ax = plot_arm_motion(scene, q_opt, kind="optimal")
     ax.figure.savefig(a.out, dpi=120, bbox_inches="tight")
     plt.close(ax.figure)
     print(a.out)

@@ -13,7 +13,7 @@ from tensordict import TensorDictBase
 from torchrl_grmpn.data.atomic import atomic_path
 from torchrl_grmpn.graphs import keys as K
 
-__all__ = ["value_maps", "plot_graph_paths", "learning_curves", "save_figure"]
+__all__ = ["value_maps", "plot_graph_paths", "learning_curves", "save_figure", "draw_paths", "farthest_start", "STYLE"]
 
 
 def _plt():
@@ -38,14 +38,65 @@ def _pick_steps(k: int, n: int) -> list[int]:
     return sorted({int(round(x)) for x in np.linspace(0, k - 1, min(n, k))})
 
 
+#: the drawing conventions every figure of the package shares
+STYLE = {
+    "optimal": {"color": "tab:orange", "linestyle": "-", "linewidth": 2.2, "label": "optimal (Dijkstra)"},
+    "greedy": {"color": "tab:red", "linestyle": "--", "linewidth": 2.0, "label": "greedy (planner)"},
+    "start": {"marker": "o", "s": 70, "c": "tab:green", "edgecolors": "k", "label": "start", "zorder": 6},
+    "goal": {"marker": "*", "s": 180, "c": "tab:red", "edgecolors": "k", "label": "goal", "zorder": 6},
+    "cmap": "viridis",
+}
+
+
+def farthest_start(graph: TensorDictBase, index: int = 0) -> int | None:
+    """The reachable node farthest from the goal (by the expert's cost-to-go), or ``None`` if none is.
+
+    Examples:
+        >>> import torchrl_grmpn as tg
+        >>> farthest_start(tg.graphs.from_edge_list([[0, 1], [1, 2]], cost=[1.0, 1.0], goal=2))
+        0
+    """
+    from torchrl_grmpn.graphs.expert import with_expert
+
+    g = graph[index : index + 1]
+    if K.EXPERT_DIST not in g.keys(include_nested=True):
+        g = with_expert(g.clone())
+    dist = g.get(K.EXPERT_DIST)[0].double()
+    dist = torch.where(torch.isfinite(dist) & g.get(K.NODE_MASK)[0], dist, torch.full_like(dist, -1.0))
+    return int(dist.argmax()) if float(dist.max()) > 0 else None
+
+
+def _xy(pos: np.ndarray, lattice: bool) -> np.ndarray:
+    """Plot coordinates of node positions: ``(col, row)`` on a lattice (drawn as an image), else ``pos[:, :2]``."""
+    return pos[:, [1, 0]].astype(float) if lattice else pos[:, :2].astype(float)
+
+
+def draw_paths(ax, xy: np.ndarray, *, optimal=None, greedy=None, start: int | None = None, goal: int | None = None,
+               reached: bool | None = None) -> None:
+    """Draw the optimal and the greedy path, the start and the goal with the package's :data:`STYLE`."""
+    for name, p in (("optimal", optimal), ("greedy", greedy)):
+        if p is not None and len(p) > 1:
+            style = dict(STYLE[name])
+            if name == "greedy" and reached is False:
+                style["label"] += ", goal not reached"
+            ax.plot(xy[p, 0], xy[p, 1], zorder=5, **style)
+    if start is not None:
+        ax.scatter([xy[start, 0]], [xy[start, 1]], **STYLE["start"])
+    if goal is not None:
+        ax.scatter([xy[goal, 0]], [xy[goal, 1]], **STYLE["goal"])
+
+
 @torch.no_grad()
 def value_maps(net, graph: TensorDictBase, path: str | os.PathLike, *, steps: int | None = None,
-               panels: int = 5, title: str = "") -> pathlib.Path:
-    """Plot the planner's node values after several processing steps of one graph.
+               panels: int = 5, title: str = "", start: int | None = None) -> pathlib.Path:
+    """Plot the planner's node values after several processing steps of one graph, and its plan.
 
-    On a lattice graph (``pos`` holds integer ``(row, col)``) each panel is an image with obstacle
-    cells blank, as in the paper's Figs 2-3; on other graphs the nodes are scattered at their
-    coordinates and coloured by value (Fig 4). The first panel shows the goal.
+    The first panels show the values :math:`V(i)` after a few processing steps (the paper's Figs 2-4),
+    on one colour scale with one colour bar; the last one shows the final values with the greedy
+    path of the planner beside Dijkstra's optimal path from ``start`` (default: the reachable node
+    farthest from the goal) to the goal. On a lattice graph (``pos`` holds integer ``(row, col)``)
+    each panel is an image with obstacle cells blank; on other graphs the nodes are scattered at
+    their coordinates over the graph's edges.
 
     Examples:
         >>> import tempfile, torchrl_grmpn as tg
@@ -55,37 +106,68 @@ def value_maps(net, graph: TensorDictBase, path: str | os.PathLike, *, steps: in
         ...     value_maps(net, g, f"{d}/v.png").exists()
         True
     """
+    from matplotlib.colors import Normalize
+
+    from torchrl_grmpn.graphs.expert import shortest_path
+    from torchrl_grmpn.trainers.planning import greedy_path
+
     plt = _plt()
     g = graph[:1].copy()
     if hasattr(net, "eval"):
         net.eval()
-    out = net(g, steps=steps) if steps is not None else net(g)
+    out = net(g.copy(), steps=steps) if steps is not None else net(g.copy())
     values = out.get(K.VALUES, default=None)
     values = out.get(K.VALUE)[:, None] if values is None else values
     vals = values[0].float().numpy()  # [k, N]
-    mask = g.get(K.NODE_MASK)[0].numpy()
+    mask = g.get(K.NODE_MASK)[0].numpy().astype(bool)
     pos = g.get(K.POS)[0].numpy()
     goal = int(g.get(K.GOAL)[0])
-    chosen = _pick_steps(vals.shape[0], panels - 1)
-    fig, axes = plt.subplots(1, len(chosen) + 1, figsize=(3 * (len(chosen) + 1), 3))
+    start = farthest_start(g) if start is None else int(start)
+    optimal = greedy = reached = None
+    if start is not None:
+        optimal = shortest_path(g, start)
+        greedy, _, reached = greedy_path(out.get(K.LOGITS), g, start)
+    chosen = _pick_steps(vals.shape[0], max(panels - 1, 1))
+    shown = np.concatenate([vals[t][mask] for t in chosen])
+    shown = shown[np.isfinite(shown)]
+    norm = Normalize(*(np.percentile(shown, [1, 99]) if shown.size else (0.0, 1.0)))
     lattice = pos.shape[1] == 2 and np.allclose(pos[mask], np.round(pos[mask]))
-    for ax, t in zip(axes, [None, *chosen]):
+    xy = _xy(pos, lattice)
+    fig, axes = plt.subplots(1, len(chosen) + 1, figsize=(3 * (len(chosen) + 1) + 0.6, 3.3), squeeze=False)
+    axes = axes[0]
+    if not lattice:
+        nbr, nm = g.get(K.NBR)[0].numpy(), g.get(K.NBR_MASK)[0].numpy().astype(bool)
+        i, k = np.nonzero(nm)
+        segments = np.stack([xy[i], xy[nbr[i, k]]], 1)
+    for n, (ax, t) in enumerate(zip(axes, [*chosen, chosen[-1]])):
+        last = n == len(chosen)
         if lattice:
             rc = pos[mask].astype(int)
             img = np.full(rc.max(0) + 1, np.nan)
-            if t is None:
-                img[rc[:, 0], rc[:, 1]] = 0.0
-                img[int(pos[goal, 0]), int(pos[goal, 1])] = 1.0
-            else:
-                img[rc[:, 0], rc[:, 1]] = vals[t][mask]
-            ax.imshow(img, cmap="viridis")
+            img[rc[:, 0], rc[:, 1]] = vals[t][mask]
+            ax.imshow(img, cmap=STYLE["cmap"], norm=norm, alpha=0.45 if last else 1.0)
         else:
-            c = (np.arange(len(mask))[mask] == goal).astype(float) if t is None else vals[t][mask]
-            ax.scatter(pos[mask, 0], pos[mask, 1], c=c, s=12, cmap="viridis")
+            from matplotlib.collections import LineCollection
+
+            ax.add_collection(LineCollection(segments, colors="0.85", linewidths=0.5, zorder=0))
+            ax.scatter(xy[mask, 0], xy[mask, 1], c=vals[t][mask], s=14, cmap=STYLE["cmap"], norm=norm,
+                                  zorder=2, alpha=0.45 if last else 1.0)
             ax.set_aspect("equal")
-        ax.set_title("goal" if t is None else f"k = {t + 1}")
+        if last:
+            draw_paths(ax, xy, optimal=optimal, greedy=greedy, start=start, goal=goal, reached=reached)
+            ax.set_title(f"plan after k = {t + 1}")
+        else:
+            draw_paths(ax, xy, goal=goal)
+            ax.set_title(f"V after k = {t + 1}")
         ax.set_xticks([])
         ax.set_yticks([])
+    from matplotlib.cm import ScalarMappable
+
+    fig.colorbar(ScalarMappable(norm=norm, cmap=STYLE["cmap"]), ax=list(axes), fraction=0.02, pad=0.01,
+                 label="value V(i)")
+    handles, labels = axes[-1].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="lower center", ncol=len(labels), fontsize=8, frameon=False,
+               bbox_to_anchor=(0.45, -0.02))
     if title:
         fig.suptitle(title)
     return save_figure(fig, path)
@@ -93,34 +175,60 @@ def value_maps(net, graph: TensorDictBase, path: str | os.PathLike, *, steps: in
 
 def plot_graph_paths(graph: TensorDictBase, paths: dict[str, Sequence[int]], path: str | os.PathLike,
                      title: str = "") -> pathlib.Path:
-    """Draw one graph (edges grey) with named node paths (e.g. ``{"predicted": [...], "optimal": [...]}``)."""
+    """Draw one graph (edges grey) with its optimal and greedy paths, the start and the goal.
+
+    ``paths`` maps ``"optimal"`` and ``"greedy"`` (or ``"predicted"``) to node sequences, drawn with
+    :data:`STYLE`; any other name is drawn dotted under its own label. The start is the first node of
+    the first path.
+    """
     plt = _plt()
     pos = graph.get(K.POS)[0].numpy()
+    xy = _xy(pos, False)
     nbr, m = graph.get(K.NBR)[0].numpy(), graph.get(K.NBR_MASK)[0].numpy()
     fig, ax = plt.subplots(figsize=(5, 5))
-    for i, k in zip(*np.nonzero(m)):
-        j = nbr[i, k]
-        ax.plot(pos[[i, j], 0], pos[[i, j], 1], color="0.85", lw=0.5, zorder=0)
-    nm = graph.get(K.NODE_MASK)[0].numpy()
-    ax.scatter(pos[nm, 0], pos[nm, 1], s=6, color="0.5")
-    for (name, p), style in zip(paths.items(), ("-", "--", ":")):
-        p = list(p)
-        ax.plot(pos[p, 0], pos[p, 1], style, lw=2, label=name)
-    goal = int(graph.get(K.GOAL)[0])
-    ax.scatter([pos[goal, 0]], [pos[goal, 1]], marker="*", s=150, color="red", label="goal", zorder=3)
-    ax.legend()
+    from matplotlib.collections import LineCollection
+
+    i, k = np.nonzero(m)
+    ax.add_collection(LineCollection(np.stack([xy[i], xy[nbr[i, k]]], 1), colors="0.85", linewidths=0.5, zorder=0))
+    nm = graph.get(K.NODE_MASK)[0].numpy().astype(bool)
+    ax.scatter(xy[nm, 0], xy[nm, 1], s=6, color="0.5")
+    named = {("greedy" if name == "predicted" else name): list(p) for name, p in paths.items() if p is not None}
+    for name, p in named.items():
+        if name not in ("optimal", "greedy") and len(p) > 1:
+            ax.plot(xy[p, 0], xy[p, 1], ":", lw=2, label=name, zorder=4)
+    first = next((p for p in named.values() if p), None)
+    draw_paths(ax, xy, optimal=named.get("optimal"), greedy=named.get("greedy"),
+               start=None if first is None else first[0], goal=int(graph.get(K.GOAL)[0]))
+    ax.legend(fontsize=8)
     ax.set_aspect("equal")
+    ax.set_xticks([])
+    ax.set_yticks([])
     if title:
         ax.set_title(title)
     return save_figure(fig, path)
 
 
+_CURVE_TITLES = {"loss_imitation": "training loss", "val/acc": "validation Acc", "val/succ": "validation Succ"}
+
+
 def learning_curves(log_dir: str | os.PathLike, path: str | os.PathLike,
                     keys: Sequence[str] = ("loss_imitation", "val/acc", "val/succ")) -> pathlib.Path:
-    """Plot the CSV-logger scalars ``keys`` found under ``log_dir`` (``<exp>/scalars/<key>.csv``)."""
+    """Plot the CSV-logger scalars ``keys`` found under ``log_dir`` (``<exp>/scalars/<key>.csv``).
+
+    ``grmpn train`` and ``grmpn demo`` write this figure into the run directory (``curves.png``).
+
+    Examples:
+        >>> import tempfile, pathlib
+        >>> with tempfile.TemporaryDirectory() as d:
+        ...     f = pathlib.Path(d, "run", "scalars", "val", "acc.csv")
+        ...     f.parent.mkdir(parents=True)
+        ...     _ = f.write_text("10,0.5\\n20,0.7\\n")
+        ...     learning_curves(d, f"{d}/curves.png").exists()
+        True
+    """
     plt = _plt()
     files = {k: sorted(pathlib.Path(log_dir).rglob(f"scalars/{k}.csv")) for k in keys}
-    found = {k: f[0] for k, f in files.items() if f}
+    found = {k: f[-1] for k, f in files.items() if f}
     if not found:
         raise FileNotFoundError(f"no CSV scalars {list(keys)} under {str(log_dir)!r}")
     fig, axes = plt.subplots(1, len(found), figsize=(4 * len(found), 3))
@@ -128,7 +236,9 @@ def learning_curves(log_dir: str | os.PathLike, path: str | os.PathLike,
     for ax, (k, f) in zip(axes, found.items()):
         with open(f) as fh:
             rows = [(float(a), float(b)) for a, b in csv.reader(fh)]
-        ax.plot([r[0] for r in rows], [r[1] for r in rows])
-        ax.set_title(k)
-        ax.set_xlabel("graphs seen")
+        ax.plot([r[0] for r in rows], [r[1] for r in rows], marker="o" if len(rows) < 30 else None, ms=3)
+        ax.set_title(_CURVE_TITLES.get(k, k))
+        ax.set_xlabel("training graphs seen")
+        ax.grid(alpha=0.3)
+    fig.tight_layout()
     return save_figure(fig, path)

@@ -71,21 +71,25 @@ def draw_path(ax, pos, path: Sequence[int] | None, label: str | None = None, **s
     ax.plot(p[:, 0], p[:, 1], zorder=5, label=label, **{"linewidth": 2.0, **style})
 
 
-def draw_values(ax, pos, values, mask=None, cmap: str = "viridis", node_size: float = 16.0, colorbar: bool = True):
-    """Colour nodes by ``values [N]`` (non-finite values drawn black, as unreached nodes in Fig. 7)."""
+def draw_values(ax, pos, values, mask=None, cmap: str = "viridis", node_size: float = 16.0, colorbar: bool = True,
+                label: str = "value V(i)"):
+    """Colour nodes by ``values [N]`` (non-finite values drawn black, as unreached nodes in Fig. 7), with a colour bar."""
     pos, v = _np(pos), _np(values).astype(np.float64).reshape(-1)
     keep = np.ones(len(v), bool) if mask is None else _np(mask).astype(bool).reshape(-1)
     fin = keep & np.isfinite(v)
     ax.scatter(pos[keep & ~fin, 0], pos[keep & ~fin, 1], s=node_size, c="k", zorder=4)
     sc = ax.scatter(pos[fin, 0], pos[fin, 1], s=node_size, c=v[fin], cmap=cmap, zorder=4)
     if colorbar and fin.any():
-        ax.figure.colorbar(sc, ax=ax, fraction=0.046, pad=0.04)
+        ax.figure.colorbar(sc, ax=ax, fraction=0.046, pad=0.04, label=label)
     return sc
 
 
 def plot_prm2d(gb, index: int = 0, *, obstacles=None, start: int | None = None, values=None,
                predicted_path: Sequence[int] | None = None, ax=None, title: str | None = None):
-    """One panel: obstacles, roadmap, the optimal path from ``start`` and an optional prediction.
+    """One panel: obstacles, roadmap, node values, the optimal path from ``start`` and an optional greedy one.
+
+    Drawn with the conventions of :data:`torchrl_grmpn.report.figures.STYLE` (value colour bar, start, goal,
+    greedy path beside the optimal one), as the value maps are.
 
     Args:
         gb: a graph batch (design §3 keys); the optimal path uses its expert labels.
@@ -111,6 +115,7 @@ def plot_prm2d(gb, index: int = 0, *, obstacles=None, start: int | None = None, 
 
     from torchrl_grmpn.graphs import keys as K
     from torchrl_grmpn.graphs.expert import shortest_path
+    from torchrl_grmpn.report.figures import draw_paths
 
     if ax is None:
         _, ax = plt.subplots(figsize=(5, 5))
@@ -124,19 +129,17 @@ def plot_prm2d(gb, index: int = 0, *, obstacles=None, start: int | None = None, 
         draw_obstacles(ax, *obstacles)
     draw_roadmap(ax, pos[: node_mask.sum()] if node_mask.all() else pos, edges)
     keys = gb.keys(include_nested=True)
+    label = "value V(i)"
     if values is None and K.EXPERT_DIST in keys:
-        values = -_np(g.get(K.EXPERT_DIST)).astype(np.float64)
+        values, label = -_np(g.get(K.EXPERT_DIST)).astype(np.float64), "expert value -d(i)"
     if values is not None:
-        draw_values(ax, pos, values, node_mask)
+        draw_values(ax, pos, values, node_mask, label=label)
     if start is None and K.DEMO_MASK in keys and _np(g.get(K.DEMO_MASK)).any():
         demo = np.flatnonzero(_np(g.get(K.DEMO_MASK)))
         start = int(demo[0])
-    if start is not None:
-        draw_path(ax, pos, shortest_path(gb, int(start), index=index), label="optimal", color="tab:orange")
-        ax.scatter(*pos[start], marker="o", s=80, c="tab:green", zorder=6, label="start")
-    draw_path(ax, pos, predicted_path, label="predicted", color="tab:red", linestyle="--")
-    goal = int(_np(g.get(K.GOAL)))
-    ax.scatter(*pos[goal], marker="*", s=160, c="tab:red", zorder=6, label="goal")
+    optimal = None if start is None else shortest_path(gb, int(start), index=index)
+    draw_paths(ax, pos, optimal=optimal, greedy=None if predicted_path is None else list(predicted_path),
+               start=start, goal=int(_np(g.get(K.GOAL))))
     ax.set_xlim(0, 1)
     ax.set_ylim(0, 1)
     ax.set_aspect("equal")

@@ -1,4 +1,4 @@
-"""``grmpn train | eval | plan``."""
+"""``grmpn train | eval | plan``: train a planner, evaluate it on a dataset, plan on a graph file."""
 from __future__ import annotations
 
 import argparse
@@ -12,13 +12,14 @@ from typing import TYPE_CHECKING, Any, Mapping, Sequence
 
 import torch.distributed as dist
 
+from torchrl_grmpn.cli import command_error, command_parser
 from torchrl_grmpn.data.atomic import write_json_atomic
 
 if TYPE_CHECKING:
     from torchrl_grmpn.trainers.imitation import ImitationTrainer
 
 __all__ = ["train_main", "eval_main", "plan_main", "format_metrics", "run_training", "protocol", "init_distributed",
-           "write_json", "carry_recorded_wall_time"]
+           "write_json", "carry_recorded_wall_time", "evaluate_with_progress", "write_learning_curves", "TRAIN_USAGE"]
 
 log = logging.getLogger(__name__)
 
@@ -188,21 +189,87 @@ def run_training(cfg, *, evaluate_test: bool = True, workers: int = 1) -> dict[s
         result["protocol"] = protocol(cfg, trainer, train_size=len(splits["train"]), val_size=len(splits["val"]),
                                       resumed=resumed)
         write_json(trainer.checkpoint_dir / "metrics.json", result)
+        write_learning_curves(cfg.trainer, trainer.checkpoint_dir / "curves.png")
     return result
+
+
+def write_learning_curves(trainer_cfg, path: str | os.PathLike) -> pathlib.Path | None:
+    """Draw the run's learning curves (loss, validation Acc and Succ) from its CSV log into ``path``.
+
+    Returns the figure's path, or ``None`` (with a log line) when the run logged no CSV scalars
+    (another logger, or ``logger=none``).
+    """
+    from torchrl_grmpn.report.figures import learning_curves
+
+    log_dir = pathlib.Path(str(trainer_cfg.log_dir)) / str(trainer_cfg.exp_name)
+    try:
+        out = learning_curves(log_dir, path)
+    except FileNotFoundError:
+        log.info("no CSV log under %s: no learning curves", log_dir)
+        return None
+    log.info("learning curves: %s", out)
+    return out
+
+
+def evaluate_with_progress(net, graphs, *, batch_size: int = 64, steps=None, desc: str = "evaluate",
+                           **kwargs) -> dict[str, float]:
+    """:func:`~torchrl_grmpn.trainers.evaluation.evaluate_planner` with a tqdm bar over its forward passes.
+
+    The bar shows when this module's logger is enabled for INFO (``grmpn --quiet`` hides it) and the
+    graphs take more than one pass; the metrics are those of ``evaluate_planner`` (pooled over every node).
+    """
+    from torchrl_grmpn.trainers.evaluation import evaluate_planner
+
+    n = graphs.batch_size[0]
+    if not log.isEnabledFor(logging.INFO) or n <= batch_size:
+        return evaluate_planner(net, graphs, batch_size=batch_size, steps=steps, **kwargs)
+    import torch
+    from tqdm.auto import tqdm
+
+    from torchrl_grmpn import metrics
+    from torchrl_grmpn.trainers.evaluation import planner_logits
+
+    for name in ("nodes", "starts"):
+        if kwargs.get(name, "all") not in ("all", "demo"):
+            raise ValueError(f"{name} must be 'all' or 'demo', got {kwargs[name]!r}")
+    with tqdm(total=n, desc=desc, unit="graph", dynamic_ncols=True) as bar:
+        parts = []
+        for lo in range(0, n, batch_size):
+            chunk = graphs[lo : lo + batch_size]
+            parts.append(planner_logits(net, chunk, batch_size=batch_size, steps=steps))
+            bar.update(chunk.batch_size[0])
+    out = metrics.evaluate(torch.cat(parts, 0), graphs, **kwargs)
+    return {k: float(v) for k, v in out.items()}
+
+
+TRAIN_USAGE = """usage: grmpn train [--config-dir DIR] [HYDRA_OVERRIDE ...]
+
+Train a planner by imitation of Dijkstra's expert. The config is composed with Hydra from the groups
+env (a dataset preset), model, loss and trainer (a paper-table row preset); missing datasets are
+generated first. The run directory (trainer.checkpoint_dir) gets best.pt, final.pt, metrics.json
+and curves.png; the CSV log goes to trainer.log_dir/trainer.exp_name.
+
+examples:
+  grmpn train env=maze16_1000 model=grmpn_gat trainer.epochs=30
+  grmpn train trainer=t1_grmpn_gat_200_maze16          # one row of the paper's Table 1
+  grmpn train env=maze16_1000 model=grmpn_gn trainer.checkpoint_dir=runs/gn16 trainer.logger=tensorboard
+  torchrun --standalone --nproc_per_node 2 -m torchrl_grmpn.cli train trainer=t1_grmpn_gat_1000_maze16
+
+TorchRL groups: +replay_buffer=tensordict +storage=lazy_tensor +logger=tensorboard
+Presets: grmpn generate --list (env), torchrl_grmpn/configs/trainer/*.yaml (trainer)."""
 
 
 def train_main(argv: Sequence[str]) -> int:
     """``grmpn train [overrides...]``: e.g. ``grmpn train env=maze16 model=grmpn_gat trainer.epochs=5``."""
     if any(a in ("-h", "--help") for a in argv):
-        print("usage: grmpn train [--config-dir DIR] [HYDRA_OVERRIDE ...]\n"
-              "  e.g. grmpn train env=maze16 model=grmpn_gat trainer.epochs=20\n"
-              "       grmpn train trainer=t1_grmpn_gat_200_maze16\n"
-              "  TorchRL groups: +replay_buffer=tensordict +storage=lazy_tensor +logger=tensorboard")
+        print(TRAIN_USAGE)
         return 0
     argv = list(argv)
     config_dir = None
     if "--config-dir" in argv:
         i = argv.index("--config-dir")
+        if i + 1 >= len(argv):
+            raise ValueError("--config-dir needs a directory")
         config_dir = argv[i + 1]
         del argv[i : i + 2]
     from torchrl_grmpn.trainers.config import compose
@@ -214,12 +281,17 @@ def train_main(argv: Sequence[str]) -> int:
         dist.destroy_process_group()
     if "test" in result:
         print(format_metrics({f"{cfg.env.name} / {cfg.model._target_.rsplit('.', 1)[-1]}": result["test"]}))
+    if cfg.trainer.checkpoint_dir is not None:
+        print(f"run directory: {cfg.trainer.checkpoint_dir}")
     return 0
 
 
 def eval_main(argv: Sequence[str]) -> int:
     """``grmpn eval --checkpoint model.pt --data data/maze16 [--split test]``: the metrics table."""
-    p = argparse.ArgumentParser(prog="grmpn eval", description="evaluate a model file on a dataset split")
+    p = command_parser("grmpn eval", "Evaluate a model file (or a shipped checkpoint) on a dataset split: Acc, Succ, Diff.",
+                ["grmpn eval --checkpoint grmpn-gat-maze16 --data data/maze16",
+                 "grmpn eval --checkpoint runs/table1/t1_grmpn_gat_200_maze16/best.pt --data data/maze16 --steps 30",
+                 "grmpn eval --checkpoint grmpn-gat-irregular-dense --data data/dense10 --threshold 0.1 --json"])
     p.add_argument("--checkpoint", required=True, help="a model file (best.pt / final.pt) or a pretrained name")
     p.add_argument("--data", required=True, help="dataset directory (tg.data.load)")
     p.add_argument("--split", default="test")
@@ -233,41 +305,97 @@ def eval_main(argv: Sequence[str]) -> int:
     p.add_argument("--json", action="store_true", help="print JSON instead of a table")
     a = p.parse_args(list(argv))
     from torchrl_grmpn import data
-    from torchrl_grmpn.trainers.evaluation import evaluate_planner
     from torchrl_grmpn.trainers.imitation import as_graph_batch
 
     net = _load_net(a.checkpoint)
-    gb = as_graph_batch(data.load(a.data).split(a.split), a.split)
-    m = evaluate_planner(net, gb, batch_size=a.batch_size, steps=a.steps, threshold=a.threshold, nodes=a.nodes,
-                         starts=a.starts)
+    try:
+        split = data.load(a.data).split(a.split)
+    except (OSError, ValueError, KeyError) as err:
+        raise ValueError(f"--data {a.data!r} / --split {a.split!r}: {command_error(err)}") from err
+    gb = as_graph_batch(split, a.split)
+    m = evaluate_with_progress(net, gb, batch_size=a.batch_size, steps=a.steps, threshold=a.threshold,
+                               nodes=a.nodes, starts=a.starts)
     print(json.dumps(m, indent=2) if a.json else format_metrics({pathlib.Path(a.checkpoint).name: m}))
     return 0
 
 
 def _load_net(name: str):
+    """The planner of a model file, or of a shipped checkpoint's name; a ``ValueError`` naming ``--checkpoint``."""
+    import pickle
+
     path = pathlib.Path(name)
     if path.is_file():
         from torchrl_grmpn.trainers.checkpoints import load_model
 
-        return load_model(path)
-    from torchrl_grmpn.pretrained import load_pretrained
+        try:
+            return load_model(path)
+        except (RuntimeError, EOFError, pickle.UnpicklingError, KeyError, ValueError, TypeError) as err:
+                raise ValueError(f"--checkpoint {name!r}: cannot load it as a model file ({command_error(err)})") from err
+    from torchrl_grmpn.pretrained import list_pretrained, load_pretrained
 
+    if name not in list_pretrained():
+        raise ValueError(f"--checkpoint {name!r}: no such file, and no shipped checkpoint of that name "
+                         f"(shipped: {', '.join(list_pretrained()) or 'none'})")
     return load_pretrained(name)
+
+
+def _graph_node(graph, text: str, arg: str):
+    """The node of ``graph`` named ``text`` (as :func:`~torchrl_grmpn.trainers.planning.plan` matches it)."""
+    for cand in (text, str(text)):
+        if cand in graph:
+            return cand
+    try:
+        if int(text) in graph:
+            return int(text)
+    except (TypeError, ValueError):
+        pass
+    nodes = list(graph.nodes)
+    shown = ", ".join(map(str, nodes[:5])) + (", ..." if len(nodes) > 5 else "")
+    raise ValueError(f"{arg} {text}: not a node of the graph ({len(nodes)} nodes: {shown})")
+
+
+def _read_graph(path: str):
+    """:func:`~torchrl_grmpn.trainers.planning.read_graph_file`, any failure as a ``ValueError`` naming ``--graph``."""
+    import xml.etree.ElementTree as ET
+
+    import networkx as nx
+
+    from torchrl_grmpn.trainers.planning import read_graph_file
+
+    try:
+        graph = read_graph_file(path)
+    except (OSError, ValueError, TypeError, KeyError, IndexError, ET.ParseError, nx.NetworkXError) as err:
+        raise ValueError(f"--graph {path!r}: cannot read it ({command_error(err)})") from err
+    if graph.number_of_nodes() == 0:
+        raise ValueError(f"--graph {path!r}: the graph has no nodes")
+    return graph
 
 
 def plan_main(argv: Sequence[str]) -> int:
     """``grmpn plan --checkpoint m.pt --graph g.graphml --start 0 --goal 7``: path and cost beside Dijkstra's."""
-    p = argparse.ArgumentParser(prog="grmpn plan", description="plan on a graph file with a trained planner")
+    p = command_parser("grmpn plan", "Plan from --start to --goal on a graph file with a trained planner; print its path "
+                "and cost beside Dijkstra's. Exit status 0: goal reached, 1: the planner missed it, 2: an error "
+                "(no path from start to goal, unknown node, unreadable file or checkpoint).",
+                ["grmpn plan --checkpoint grmpn-gat-irregular-dense --graph g.graphml --start 0 --goal 7",
+                 "grmpn plan --checkpoint runs/table1/t1_grmpn_gat_200_maze16/best.pt --graph maze.npz "
+                 "--start 3 --goal 40 --json"])
     p.add_argument("--checkpoint", required=True, help="a model file or a pretrained name")
     p.add_argument("--graph", required=True, help="GraphML, GML, NPZ or edge-list file")
-    p.add_argument("--start", required=True)
-    p.add_argument("--goal", required=True)
-    p.add_argument("--steps", type=int, default=None)
+    p.add_argument("--start", required=True, help="start node (its label in the file)")
+    p.add_argument("--goal", required=True, help="goal node (its label in the file)")
+    p.add_argument("--steps", type=int, default=None, help="processing steps (default: the model's)")
     p.add_argument("--json", action="store_true")
     a = p.parse_args(list(argv))
-    from torchrl_grmpn.trainers.planning import plan, read_graph_file
+    import math
 
-    res = plan(_load_net(a.checkpoint), read_graph_file(a.graph), a.start, a.goal, steps=a.steps)
+    from torchrl_grmpn.trainers.planning import plan
+
+    net = _load_net(a.checkpoint)
+    graph = _read_graph(a.graph)
+    start, goal = _graph_node(graph, a.start, "--start"), _graph_node(graph, a.goal, "--goal")
+    res = plan(net, graph, start, goal, steps=a.steps)
+    if not math.isfinite(res["optimal_cost"]):  # Dijkstra's expert: the goal is unreachable from the start
+        raise ValueError(f"no path from {a.start} to {a.goal} (--goal cannot be reached from --start)")
     if a.json:
         print(json.dumps(res, default=str))
     else:

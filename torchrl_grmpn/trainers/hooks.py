@@ -16,7 +16,7 @@ from torchrl.trainers import TrainerHookBase
 from torchrl_grmpn.trainers.checkpoints import save_model
 from torchrl_grmpn.trainers.evaluation import evaluate_planner
 
-__all__ = ["MinibatchSampler", "ValidationHook", "LRSchedulerHook", "TrainingClock"]
+__all__ = ["MinibatchSampler", "ValidationHook", "LRSchedulerHook", "TrainingClock", "ProgressHook"]
 
 log = logging.getLogger(__name__)
 
@@ -107,7 +107,8 @@ class ValidationHook(TrainerHookBase):
     Model selection uses the validation split only: the best ``metric`` (``mode="max"`` or ``"min"``)
     so far is saved to ``best_path`` (a :func:`~torchrl_grmpn.trainers.checkpoints.save_model` file).
     Training stops when the metric has not improved by more than ``min_delta`` for ``patience``
-    evaluations, or as soon as it reaches ``target``. Metrics are logged as ``val/<name>``.
+    evaluations, or as soon as it reaches ``target``. Every metric is logged to the trainer's logger as
+    ``val/<name>``; the console shows :class:`ProgressHook`'s short line instead.
 
     Examples:
         >>> hook = ValidationHook(lambda: {"acc": 90.0}, metric="acc", patience=2)
@@ -175,8 +176,9 @@ class ValidationHook(TrainerHookBase):
                 f"validation {self.metric} reached {value:.3f}" if reached
                 else f"no improvement in {self.bad_evals} evaluations"
             )
-        log.info("epoch %d: %s", epoch, ", ".join(f"val/{k}={v:.4g}" for k, v in metrics.items()))
-        return {"log_pbar": True, "epoch": epoch, **{f"val/{k}": v for k, v in metrics.items()}}
+        log.debug("epoch %d: %s", epoch, ", ".join(f"val/{k}={v:.4g}" for k, v in metrics.items()))
+        # every metric goes to the logger (CSV / TensorBoard); the console gets ProgressHook's short line
+        return {"epoch": epoch, **{f"val/{k}": v for k, v in metrics.items()}}
 
     def state_dict(self) -> dict[str, Any]:
         return {
@@ -271,3 +273,78 @@ class TrainingClock(TrainerHookBase):
 
     def register(self, trainer, name: str = "clock") -> None:
         trainer.register_module(name, self)
+
+
+class ProgressHook(TrainerHookBase):
+    """The console of a training run: one tqdm bar and one short log line an epoch.
+
+    The bar counts optimisation steps over the whole run (a resumed run starts where it stopped) and
+    carries a short postfix: the epoch's mean training loss and, once validation has run, the
+    validation Acc and Succ (in %). After every epoch one INFO line says the same. Every other
+    metric goes to the trainer's logger (CSV / TensorBoard) only. The bar is shown when ``enabled`` and
+    this module's logger is enabled for INFO (``grmpn --quiet`` raises the level, which silences both).
+
+    Examples:
+        >>> hook = ProgressHook(steps_per_epoch=3, epochs=2, enabled=False)
+        >>> hook.summary(1, loss=0.5, val={"acc": 0.9, "succ": 0.8})
+        'epoch 1/2: loss 0.5000, val Acc 90.00, val Succ 80.00'
+    """
+
+    def __init__(self, steps_per_epoch: int, epochs: int, *, enabled: bool = True, validation=None,
+                 desc: str = "train") -> None:
+        self.steps_per_epoch, self.epochs = int(steps_per_epoch), int(epochs)
+        self.enabled, self.validation, self.desc = bool(enabled), validation, desc
+        self.loss: float | None = None
+        self.bar = None
+        self._trainer = None
+
+    def summary(self, epoch: int, *, loss: float | None, val: Mapping[str, float] | None) -> str:
+        """The epoch's console line: loss, and the validation Acc / Succ when ``val`` has them."""
+        parts = [f"epoch {epoch}/{self.epochs}"]
+        if loss is not None:
+            parts.append(f"loss {loss:.4f}")
+        for key, name in (("acc", "val Acc"), ("succ", "val Succ")):
+            if val and key in val:
+                parts.append(f"{name} {100 * float(val[key]):.2f}")
+        return parts[0] + ": " + ", ".join(parts[1:]) if len(parts) > 1 else parts[0]
+
+    def open(self) -> None:
+        if not (self.enabled and log.isEnabledFor(logging.INFO)):
+            return
+        from tqdm.auto import tqdm
+
+        done = self._trainer.collector.epoch * self.steps_per_epoch
+        self.bar = tqdm(total=self.steps_per_epoch * self.epochs, initial=done, desc=self.desc, unit="batch",
+                        dynamic_ncols=True, leave=True)
+
+    def step(self) -> None:
+        if self.bar is not None:
+            self.bar.update(1)
+
+    def record_loss(self, optim_steps: int, average_losses: TensorDictBase | None) -> None:
+        if average_losses is not None and "loss_imitation" in average_losses.keys():
+            self.loss = float(average_losses.get("loss_imitation"))
+
+    def end_epoch(self, batch: TensorDictBase | None = None) -> None:
+        epoch = self._trainer.collector.epoch
+        val = None
+        if self.validation is not None and self.validation.history and self.validation.history[-1]["epoch"] == epoch:
+            val = self.validation.last
+        line = self.summary(epoch, loss=self.loss, val=val)
+        if self.bar is not None:
+            self.bar.set_postfix_str(line.split(": ", 1)[-1], refresh=True)
+        log.info("%s", line)
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.close()
+            self.bar = None
+
+    def register(self, trainer, name: str = "progress") -> None:
+        """Register after the validation hook, so that the epoch's line sees its metrics."""
+        self._trainer = trainer
+        trainer.register_op("setup", self.open)
+        trainer.register_op("post_optim", self.step)
+        trainer.register_op("post_optim_complete_log", self.record_loss)
+        trainer.register_op("post_steps_log", self.end_epoch)
+        trainer.register_op("shutdown", self.close)

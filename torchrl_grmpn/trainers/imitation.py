@@ -21,7 +21,8 @@ from torchrl_grmpn.graphs.validation import check_graph_batch
 from torchrl_grmpn.objectives.imitation import GrMPNImitationLoss
 from torchrl_grmpn.trainers.checkpoints import save_model
 from torchrl_grmpn.trainers.evaluation import evaluate_planner
-from torchrl_grmpn.trainers.hooks import LRSchedulerHook, MinibatchSampler, TrainingClock, ValidationHook
+from torchrl_grmpn.trainers.hooks import (LRSchedulerHook, MinibatchSampler, ProgressHook, TrainingClock,
+                                          ValidationHook)
 from torchrl_grmpn.trainers.source import EpochSource
 
 __all__ = ["ImitationTrainer", "as_graph_batch", "make_logger", "seed_everything"]
@@ -146,7 +147,9 @@ class ImitationTrainer(Trainer):
             deterministic algorithms. The planner exists before the trainer, so its initial weights
             are not covered: call :func:`seed_everything` with the same seed before building it, as
             ``grmpn train`` does, for a run whose every byte follows from the seed.
-        progress_bar: a tqdm bar over graphs seen.
+        progress_bar: a tqdm bar over the run's optimisation steps with a short postfix (loss, val Acc,
+            val Succ) and one INFO line an epoch (:class:`~torchrl_grmpn.trainers.hooks.ProgressHook`); every
+            metric goes to the logger.
         clock_start: the :func:`time.perf_counter` value this process's share of the run's wall time
             counts from (default: now); :attr:`clock` adds the time of the processes a resumed run
             continued (:class:`~torchrl_grmpn.trainers.hooks.TrainingClock`).
@@ -249,7 +252,7 @@ class ImitationTrainer(Trainer):
             logger=make_logger(logger, log_dir, exp_name) if self.is_main else None,
             clip_grad_norm=True,
             clip_norm=clip_norm,
-            progress_bar=progress_bar and self.is_main,
+            progress_bar=False,  # the console is ProgressHook's: one bar, one short line an epoch
             seed=None,
             save_trainer_interval=0,
             log_interval=0,
@@ -279,6 +282,9 @@ class ImitationTrainer(Trainer):
                 save_best=self._save_best,
             )
             self.validation.register(self)
+        self.progress = ProgressHook(sampler.steps_per_epoch, epochs, enabled=progress_bar and self.is_main,
+                                     validation=self.validation)
+        self.progress.register(self)
 
     # ------------------------------------------------------------------ model files
     def _save_best(self, path: pathlib.Path, meta: Mapping[str, Any]) -> None:
