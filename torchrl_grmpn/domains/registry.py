@@ -62,7 +62,7 @@ def register_generator(name: str) -> Callable[[GeneratorFn], GeneratorFn]:
     return deco
 
 
-_BUILTIN = ("maze", "irregular", "prm2d", "baxter")
+_BUILTIN = ("maze", "irregular", "prm2d", "baxter", "families")
 
 
 def _load_builtin() -> None:

@@ -39,10 +39,39 @@ from torchrl_grmpn.modules.inputs import edge_input_dim, edge_inputs, node_input
 from torchrl_grmpn.modules.mlp import MLP
 from torchrl_grmpn.modules.ops import flat_index, gather_goal, goal_flag, slot_logits
 
-__all__ = ["GrMPNCore", "GrMPN", "STATE_UPDATES"]
+__all__ = ["GrMPNCore", "GrMPN", "STATE_UPDATES", "LENGTH_SCALES", "edge_length_units"]
 
 #: how a step's output becomes the next node state (see the module docstring)
 STATE_UPDATES = ("mlp", "residual", "gru")
+#: the unit of length of the inputs: as given, or each graph's mean edge cost
+LENGTH_SCALES = ("none", "edge")
+
+
+def edge_length_units(pos: torch.Tensor, edge_cost: torch.Tensor, nbr_mask: torch.Tensor):
+    r"""Positions and edge costs in units of each graph's mean edge cost :math:`ar c_b`.
+
+    .. math::
+        ar c_b = rac{\sum_{i,k} m_{bik}\, c_{bik}}{\max(1, \sum_{i,k} m_{bik})}, \qquad
+        x 	o x / ar c_b, \quad c 	o c / ar c_b
+
+    so that a planner's inputs do not depend on the scale at which a graph is drawn: a roadmap of
+    5,000 nodes in the unit square has edges about five times shorter than one of 200.
+
+    Shapes:
+        - **pos** ``[B, N, D]``, **edge_cost**, **nbr_mask** ``[B, N, K]``; **output**: the same shapes
+
+    Examples:
+        >>> pos = torch.tensor([[[0.0, 0.0], [0.0, 2.0]]])
+        >>> cost = torch.tensor([[[2.0], [2.0]]]); mask = torch.tensor([[[True], [True]]])
+        >>> p, c = edge_length_units(pos, cost, mask)
+        >>> p[0, 1].tolist(), c[0, 0].tolist()
+        ([0.0, 1.0], [1.0])
+    """
+    m = nbr_mask.to(pos.dtype)
+    cost = edge_cost.to(pos.dtype)
+    mean = (cost * m).sum((1, 2)) / m.sum((1, 2)).clamp_min(1.0)
+    unit = torch.where(mean > 0, mean, torch.ones_like(mean))
+    return pos / unit.view(-1, 1, 1), cost / unit.view(-1, 1, 1)
 
 
 class GrMPNCore(PlannerCore):
@@ -59,7 +88,7 @@ class GrMPNCore(PlannerCore):
         self,
         variant: str = "gat",
         hidden: int = 16,
-        steps: int = 20,
+        steps: int | str = 20,
         heads: int = 4,
         layers: int = 2,
         activation: str = "relu",
@@ -75,8 +104,12 @@ class GrMPNCore(PlannerCore):
         state_update: str = "mlp",
         aggregate: str = "sum",
         attention_scale: str = "none",
+        length_scale: str = "none",
     ) -> None:
         super().__init__(steps)
+        if length_scale not in LENGTH_SCALES:
+            raise ValueError(f"length_scale must be one of {LENGTH_SCALES}, got {length_scale!r}")
+        self.length_scale = length_scale
         if readout not in ("value", "q"):
             raise ValueError(f"readout must be 'value' or 'q', got {readout!r}")
         if state_update not in STATE_UPDATES:
@@ -137,6 +170,8 @@ class GrMPNCore(PlannerCore):
             raise ValueError(f"('graph', 'pos') has {pos.shape[-1]} coordinates but the model was built with pos_dim={self.pos_dim}")
         B, N, _ = nbr.shape
         pos = pos.float() if not pos.is_floating_point() else pos
+        if self.length_scale == "edge":
+            pos, edge_cost = edge_length_units(pos, edge_cost, nbr_mask)
         index = flat_index(nbr)
         h = self.encode_node(self._node_features(pos, goal))
         flag = goal_flag(goal, N, h.dtype).unsqueeze(-1)
@@ -169,8 +204,8 @@ class GrMPN(PlannerModule):
         variant: ``"gat"`` (GrMPN-GAT) or ``"gn"`` (GrMPN-GN, Algorithm 1).
         hidden: latent width (paper: 16; 32 for 20x20 mazes and Baxter).
         steps: default number of processing steps ``k`` (paper: 10/15/20 on 12/16/20 mazes, 20 on
-            irregular graphs, 40 on 500-node roadmaps); ``net(gb, steps=30)`` or ``net.steps = 30``
-            override it.
+            irregular graphs, 40 on 500-node roadmaps), or ``"auto"`` (chosen from each graph,
+            :mod:`~torchrl_grmpn.modules.steps`); ``net(gb, steps=30)`` or ``net.steps = 30`` override it.
         heads: GAT heads (action channels).
         layers: layers of every MLP (paper: 2).
         activation: MLP activation (paper: ReLU).
@@ -192,6 +227,9 @@ class GrMPN(PlannerModule):
             (:class:`~torchrl_grmpn.modules.gn.GNStep`).
         attention_scale: GrMPN-GAT's attention scores as they are (``"none"``, paper) or times
             :math:`\log(1 + d_i)` (``"log_degree"``, :mod:`~torchrl_grmpn.modules.gat`).
+        length_scale: positions and edge costs as given (``"none"``) or in units of each graph's
+            mean edge cost (``"edge"``, :func:`edge_length_units`): inputs that do not change when a
+            graph is drawn at another scale.
 
     Examples:
         >>> import torchrl_grmpn as tg
@@ -209,7 +247,7 @@ class GrMPN(PlannerModule):
         self,
         variant: str = "gat",
         hidden: int = 16,
-        steps: int = 20,
+        steps: int | str = 20,
         heads: int = 4,
         layers: int = 2,
         activation: str = "relu",
@@ -225,9 +263,11 @@ class GrMPN(PlannerModule):
         state_update: str = "mlp",
         aggregate: str = "sum",
         attention_scale: str = "none",
+        length_scale: str = "none",
     ) -> None:
         core = GrMPNCore(
             variant, hidden, steps, heads, layers, activation, pos_dim, node_inputs, edge_inputs, edge_parity,
             node_encoder, gamma, learn_gamma, head_reduce, readout, state_update, aggregate, attention_scale,
+            length_scale,
         )
         super().__init__(core)

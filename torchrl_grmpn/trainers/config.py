@@ -78,7 +78,7 @@ class GrMPNConfig:
     _target_: str = "torchrl_grmpn.modules.GrMPN"
     variant: str = "gat"
     hidden: int = 16
-    steps: int = 20
+    steps: Any = 20  # a positive int or "auto"
     heads: int = 4
     layers: int = 2
     activation: str = "relu"
@@ -94,6 +94,7 @@ class GrMPNConfig:
     state_update: str = "mlp"
     aggregate: str = "sum"
     attention_scale: str = "none"
+    length_scale: str = "none"
 
 
 @dataclass

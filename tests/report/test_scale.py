@@ -1,0 +1,53 @@
+"""The scale evaluation: step multiples of the hop eccentricity, resumable results, table and figure."""
+from __future__ import annotations
+
+import json
+
+import torch
+
+import torchrl_grmpn as tg
+from torchrl_grmpn.report import scale
+from torchrl_grmpn.report.scale import STEP_MULTIPLES, ScaleSet
+
+TINY = {"tiny_delaunay": ScaleSet("Delaunay, 40 nodes", "delaunay", {"num_nodes": 40}, 2, 0.1, 0),
+        "tiny_streets": ScaleSet("streets 5×5", "streets", {"size": 5}, 2, 0.1, 1)}
+
+
+def test_evaluate_at_scale_runs_each_multiple_of_the_eccentricity_and_auto():
+    torch.manual_seed(0)
+    net = tg.modules.GrMPN(hidden=8, steps=3).eval()
+    gb = scale.scale_batch(TINY["tiny_delaunay"])
+    r = scale.evaluate_at_scale(net, gb, 0.1)
+    ecc = r["eccentricity"]
+    assert ecc > 1 and [r["at"][str(float(m))]["steps"] for m in STEP_MULTIPLES] == [max(1, round(m * ecc))
+                                                                                      for m in STEP_MULTIPLES]
+    assert ecc <= r["auto"]["steps"] <= 4 * ecc
+    assert all(0 <= v["succ"] <= 1 for v in r["at"].values())
+
+
+def test_run_scale_saves_after_each_pair_and_skips_what_is_there(tmp_path, monkeypatch):
+    monkeypatch.setattr(scale, "SCALE_SETS", {**scale.SCALE_SETS, **TINY})
+    torch.manual_seed(0)
+    ckpt = tmp_path / "tiny.pt"
+    net = tg.modules.GrMPN(hidden=8, steps=3)
+    tg.trainers.save_model(ckpt, net, {"_target_": "torchrl_grmpn.modules.GrMPN", "hidden": 8, "steps": 3})
+    out = tmp_path / "scale.json"
+    models = {str(ckpt): ("nothing", tuple(TINY))}
+    first = scale.run_scale(out, models)
+    assert set(first[str(ckpt)]["sets"]) == set(TINY) and json.loads(out.read_text()) == json.loads(
+        json.dumps(first, default=float))
+    calls = []
+    monkeypatch.setattr(scale, "evaluate_at_scale", lambda *a, **k: calls.append(a))
+    scale.run_scale(out, models)
+    assert calls == []  # every pair was already there
+    table = scale.scale_markdown(first)
+    assert table.count("\n") == 1 + len(TINY) and "streets 5×5" in table
+    assert scale.scale_figure(first, tmp_path / "scale.png").stat().st_size > 0
+
+
+def test_drop_is_the_succ_lost_past_the_eccentricity():
+    row = {"at": {"0.5": {"succ": 0.2}, "1.0": {"succ": 0.9}, "2.0": {"succ": 0.8}, "4.0": {"succ": 0.85}}}
+    assert abs(scale.drop(row) - 10.0) < 1e-9
+    row["at"]["2.0"]["succ"] = 0.95
+    row["at"]["4.0"]["succ"] = 0.95
+    assert scale.drop(row) == 0.0

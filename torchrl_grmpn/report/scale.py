@@ -1,0 +1,232 @@
+r"""Planning at scale: shipped planners evaluated zero-shot on graphs far larger than their training graphs.
+
+Every planner runs on test sets of 4x to 64x its training node count and on graph families no training
+set holds (:mod:`torchrl_grmpn.domains.families`), at a number of processing steps tied to the test
+batch's goal hop eccentricity :math:`\bar h` (:func:`~torchrl_grmpn.modules.steps.hop_eccentricity`):
+
+.. math::
+    k_m = \max(1, \operatorname{round}(m\, \bar h)), \qquad m \in \{0.5, 1, 2, 4\},
+
+and at ``steps="auto"`` (:class:`~torchrl_grmpn.modules.steps.AutoSteps`). A value-iteration planner
+should improve up to :math:`m = 1` and stay put after it; the *drop* column is
+:math:`\max(\mathrm{Succ}(k_1) - \min(\mathrm{Succ}(k_2), \mathrm{Succ}(k_4)), 0)` in points, the number the
+project's target bounds at 0.5.
+
+``python -m torchrl_grmpn.report.scale`` (or ``grmpn reproduce scale``) evaluates every pair of
+:data:`SCALE_MODELS` x its test sets, saving ``docs/scale.json`` after each pair (a rerun skips the pairs
+already there), then writes the results section and ``docs/figures/scale.png``. Each test set is
+generated in memory from its seed: the same seed gives the same graphs.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import logging
+import pathlib
+import time
+from dataclasses import dataclass
+from typing import Any, Mapping, Sequence
+
+import numpy as np
+import torch
+from tensordict import TensorDict
+
+from torchrl_grmpn.data.atomic import write_text_atomic
+from torchrl_grmpn.graphs import keys as K
+
+__all__ = ["ScaleSet", "SCALE_SETS", "SCALE_MODELS", "STEP_MULTIPLES", "scale_batch", "evaluate_at_scale",
+           "run_scale", "scale_markdown", "scale_figure", "main"]
+
+log = logging.getLogger(__name__)
+
+#: the step counts, as multiples of the test batch's hop eccentricity
+STEP_MULTIPLES = (0.5, 1.0, 2.0, 4.0)
+
+
+@dataclass(frozen=True)
+class ScaleSet:
+    """A test set of the scale evaluation: ``num`` graphs of ``generator(**params)`` from ``seed``."""
+
+    label: str
+    generator: str
+    params: Mapping[str, Any]
+    num: int
+    threshold: float
+    seed: int
+    note: str = ""
+
+
+def _sparse(n: int) -> dict:
+    # the Sparse preset's threshold scaled with n keeps its mean degree (theta ~ n for a fixed degree)
+    return {"num_nodes": n, "kind": "sparse", "theta": 97.0 * n / 100}
+
+
+#: the test sets, by name
+SCALE_SETS: dict[str, ScaleSet] = {
+    "maze32": ScaleSet("maze 32×32", "maze", {"size": 32}, 16, 3.0, 32),
+    "maze64": ScaleSet("maze 64×64", "maze", {"size": 64}, 6, 3.0, 64),
+    "maze128": ScaleSet("maze 128×128", "maze", {"size": 128}, 2, 3.0, 128),
+    "sparse1000": ScaleSet("Sparse, 1,000 nodes", "irregular", _sparse(1000), 4, 0.1, 1000, "θ × 10"),
+    "sparse5000": ScaleSet("Sparse, 5,000 nodes", "irregular", _sparse(5000), 1, 0.1, 5000, "θ × 50"),
+    "prm2000": ScaleSet("PRM*, 2,000 nodes", "prm2d", {"num_nodes": 2000}, 2, 0.1, 2000),
+    "delaunay2000": ScaleSet("Delaunay, 2,000 nodes", "delaunay", {"num_nodes": 2000}, 2, 0.1, 2001),
+    "streets48": ScaleSet("streets 48×48", "streets", {"size": 48}, 2, 0.1, 48),
+    "knn2000": ScaleSet("k-NN (k = 6), 2,000 nodes", "knn", {"num_nodes": 2000, "k": 6}, 2, 0.1, 2002),
+    "geometric2000": ScaleSet("geometric (degree 8), 2,000 nodes", "geometric", {"num_nodes": 2000}, 2, 0.1, 2003),
+}
+
+_GRAPHS = ("sparse1000", "sparse5000", "prm2000", "delaunay2000", "streets48", "knn2000", "geometric2000")
+
+#: shipped checkpoint -> (what it was trained on, its test sets)
+SCALE_MODELS: dict[str, tuple[str, tuple[str, ...]]] = {
+    "grmpn-gat-maze16": ("16×16 mazes (≈150 nodes)", ("maze32", "maze64", "maze128")),
+    "grmpn-gn-maze16": ("16×16 mazes (≈150 nodes)", ("maze32", "maze64", "maze128")),
+    "grmpn-gat-irregular-treelike": ("Tree-like, 50 nodes", _GRAPHS),
+    "grmpn-gn-irregular-treelike": ("Tree-like, 50 nodes", _GRAPHS),
+    "grmpn-gat-prm2d": ("PRM*, 200 nodes", _GRAPHS),
+}
+
+
+def scale_batch(spec: ScaleSet) -> TensorDict:
+    """The labelled graph batch of a test set (generated in memory, seeded by ``spec.seed``).
+
+    Examples:
+        >>> gb = scale_batch(ScaleSet("tiny", "delaunay", {"num_nodes": 30}, 2, 0.1, 0))
+        >>> gb.batch_size, gb["graph", "pos"].shape[1]
+        (torch.Size([2]), 30)
+    """
+    from torchrl_grmpn.data.collate import collate
+    from torchrl_grmpn.domains import get_generator
+
+    rng = np.random.default_rng(spec.seed)
+    gen = get_generator(spec.generator)
+    return collate([gen(rng, **dict(spec.params)) for _ in range(spec.num)])
+
+
+def evaluate_at_scale(net, gb: TensorDict, threshold: float,
+                      multiples: Sequence[float] = STEP_MULTIPLES) -> dict[str, Any]:
+    """Metrics of ``net`` on ``gb`` at every step multiple of the hop eccentricity, and at ``"auto"``.
+
+    Returns ``{"eccentricity", "nodes", "at": {"0.5": metrics, ...}, "auto": metrics}``, each metrics
+    dict from :func:`torchrl_grmpn.metrics.evaluate` with its ``"steps"`` and ``"seconds"``.
+    """
+    from torchrl_grmpn import metrics
+    from torchrl_grmpn.modules.steps import hop_eccentricity
+
+    ecc = hop_eccentricity(gb.get(K.NBR), gb.get(K.NBR_MASK), gb.get(K.NODE_MASK), gb.get(K.GOAL))
+    out = {"eccentricity": ecc, "nodes": float(gb.get(K.NODE_MASK).sum(-1).float().mean()), "at": {}}
+    for m in multiples:
+        t = time.perf_counter()
+        r = metrics.evaluate(net, gb, threshold=threshold, steps=max(1, round(m * ecc)))
+        out["at"][str(float(m))] = {**r, "seconds": time.perf_counter() - t}
+    t = time.perf_counter()
+    r = metrics.evaluate(net, gb, threshold=threshold, steps="auto")
+    out["auto"] = {**r, "seconds": time.perf_counter() - t}
+    return out
+
+
+def _load(name: str):
+    import torchrl_grmpn as tg
+
+    path = pathlib.Path(name)
+    return tg.trainers.load_model(path) if path.suffix == ".pt" else tg.load_pretrained(name)
+
+
+def run_scale(out: str | pathlib.Path = "docs/scale.json", models: Mapping[str, tuple[str, Sequence[str]]] | None = None,
+              *, only: Sequence[str] | None = None) -> dict:
+    """Evaluate every (model, test set) pair not yet in ``out``; save ``out`` after each pair."""
+    out = pathlib.Path(out)
+    models = SCALE_MODELS if models is None else models
+    results = json.loads(out.read_text()) if out.exists() else {}
+    batches: dict[str, TensorDict] = {}
+    torch.manual_seed(0)
+    for name, (trained_on, sets) in models.items():
+        if only and name not in only:
+            continue
+        net = None
+        for set_name in sets:
+            if set_name in results.get(name, {}).get("sets", {}):
+                continue
+            net = _load(name).eval() if net is None else net
+            if set_name not in batches:
+                batches = {set_name: scale_batch(SCALE_SETS[set_name])}  # one batch in memory at a time
+            log.info("scale: %s on %s", name, set_name)
+            r = evaluate_at_scale(net, batches[set_name], SCALE_SETS[set_name].threshold)
+            results.setdefault(name, {"trained_on": trained_on, "sets": {}})["sets"][set_name] = r
+            write_text_atomic(out, json.dumps(results, indent=1, sort_keys=True, default=float) + "\n")
+    return results
+
+
+def _pct(x) -> str:
+    return "-" if x is None or x != x else f"{100 * x:.1f}"
+
+
+def drop(row: Mapping[str, Any]) -> float:
+    """Points of Succ lost past the hop eccentricity: ``max(Succ(1x) - min(Succ(2x), Succ(4x)), 0)``."""
+    at = row["at"]
+    return max(100 * (at["1.0"]["succ"] - min(at["2.0"]["succ"], at["4.0"]["succ"])), 0.0)
+
+
+def scale_markdown(results: Mapping[str, Any]) -> str:
+    """The results table: one row per (model, test set)."""
+    head = ("| model | trained on | test set | nodes | hop ecc. | Acc / Succ / Diff at 1× | Succ at 0.5× · 1× · 2× · 4× "
+            "| drop past 1× | auto: k, Acc / Succ |\n|---|---|---|---|---|---|---|---|---|")
+    lines = [head]
+    for name, entry in results.items():
+        for set_name, r in entry["sets"].items():
+            at, auto = r["at"], r["auto"]
+            one = at["1.0"]
+            succ = " · ".join(_pct(at[str(float(m))]["succ"]) for m in STEP_MULTIPLES)
+            lines.append(
+                f"| `{name}` | {entry['trained_on']} | {SCALE_SETS[set_name].label} | {r['nodes']:,.0f} | "
+                f"{r['eccentricity']} | {_pct(one['acc'])} / {_pct(one['succ'])} / {one['diff_grmpn']:.3f} | {succ} | "
+                f"{drop(r):.1f} | {auto['steps']}, {_pct(auto['acc'])} / {_pct(auto['succ'])} |")
+    return "\n".join(lines)
+
+
+def scale_figure(results: Mapping[str, Any], path: str | pathlib.Path = "docs/figures/scale.png") -> pathlib.Path:
+    """Succ against the step multiple, one panel per model, one line per test set."""
+    import matplotlib
+
+    matplotlib.use("Agg", force=False)
+    import matplotlib.pyplot as plt
+
+    from torchrl_grmpn.data.atomic import atomic_path
+
+    names = list(results)
+    fig, axes = plt.subplots(1, len(names), figsize=(3.2 * len(names), 3.2), sharey=True, squeeze=False)
+    for ax, name in zip(axes[0], names):
+        for set_name, r in results[name]["sets"].items():
+            ax.plot(STEP_MULTIPLES, [100 * r["at"][str(float(m))]["succ"] for m in STEP_MULTIPLES], marker="o",
+                    label=SCALE_SETS[set_name].label)
+        ax.set_xscale("log", base=2)
+        ax.set_xticks(STEP_MULTIPLES, [f"{m:g}×" for m in STEP_MULTIPLES])
+        ax.set_title(name, fontsize=9)
+        ax.set_xlabel("steps / hop eccentricity")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=6)
+    axes[0][0].set_ylabel("Succ (%)")
+    fig.tight_layout()
+    path = pathlib.Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, dpi=110, format="png")
+    plt.close(fig)
+    return path
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    p = argparse.ArgumentParser(prog="python -m torchrl_grmpn.report.scale", description=__doc__.splitlines()[0])
+    p.add_argument("--out", default="docs/scale.json", help="results file (resumed if present)")
+    p.add_argument("--figure", default="docs/figures/scale.png")
+    p.add_argument("--only", nargs="*", help="evaluate only these checkpoints")
+    a = p.parse_args(argv)
+    results = run_scale(a.out, only=a.only)
+    scale_figure(results, a.figure)
+    print(scale_markdown(results))
+    return 0
+
+
+if __name__ == "__main__":
+    logging.basicConfig(level=logging.INFO)
+    raise SystemExit(main())
