@@ -270,3 +270,20 @@ def test_gvin_softmax_kernel_keeps_values_bounded_on_large_coordinates():
     assert degree.abs().max() > 1e3
     with pytest.raises(ValueError, match="kernel_norm must be one of"):
         tg.modules.GVIN(kernel_norm="sum")
+
+
+def test_length_scale_edge_makes_the_planner_blind_to_the_drawing_scale():
+    """With ``length_scale="edge"`` a graph drawn 7x larger (positions and costs) plans the same."""
+    from tests.modules.conftest import random_batch
+
+    gb = random_batch(5, 3, n=14)
+    big = gb.clone()
+    big.set(("graph", "pos"), gb.get(("graph", "pos")) * 7.0)
+    big.set(("graph", "edge_cost"), gb.get(("graph", "edge_cost")) * 7.0)
+    torch.manual_seed(0)
+    net = tg.modules.GrMPN(variant="gat", hidden=8, steps=4, length_scale="edge", readout="q")
+    torch.testing.assert_close(net(gb.clone())["logits"], net(big)["logits"])
+    plain = tg.modules.GrMPN(variant="gat", hidden=8, steps=4)
+    assert not torch.allclose(plain(gb.clone())["logits"], plain(big.clone())["logits"])
+    with pytest.raises(ValueError, match="length_scale"):
+        tg.modules.GrMPN(length_scale="graph")
