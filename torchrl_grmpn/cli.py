@@ -104,7 +104,8 @@ def _split_global(argv: list[str]) -> tuple[list[str], list[str]]:
 def _configure_logging(quiet: bool, debug: bool) -> None:
     level = logging.DEBUG if debug else logging.WARNING if quiet else logging.INFO
     fmt = "%(asctime)s %(name)s %(levelname)s: %(message)s" if debug else "%(asctime)s %(message)s"
-    logging.basicConfig(level=level, format=fmt, datefmt="%H:%M:%S", force=True)
+    logging.basicConfig(format=fmt, datefmt="%H:%M:%S")  # a no-op where the root logger has handlers already
+    logging.getLogger().setLevel(level)
     quiet_libs = "DEBUG" if debug else "WARNING"
     os.environ.setdefault("RL_LOGGING_LEVEL", quiet_libs)  # torchrl sets its logger's level on import
     for name in ("torchrl", "matplotlib", "PIL"):  # their INFO lines are not the run's

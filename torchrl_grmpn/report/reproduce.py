@@ -13,6 +13,9 @@ Missing datasets are generated first (``--workers`` processes). ``--rows REGEX``
 label or preset matches (``re.search``); ``--epochs`` / ``--patience`` override the presets'
 budget (each row's, from :mod:`torchrl_grmpn.report.paper_tables`: the paper gives none).
 
+``--collect`` trains nothing: it rewrites the section from the runs already there (and keeps what the
+file shows for the others), then the summary table that README.md and docs/results.md open with.
+
 The results section lists every row of the table: the paper's numbers beside ours for each of the
 paper's columns and metrics (Table 1: Acc and Succ per maze size; Tables 2-5 and 7: Acc, Succ and
 Diff, ours under both Diff conventions), "not run" where a row has no result yet, and a protocol
@@ -33,7 +36,7 @@ import re
 from typing import Sequence
 
 from torchrl_grmpn.report.paper_tables import TABLES, Row, rows
-from torchrl_grmpn.report.results_markdown import results_markdown, write_results
+from torchrl_grmpn.report.results_markdown import results_markdown, write_results, write_summary
 from torchrl_grmpn.report.row_runs import find_row, finished_run, row_config, selected_checkpoint, selected_model
 
 __all__ = ["main", "reproduce", "select_rows"]
@@ -115,11 +118,16 @@ def reproduce(
     collect_only: bool = False,
     only_done: bool = False,
     keep_previous: bool = True,
+    readme: str | pathlib.Path | None = "auto",
 ) -> dict:
     """Train the selected rows of ``table`` (skipping finished ones); return ``{preset: metrics}``.
 
     ``collect_only=True`` trains nothing: it writes the results of the rows already run (the other
     rows show as "not run", or are left out with ``only_done=True``).
+
+    After the table's section, the summary table between the ``<!-- summary -->`` markers of ``results`` and
+    of ``readme`` (``"auto"``: :func:`default_readme`; ``None``: none) is rewritten from every section of
+    ``results`` (:func:`~torchrl_grmpn.report.results_markdown.write_summary`).
 
     Rows that fail with an ``ImportError`` (an optional dependency) or a ``RuntimeError`` are
     recorded with their error and shown so in the results; the other rows still run.
@@ -146,12 +154,37 @@ def reproduce(
     if results:
         write_results(results, table, done, quick=quick, only_done=only_done, root=root,
                       keep_previous=keep_previous)
+        readme = default_readme(results) if readme == "auto" else readme
+        write_summary(results, *([readme] if readme else []))
     return done
+
+
+def default_readme(results: str | pathlib.Path) -> pathlib.Path | None:
+    """The README.md whose summary follows ``results``: for ``<repo>/docs/results.md``, ``<repo>/README.md``.
+
+    Other results files (``docs/ablation.md``, a test's file) update no README.
+
+    Examples:
+        >>> default_readme("docs/results.md") == pathlib.Path("README.md").resolve()
+        True
+        >>> default_readme("docs/ablation.md") is None
+        True
+    """
+    path = pathlib.Path(results).resolve()
+    return path.parent.parent / "README.md" if path.name == "results.md" and path.parent.name == "docs" else None
 
 
 def main(argv: Sequence[str]) -> int:
     """``grmpn reproduce TABLE [--quick] [--rows REGEX] [--epochs N] [--patience N] [--workers N] [--fresh]``."""
-    p = argparse.ArgumentParser(prog="grmpn reproduce", description="train a paper table's rows, write results")
+    from torchrl_grmpn.cli import command_parser
+
+    p = command_parser("grmpn reproduce", "Train the rows of one of the paper's tables (skipping finished rows, "
+                       "resuming interrupted ones) and write its section of docs/results.md, the paper's numbers "
+                       "beside ours; --collect trains nothing and rewrites the section, and the summary table of "
+                       "README.md and docs/results.md, from the runs already there.",
+                       ["grmpn reproduce table1 --quick", "grmpn reproduce table7 --workers 2",
+                        "grmpn reproduce table1 --rows 'GrMPN-GAT-200' --epochs 20",
+                        "grmpn reproduce table4 --collect"])
     p.add_argument("table", choices=sorted(TABLES))
     p.add_argument("--quick", action="store_true", help="tiny splits, one epoch, GrMPN rows only")
     p.add_argument("--rows", default=None, metavar="REGEX", help="only rows whose label or preset matches")
@@ -165,9 +198,13 @@ def main(argv: Sequence[str]) -> int:
     p.add_argument("--root", default="runs", help="where runs (checkpoints, metrics.json) go")
     p.add_argument("--data-root", default="data", help="datasets of --quick go under DATA_ROOT/quick")
     p.add_argument("--results", default="docs/results.md", help="markdown file to update ('' for none)")
+    p.add_argument("--readme", default="auto",
+                   help="README whose summary table to rewrite (default: the README.md above --results' "
+                        "directory, when it has the summary markers; '' for none)")
     a = p.parse_args(list(argv))
     done = reproduce(a.table, quick=a.quick, root=a.root, data_root=a.data_root, results=a.results or None,
                      rows_pattern=a.rows, epochs=a.epochs, patience=a.patience, workers=a.workers,
-                     collect_only=a.collect, only_done=a.only_done, keep_previous=not a.fresh)
+                     collect_only=a.collect, only_done=a.only_done, keep_previous=not a.fresh,
+                     readme=a.readme or None)
     print(results_markdown(a.table, done, quick=a.quick, only_done=a.only_done, root=a.root))
     return 0

@@ -371,6 +371,26 @@ def _read_graph(path: str):
     return graph
 
 
+def _optimal_cost(graph, start, goal) -> float:
+    """Dijkstra's cost from ``start`` to ``goal`` (``inf``: unreachable), from the expert labels of the graph batch.
+
+    The graph is converted as :func:`~torchrl_grmpn.trainers.planning.plan` converts it (unit costs for a graph
+    with neither positions nor weights).
+    """
+    import networkx as nx
+
+    from torchrl_grmpn import graphs as G
+    from torchrl_grmpn.graphs import keys as K
+
+    has_pos = bool(nx.get_node_attributes(graph, "pos"))
+    if not has_pos and not all("weight" in d for *_, d in graph.edges(data=True)):
+        graph = graph.copy()
+        for *_, d in graph.edges(data=True):
+            d.setdefault("weight", 1.0)
+    td = G.with_expert(G.from_networkx(graph, goal=goal, pos="pos" if has_pos else None, weight="weight"))
+    return float(td.get(K.EXPERT_DIST)[0, list(graph.nodes).index(start)])
+
+
 def plan_main(argv: Sequence[str]) -> int:
     """``grmpn plan --checkpoint m.pt --graph g.graphml --start 0 --goal 7``: path and cost beside Dijkstra's."""
     p = command_parser("grmpn plan", "Plan from --start to --goal on a graph file with a trained planner; print its path "
@@ -393,9 +413,9 @@ def plan_main(argv: Sequence[str]) -> int:
     net = _load_net(a.checkpoint)
     graph = _read_graph(a.graph)
     start, goal = _graph_node(graph, a.start, "--start"), _graph_node(graph, a.goal, "--goal")
-    res = plan(net, graph, start, goal, steps=a.steps)
-    if not math.isfinite(res["optimal_cost"]):  # Dijkstra's expert: the goal is unreachable from the start
+    if not math.isfinite(_optimal_cost(graph, start, goal)):
         raise ValueError(f"no path from {a.start} to {a.goal} (--goal cannot be reached from --start)")
+    res = plan(net, graph, start, goal, steps=a.steps)
     if a.json:
         print(json.dumps(res, default=str))
     else:
