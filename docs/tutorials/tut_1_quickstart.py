@@ -26,7 +26,6 @@ import os
 import tempfile
 
 import matplotlib.pyplot as plt
-import numpy as np
 import torch
 
 import torchrl_grmpn as tg
@@ -81,28 +80,15 @@ with torch.no_grad():
 # %%
 # Value maps per processing step
 # ------------------------------
-# ``"values"`` holds the decoded value of every node after every step (``[B, k, N]``). Nodes sit at
-# their ``(row, col)`` cell; obstacle cells stay blank. The value spreads out from the goal one
-# neighbourhood per step, as value iteration would.
+# ``"values"`` holds the decoded value of every node after every step (``[B, k, N]``).
+# :func:`torchrl_grmpn.report.figures.value_maps` draws them, as ``grmpn plot values`` and ``make demo``
+# do: nodes sit at their ``(row, col)`` cell, obstacle cells stay blank, one colour bar; the last panel
+# adds the greedy path of the planner beside Dijkstra's from the farthest reachable cell. The value
+# spreads out from the goal one neighbourhood per step, as value iteration would.
 
-g = test[:1]
-with torch.no_grad():
-    values = best(g.clone())["values"][0]
-cells = g["graph", "pos"][0].long().numpy()
-real = g["graph", "node_mask"][0].numpy()
-goal = int(g["goal"][0])
-shown = sorted({1, STEPS // 3, 2 * STEPS // 3, STEPS})
-fig, axes = plt.subplots(1, len(shown), figsize=(3 * len(shown), 3.2))
-for ax, t in zip(axes, shown):
-    image = np.full((SIZE, SIZE), np.nan)
-    image[cells[real, 0], cells[real, 1]] = values[t - 1][torch.from_numpy(real)].numpy()
-    ax.imshow(image, cmap="viridis")
-    ax.scatter(cells[goal, 1], cells[goal, 0], marker="*", s=120, color="red")
-    ax.set_title(f"step {t}")
-    ax.set_xticks([])
-    ax.set_yticks([])
-fig.suptitle("GrMPN-GAT value map of a test maze (goal: red star)")
-fig.tight_layout()
+from torchrl_grmpn.report.figures import value_maps
+
+fig = value_maps(best, test[:1], None, title="GrMPN-GAT on a test maze")
 
 # %%
 # The same network runs any number of steps: ``net(g, steps=...)``. Trained over a range of

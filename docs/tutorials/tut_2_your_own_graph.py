@@ -124,19 +124,11 @@ m = tg.metrics.evaluate(net, g, threshold=0.1, steps=steps)
 print({k: round(m[k], 3) for k in ("acc", "succ", "diff_gvin", "gppn_succ")}, f"over {m['num_starts']} starts")
 
 # %%
-# The value map and both paths.
+# The value map and both paths, drawn by :func:`torchrl_grmpn.report.figures.value_maps` (as
+# ``grmpn plot values`` draws them): the values after a few processing steps on one colour scale, then
+# the planner's greedy path beside Dijkstra's from the same start.
 
-xy = np.array([pos[n] for n in nodes])
-fig, ax = plt.subplots(figsize=(6, 5.5))
-for u, v in G.edges:
-    ax.plot(*np.array([pos[u], pos[v]]).T, color="0.8", lw=1, zorder=0)
-sc = ax.scatter(xy[:, 0], xy[:, 1], c=value.numpy(), cmap="viridis", s=60, zorder=1)
-ax.plot(*xy[optimal].T, "-", color="black", lw=4, alpha=0.5, label="Dijkstra", zorder=2)
-ax.plot(*xy[planned].T, "--", color="red", lw=2, label="GrMPN (zero-shot)", zorder=3)
-ax.scatter(*xy[nodes.index(goal)], marker="*", s=300, color="red", zorder=4, label="goal")
-ax.scatter(*xy[s], marker="s", s=100, color="black", zorder=4, label="start")
-fig.colorbar(sc, ax=ax, label="GrMPN value")
-ax.legend(loc="upper left", fontsize=8)
-ax.set_aspect("equal")
-ax.set_title(f"k = {steps} processing steps")
+from torchrl_grmpn.report.figures import value_maps
+
+fig = value_maps(net, g, None, steps=steps, start=s, title="GrMPN on your own graph (zero-shot)")
 plt.show()

@@ -87,8 +87,8 @@ def draw_paths(ax, xy: np.ndarray, *, optimal=None, greedy=None, start: int | No
 
 
 @torch.no_grad()
-def value_maps(net, graph: TensorDictBase, path: str | os.PathLike, *, steps: int | None = None,
-               panels: int = 5, title: str = "", start: int | None = None) -> pathlib.Path:
+def value_maps(net, graph: TensorDictBase, path: str | os.PathLike | None, *, steps: int | None = None,
+               panels: int = 5, title: str = "", start: int | None = None):
     """Plot the planner's node values after several processing steps of one graph, and its plan.
 
     The first panels show the values :math:`V(i)` after a few processing steps (the paper's Figs 2-4),
@@ -96,7 +96,8 @@ def value_maps(net, graph: TensorDictBase, path: str | os.PathLike, *, steps: in
     path of the planner beside Dijkstra's optimal path from ``start`` (default: the reachable node
     farthest from the goal) to the goal. On a lattice graph (``pos`` holds integer ``(row, col)``)
     each panel is an image with obstacle cells blank; on other graphs the nodes are scattered at
-    their coordinates over the graph's edges.
+    their coordinates over the graph's edges. Returns ``path`` once written, or the open figure when
+    ``path`` is ``None`` (as the tutorials show it).
 
     Examples:
         >>> import tempfile, torchrl_grmpn as tg
@@ -170,7 +171,7 @@ def value_maps(net, graph: TensorDictBase, path: str | os.PathLike, *, steps: in
                bbox_to_anchor=(0.45, -0.02))
     if title:
         fig.suptitle(title)
-    return save_figure(fig, path)
+    return fig if path is None else save_figure(fig, path)
 
 
 def plot_graph_paths(graph: TensorDictBase, paths: dict[str, Sequence[int]], path: str | os.PathLike,
