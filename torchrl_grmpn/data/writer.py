@@ -17,14 +17,16 @@ which is not a dataset and is removed by the next run.
 from __future__ import annotations
 
 import hashlib
+import inspect
 import json
 import logging
 import multiprocessing as mp
 import os
 import shutil
 import tempfile
+from contextlib import contextmanager
 from pathlib import Path
-from typing import Any, Iterable, Mapping
+from typing import Any, Iterable, Iterator, Mapping
 
 import numpy as np
 
@@ -76,7 +78,11 @@ def structure_hash(sample: GraphSample) -> str:
 
 def _make(task: tuple) -> tuple[GraphSample, int, int, str]:
     name, params, seed, split, index, attempt = task
-    sample = get_generator(name)(item_rng(seed, split, index, attempt), **params)
+    try:
+        sample = get_generator(name)(item_rng(seed, split, index, attempt), **params)
+    except (TypeError, ValueError) as err:  # name the call at the public boundary (also from a worker)
+        cls = TypeError if isinstance(err, TypeError) else ValueError
+        raise cls(f"generator {name!r} refused params {params} (split {split!r}, item {index}): {err}") from err
     if not isinstance(sample, GraphSample):
         raise TypeError(f"generator {name!r} returned {type(sample).__name__}, expected GraphSample")
     n, k = sizes(sample)
@@ -110,6 +116,23 @@ def _check_params(params: Mapping[str, Any], name: str) -> dict:
         raise TypeError(f"{name} must hold JSON values (numbers, strings, lists, dicts): {err}") from err
 
 
+def _check_signature(generator: str, params: Mapping[str, Any], name: str) -> None:
+    """Every parameter must be one the generator takes (TypeError listing those it does)."""
+    fn = get_generator(generator)
+    try:
+        sig = inspect.signature(fn)
+    except (TypeError, ValueError):  # pragma: no cover - a builtin without a signature
+        return
+    if any(p.kind is inspect.Parameter.VAR_KEYWORD for p in sig.parameters.values()):
+        return
+    accepted = [p for p in list(sig.parameters)[1:]]  # the first is the rng
+    unknown = sorted(set(params) - set(accepted))
+    if unknown:
+        raise TypeError(
+            f"{name} names {unknown}, which generator {generator!r} does not take; its parameters are {accepted}"
+        )
+
+
 def _resolve_splits(splits, num) -> dict[str, int]:
     if (splits is None) == (num is None):
         raise ValueError("give exactly one of splits={'train': .., 'val': .., 'test': ..} or num=..")
@@ -127,6 +150,22 @@ def _resolve_splits(splits, num) -> dict[str, int]:
     if sum(out.values()) == 0:
         raise ValueError("splits hold no item at all")
     return out
+
+
+@contextmanager
+def _target_lock(out: Path) -> Iterator[None]:
+    """An exclusive ``flock`` on ``.<name>.lock`` beside ``out`` (a no-op where ``fcntl`` is missing)."""
+    try:
+        import fcntl
+    except ImportError:  # pragma: no cover - Windows: renames are still atomic, writers are not serialised
+        yield
+        return
+    with open(out.parent / f".{out.name}.lock", "a+") as f:
+        fcntl.flock(f.fileno(), fcntl.LOCK_EX)
+        try:
+            yield
+        finally:
+            fcntl.flock(f.fileno(), fcntl.LOCK_UN)
 
 
 def _clean_stale(parent: Path, name: str) -> None:
@@ -198,17 +237,15 @@ def generate(
         ...     len(ds.split("train")), ds.split("test")[0:2]["demo", "mask"].shape[0]
         (3, 2)
     """
-    from tqdm.auto import tqdm
-
     if not isinstance(generator, str):
         raise TypeError(f"generator must be a registered generator name (str), got {type(generator).__name__}")
     get_generator(generator)  # ValueError listing the known names
     counts = _resolve_splits(splits, num)
-    if not isinstance(seed, (int, np.integer)) or isinstance(seed, bool) or seed < 0:
+    if not isinstance(seed, (int, np.integer)) or isinstance(seed, (bool, np.bool_)) or seed < 0:
         raise ValueError(f"seed must be an int >= 0, got {seed!r}")
-    if not isinstance(workers, int) or workers < 1:
+    if not isinstance(workers, int) or isinstance(workers, bool) or workers < 1:
         raise ValueError(f"workers must be an int >= 1, got {workers!r}")
-    if not isinstance(chunk_size, int) or chunk_size < 1:
+    if not isinstance(chunk_size, int) or isinstance(chunk_size, bool) or chunk_size < 1:
         raise ValueError(f"chunk_size must be an int >= 1, got {chunk_size!r}")
     base = _check_params(params, "params")
     overrides = _check_params(split_params or {}, "split_params")
@@ -216,9 +253,26 @@ def generate(
     if unknown:
         raise ValueError(f"split_params names splits {sorted(unknown)} that are not in splits {sorted(counts)}")
     per_split = {s: {**base, **_check_params(overrides.get(s, {}), f"split_params[{s!r}]")} for s in counts}
+    _check_signature(generator, base, "params")
+    for s in overrides:
+        _check_signature(generator, overrides[s], f"split_params[{s!r}]")
 
+    if not isinstance(out, (str, os.PathLike)) or str(out) == "":
+        raise TypeError(f"out must be a dataset directory path (str or os.PathLike), got {out!r}")
     out = Path(out)
     config = {"generator": generator, "params": base, "split_params": overrides, "seed": int(seed), "counts": counts}
+    out.parent.mkdir(parents=True, exist_ok=True)
+    # one writer at a time per target: a second process generating into the same directory waits, then
+    # finds the finished dataset (kept when it is the same, FileExistsError or a whole replacement if not)
+    with _target_lock(out):
+        return _generate_locked(out, config, counts, per_split, generator, seed, workers, start_method,
+                                chunk_size, progress, overwrite)
+
+
+def _generate_locked(out, config, counts, per_split, generator, seed, workers, start_method, chunk_size,
+                     progress, overwrite) -> Path:
+    from tqdm.auto import tqdm
+
     if out.exists():
         try:
             man = read_manifest(out)

@@ -120,7 +120,7 @@ def grid_to_graph(
 
 
 def _size(size: int | Sequence[int]) -> tuple[int, int]:
-    hw = (size, size) if isinstance(size, (int, np.integer)) else tuple(size)
+    hw = (size, size) if isinstance(size, (int, np.integer)) else tuple(size) if isinstance(size, (list, tuple)) else ()
     if len(hw) != 2 or any(not isinstance(v, (int, np.integer)) or v < 2 for v in hw):
         raise ValueError(f"size must be an int >= 2 or a pair (H, W) of such ints, got {size!r}")
     return int(hw[0]), int(hw[1])
