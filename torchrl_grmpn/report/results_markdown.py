@@ -433,8 +433,9 @@ def summary_markdown(results_text: str) -> str:
     """
     lines = ["Rates in %. Acc: the planner's move is optimal, over every reachable node of every test graph. "
              "Succ: its greedy walk reaches the goal within the excess-cost threshold. Per table of the paper, "
-             "the best GrMPN row (highest Acc) in one column, the paper's beside ours; written by "
-             "`grmpn reproduce --collect` from the tables of docs/results.md.", "",
+             "the best GrMPN row (highest Acc) in one column, the paper's beside ours; Table 4 twice, our two "
+             "roadmap kinds, each against the paper's one. Written by `grmpn reproduce --collect` from the "
+             "tables of docs/results.md.", "",
              "| paper | task (test graphs) | paper's best GrMPN | Acc | Succ | our best GrMPN | Acc | Succ |",
              "|---|---|---|---|---|---|---|---|"]
     for line in SUMMARY:

@@ -274,7 +274,13 @@ def train_main(argv: Sequence[str]) -> int:
         del argv[i : i + 2]
     from torchrl_grmpn.trainers.config import compose
 
-    cfg = compose(argv, config_dir=config_dir)
+    from hydra.errors import HydraException
+    from omegaconf.errors import OmegaConfBaseException
+
+    try:
+        cfg = compose(argv, config_dir=config_dir)
+    except (HydraException, OmegaConfBaseException) as err:  # an unknown preset or key, a malformed override
+        raise ValueError(f"overrides {' '.join(argv)!r}: {command_error(err)}") from err
     init_distributed()  # under torchrun: one process group, each rank its shard of every minibatch
     result = run_training(cfg)
     if _distributed():
