@@ -210,7 +210,9 @@ class GraphPlanningEnv(EnvBase):
             reset = tensordict.get("_reset").reshape(n).cpu()
         inits = {name: self._init(tensordict, name, n) for name in ("graph", "goal", "start")}
         partial = reset is not None and not bool(reset.all())
-        if partial:
+        present = tensordict.keys(include_nested=True) if tensordict is not None else ()
+        has_state = all(k in present for k in (NODE, K.GOAL, GRAPH_INDEX, K.NBR))
+        if partial and has_state:
             # only the masked elements get a new episode; the others keep theirs, so that transforms
             # acting on the reset output (ActionMask, NodeFeatures, ...) see the right state
             rows = reset.nonzero().squeeze(-1)
