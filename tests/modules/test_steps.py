@@ -128,3 +128,44 @@ def test_auto_rule_rejects_bad_bounds():
         AutoSteps(cap=0.5)
     with pytest.raises(ValueError, match="patience"):
         AutoSteps(patience=0)
+
+
+@pytest.mark.parametrize("name", ["grmpn_gat", "grmpn_gn", "gvin", "vin"])
+def test_anytime_cost_of_the_greedy_walk_never_rises_with_more_steps(name, graphs, lattices):
+    from torchrl_grmpn.graphs.hops import policy_cost
+
+    torch.manual_seed(1)
+    net = {**GRAPH_MODELS, **IMAGE_MODELS}[name]().eval()
+    gb = _batch(name, graphs, lattices)
+    args = [gb.get(k) for k in (K.NBR, K.NBR_MASK, K.EDGE_COST, K.GOAL)]
+    with torch.no_grad():
+        full = net(gb.clone(), steps=12, anytime=True)[K.STEP_LOGITS]
+        costs = [policy_cost(*args, full[:, t].argmax(-1)) for t in range(12)]
+        for t in range(11):
+            assert (costs[t + 1] <= costs[t]).all()  # at every node, inf included
+        # the kept move at k steps is no costlier than the plain step-k move, and one call equals the history
+        plain = net(gb.clone(), steps=12)[K.LOGITS]
+        assert (costs[-1] <= policy_cost(*args, plain.argmax(-1))).all()
+        torch.testing.assert_close(net(gb.clone(), steps=12, anytime=True, history=False)[K.LOGITS], full[:, -1])
+        m = [tg.metrics.evaluate(net, gb, threshold=0.1, steps=k, anytime=True)["succ"] for k in (2, 6, 12)]
+        assert m[0] <= m[1] <= m[2]
+
+
+def test_policy_cost_matches_walking_the_policy(graphs):
+    from torchrl_grmpn.graphs.hops import policy_cost
+
+    torch.manual_seed(0)
+    logits = torch.randn(graphs.get(K.NBR).shape).masked_fill(~graphs.get(K.NBR_MASK), float("-inf"))
+    action = logits.argmax(-1)
+    cost = policy_cost(graphs.get(K.NBR), graphs.get(K.NBR_MASK), graphs.get(K.EDGE_COST), graphs.get(K.GOAL), action)
+    nbr, ec = graphs.get(K.NBR), graphs.get(K.EDGE_COST)
+    for b in range(graphs.batch_size[0]):
+        goal = int(graphs.get(K.GOAL)[b])
+        for i in range(int(graphs.get(K.NODE_MASK)[b].sum())):
+            node, walked, seen = i, 0.0, set()
+            while node != goal and node not in seen:
+                seen.add(node)
+                walked += float(ec[b, node, action[b, node]])
+                node = int(nbr[b, node, action[b, node]])
+            want = walked if node == goal else float("inf")
+            assert cost[b, i].item() == pytest.approx(want, rel=1e-6)

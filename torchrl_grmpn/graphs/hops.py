@@ -19,7 +19,7 @@ from tensordict import TensorDictBase
 from torchrl_grmpn.graphs import keys as K
 from torchrl_grmpn.graphs.validation import check_graph_batch
 
-__all__ = ["goal_hops", "expert_hops", "fewest_hops"]
+__all__ = ["goal_hops", "expert_hops", "fewest_hops", "policy_cost"]
 
 
 def goal_hops(gb: TensorDictBase, mode: str = "auto") -> torch.Tensor:
@@ -99,3 +99,42 @@ def fewest_hops(nbr: torch.Tensor, nbr_mask: torch.Tensor, node_mask: torch.Tens
     goals = (torch.arange(B) * N + goal.reshape(B)).numpy()
     hops = dijkstra(rev, directed=True, unweighted=True, indices=goals, min_only=True)
     return torch.from_numpy(hops).view(B, N).masked_fill(~node_mask.detach().cpu(), math.inf)
+
+
+def policy_cost(nbr: torch.Tensor, nbr_mask: torch.Tensor, edge_cost: torch.Tensor, goal: torch.Tensor,
+                action: torch.Tensor) -> torch.Tensor:
+    r"""Exact cost-to-goal of a deterministic policy from every node, by pointer doubling (no validation).
+
+    With :math:`\mathrm{next}(i) = \mathrm{nbr}_{i, a_i}` and :math:`c(i) = c_{i, a_i}` (the goal points to
+    itself at cost 0; a node whose action is not a real slot points to itself at cost :math:`\infty`),
+    each of :math:`\lceil \log_2 N \rceil + 1` rounds sets :math:`c(i) \leftarrow c(i) + c(\mathrm{next}(i))`
+    and :math:`\mathrm{next}(i) \leftarrow \mathrm{next}(\mathrm{next}(i))`. A node whose walk has not
+    reached the goal after :math:`2^{\text{rounds}} \ge N` moves never will (it loops or is stuck) and
+    gets :math:`\infty`.
+
+    Shapes:
+        - **nbr**, **nbr_mask**, **edge_cost**: ``[B, N, K]``; **goal**: ``[B]``; **action**: ``[B, N]`` slots
+        - **output**: ``[B, N]`` float64
+
+    Examples:
+        >>> nbr = torch.tensor([[[1, 2], [2, 0], [2, 2]]])  # 0 -> 1 -> 2 (goal) or 0 -> 2
+        >>> mask = torch.tensor([[[True, True], [True, True], [False, False]]])
+        >>> cost = torch.tensor([[[1.0, 5.0], [1.0, 1.0], [0.0, 0.0]]])
+        >>> policy_cost(nbr, mask, cost, torch.tensor([2]), torch.tensor([[0, 0, 0]])).tolist()
+        [[2.0, 1.0, 0.0]]
+        >>> policy_cost(nbr, mask, cost, torch.tensor([2]), torch.tensor([[0, 1, 0]])).tolist()  # 0 <-> 1 loop
+        [[inf, inf, 0.0]]
+    """
+    B, N, _ = nbr.shape
+    a = action.clamp(min=0).unsqueeze(-1)
+    legal = torch.gather(nbr_mask, 2, a).squeeze(-1) & (action >= 0)
+    nxt = torch.gather(nbr, 2, a).squeeze(-1)
+    cost = torch.gather(edge_cost, 2, a).squeeze(-1).double()
+    at_goal = torch.arange(N, device=nbr.device).view(1, N) == goal.view(B, 1)
+    me = torch.arange(N, device=nbr.device).expand(B, N)
+    nxt = torch.where(at_goal | ~legal, me, nxt)
+    cost = torch.where(at_goal, torch.zeros_like(cost), torch.where(legal, cost, torch.full_like(cost, math.inf)))
+    for _ in range(max(1, math.ceil(math.log2(max(N, 2)))) + 1):
+        cost = cost + torch.gather(cost, 1, nxt)
+        nxt = torch.gather(nxt, 1, nxt)
+    return torch.where(nxt == goal.view(B, 1), cost, torch.full_like(cost, math.inf))

@@ -13,7 +13,10 @@ that iteration and decides, per call, how many steps run and what is kept:
   inference on thousands of nodes for hundreds of steps never builds the ``[B, k, N, K]`` stack;
 - ``warmup=n`` first runs :math:`n` steps without gradient and returns the :math:`k` steps after
   them (progressive training: the update learns to improve a state that iteration reached, not a
-  step index).
+  step index);
+- ``anytime=True`` keeps, at every node, the move of the step whose policy reaches the goal at the
+  lowest exact cost so far (:mod:`~torchrl_grmpn.modules.anytime`): more steps never make the greedy
+  walk costlier, and ``steps="auto"`` then stops once that cost has stopped falling.
 
 :class:`PlannerModule` reads those tensors from the graph batch (design.md §3), forwards the call-time
 keywords (``net(gb, steps=30)``) and writes the outputs under the keys of :mod:`torchrl_grmpn.graphs.keys`.
@@ -29,6 +32,7 @@ from tensordict.nn import TensorDictModule
 from torch import nn
 
 from torchrl_grmpn.graphs import keys as K
+from torchrl_grmpn.modules.anytime import AnytimeKeeper
 from torchrl_grmpn.modules.steps import AutoSteps, hop_eccentricity
 
 __all__ = ["PlannerCore", "PlannerModule", "GRAPH_IN_KEYS", "PLANNER_OUT_KEYS", "Steps"]
@@ -61,11 +65,23 @@ class PlannerCore(nn.Module):
 
     _trailing: tuple[int, ...] = (2, 1, 2, 2, 2, 0)
 
-    def __init__(self, steps: Steps, auto: AutoSteps | None = None) -> None:
+    def __init__(self, steps: Steps, auto: AutoSteps | None = None, anytime: bool = False) -> None:
         super().__init__()
         self.steps = steps
         self.auto = AutoSteps() if auto is None else auto
+        self.anytime = anytime
         self.last_steps: int | None = None
+
+    @property
+    def anytime(self) -> bool:
+        """Default of the ``anytime`` call keyword (:mod:`~torchrl_grmpn.modules.anytime`)."""
+        return self._anytime
+
+    @anytime.setter
+    def anytime(self, value: bool) -> None:
+        if not isinstance(value, bool):
+            raise TypeError(f"anytime must be a bool, got {type(value).__name__}")
+        self._anytime = value
 
     @property
     def steps(self) -> Steps:
@@ -84,11 +100,14 @@ class PlannerCore(nn.Module):
             raise ValueError(f"steps must be a positive int or 'auto', got {value!r}")
         return _check_count("steps", value, 1)
 
-    def forward(self, *tensors: torch.Tensor, steps: Steps | None = None, history: bool = True, warmup: int = 0):
+    def forward(self, *tensors: torch.Tensor, steps: Steps | None = None, history: bool = True, warmup: int = 0,
+                anytime: bool | None = None):
         steps = self.steps if steps is None else self._check_steps(steps)
         warmup = _check_count("warmup", warmup, 0)
-        if not isinstance(history, bool):
-            raise TypeError(f"history must be a bool, got {type(history).__name__}")
+        anytime = self.anytime if anytime is None else anytime
+        for name, flag in (("history", history), ("anytime", anytime)):
+            if not isinstance(flag, bool):
+                raise TypeError(f"{name} must be a bool, got {type(flag).__name__}")
         if len(tensors) != len(self._trailing):
             raise TypeError(f"{type(self).__name__} takes {len(self._trailing)} graph tensors, got {len(tensors)}")
         for i, t in enumerate(tensors):
@@ -96,33 +115,39 @@ class PlannerCore(nn.Module):
                 raise KeyError(f"{type(self).__name__}: input {i} of the graph batch is missing")
         lead = tensors[5].shape  # the goal: one per graph
         flat = [t.reshape(-1, *t.shape[t.dim() - n :]) for t, n in zip(tensors, self._trailing)]
-        outs = self._drive(self._iterate(*flat), flat, steps, history, warmup)
+        outs = self._drive(self._iterate(*flat), flat, steps, history, warmup, anytime)
         if len(lead) == 1:
             return outs
         return tuple(o.reshape(*lead, *o.shape[1:]) for o in outs)
 
-    def _drive(self, it: Iterator, flat: list, steps: Steps, history: bool, warmup: int):
+    def _drive(self, it: Iterator, flat: list, steps: Steps, history: bool, warmup: int, anytime: bool):
         if warmup:
             with torch.no_grad():
                 for _ in range(warmup):
                     next(it)
+        _, node_mask, nbr, nbr_mask, edge_cost, goal = flat[:6]
         if steps == "auto":
-            _, node_mask, nbr, nbr_mask, _, goal = flat[:6]
             k0, cap, patience = self.auto.bounds(hop_eccentricity(nbr, nbr_mask, node_mask, goal))
         else:
             k0, cap, patience = steps, steps, 0
+        keeper = AnytimeKeeper(nbr, nbr_mask, edge_cost, goal) if anytime else None
         values, logits, policy, settled = [], [], None, 0
         for t in range(1, cap + 1):
             v, lg = next(it)
+            if keeper is not None:
+                v, lg, improved = keeper.update(v, lg)
             if history or t == 1:
                 values.append(v)
                 logits.append(lg)
             else:
                 values[0], logits[0] = v, lg
             if patience:
-                greedy = lg.argmax(-1)
-                settled = settled + 1 if policy is not None and torch.equal(greedy, policy) else 0
-                policy = greedy
+                if keeper is not None:  # settled: the kept policy's cost has stopped falling
+                    settled = 0 if improved else settled + 1
+                else:  # settled: the greedy policy has stopped changing
+                    greedy = lg.argmax(-1)
+                    settled = settled + 1 if policy is not None and torch.equal(greedy, policy) else 0
+                    policy = greedy
                 if t >= k0 and settled >= patience:
                     break
         self.last_steps = t
@@ -141,8 +166,9 @@ class PlannerModule(TensorDictModule):
     """A :class:`~tensordict.nn.TensorDictModule` around a :class:`PlannerCore`.
 
     ``steps`` is an attribute (the core's default) and a call-time keyword, ``net(gb, steps=30)`` or
-    ``net(gb, steps="auto")``; so are ``history=False`` (keep only the last step's outputs) and
-    ``warmup=n`` (run ``n`` steps without gradient first). :attr:`last_steps` is the number of steps
+    ``net(gb, steps="auto")``; so is ``anytime`` (keep the best move found so far at every node).
+    ``history=False`` (keep only the last step's outputs) and ``warmup=n`` (run ``n`` steps without
+    gradient first) are call-time keywords. :attr:`last_steps` is the number of steps
     the last call returned.
     """
 
@@ -157,6 +183,15 @@ class PlannerModule(TensorDictModule):
     @steps.setter
     def steps(self, value: Steps) -> None:
         self.module.steps = value
+
+    @property
+    def anytime(self) -> bool:
+        """Default of the ``anytime`` keyword: keep the best move any step proposed (exact policy costs)."""
+        return self.module.anytime
+
+    @anytime.setter
+    def anytime(self, value: bool) -> None:
+        self.module.anytime = value
 
     @property
     def last_steps(self) -> int | None:

@@ -4,6 +4,8 @@ Node inputs (``node_inputs=``), with :math:`\mathbb 1_g` the goal flag and :math
 
 * ``"goal"``: :math:`[\mathbb 1_g(i)]` (lattices, where only the goal matters);
 * ``"relative"``: :math:`[\mathbb 1_g(i),\; x_g - x_i]` (irregular graphs and roadmaps);
+* ``"direction"``: :math:`[\mathbb 1_g(i),\; (x_g - x_i) / \max(\lVert x_g - x_i \rVert, \epsilon)]`, the unit
+  vector towards the goal: bounded, and the same on a graph drawn at any scale or size;
 * ``"config"``: :math:`[\mathbb 1_g(i),\; x_i,\; x_g]` (raw configurations, for arms).
 
 Edge inputs (``edge_inputs=``) of the edge :math:`i \to j` with cost :math:`c_{ij}`:
@@ -19,7 +21,7 @@ from torchrl_grmpn.modules.ops import gather_goal, gather_nodes, goal_flag
 
 __all__ = ["NODE_INPUTS", "EDGE_INPUTS", "node_input_dim", "edge_input_dim", "node_inputs", "edge_inputs"]
 
-NODE_INPUTS = ("goal", "relative", "config")
+NODE_INPUTS = ("goal", "relative", "direction", "config")
 EDGE_INPUTS = ("cost_rel", "cost", "rel", "ones")
 
 
@@ -36,7 +38,7 @@ def node_input_dim(mode: str, pos_dim: int) -> int:
         3
     """
     _check("node_inputs", mode, NODE_INPUTS)
-    return {"goal": 1, "relative": 1 + pos_dim, "config": 1 + 2 * pos_dim}[mode]
+    return {"goal": 1, "relative": 1 + pos_dim, "direction": 1 + pos_dim, "config": 1 + 2 * pos_dim}[mode]
 
 
 def edge_input_dim(mode: str, pos_dim: int) -> int:
@@ -57,6 +59,8 @@ def node_inputs(mode: str, pos: torch.Tensor, goal: torch.Tensor) -> torch.Tenso
         >>> pos = torch.tensor([[[0.0, 0.0], [1.0, 2.0]]])
         >>> node_inputs("relative", pos, torch.tensor([1])).tolist()
         [[[0.0, 1.0, 2.0], [1.0, 0.0, 0.0]]]
+        >>> [round(v, 4) for v in node_inputs("direction", pos * 10, torch.tensor([1]))[0, 0].tolist()]
+        [0.0, 0.4472, 0.8944]
     """
     _check("node_inputs", mode, NODE_INPUTS)
     flag = goal_flag(goal, pos.shape[1], pos.dtype).unsqueeze(-1)
@@ -65,6 +69,9 @@ def node_inputs(mode: str, pos: torch.Tensor, goal: torch.Tensor) -> torch.Tenso
     gpos = gather_goal(pos, goal)
     if mode == "relative":
         return torch.cat([flag, gpos - pos], -1)
+    if mode == "direction":
+        rel = gpos - pos
+        return torch.cat([flag, rel / rel.norm(dim=-1, keepdim=True).clamp_min(1e-6)], -1)
     return torch.cat([flag, pos, gpos.expand_as(pos)], -1)
 
 

@@ -1,0 +1,80 @@
+r"""Anytime planning: keep, at every node, the best move any processing step proposed, by exact policy evaluation.
+
+A planner's step :math:`t` proposes the greedy policy :math:`\pi_t(i) = \arg\max_k \ell^{(t)}_{ik}`. The
+graph's edge costs are part of the planner's input, so the cost of following a policy from every node
+is known exactly (:func:`~torchrl_grmpn.graphs.hops.policy_cost`, :math:`C_\pi(i) = \infty` when the walk
+loops or gets stuck). :class:`AnytimeKeeper` keeps a policy :math:`\pi^*` and its costs :math:`V^*` and,
+at every step, takes the proposal at the nodes where it is strictly cheaper,
+
+.. math::
+    \pi'(i) = \begin{cases} \pi_t(i) & C_{\pi_t}(i) < V^*(i) \\ \pi^*(i) & \text{otherwise,} \end{cases}
+    \qquad (\pi^*, V^*) \leftarrow (\pi', C_{\pi'}) \text{ if } C_{\pi'} \le V^* \text{ everywhere.}
+
+With positive edge costs the acceptance always holds: :math:`V' = \min(V^*, C_{\pi_t})` satisfies
+:math:`V'(i) \ge c_{i\pi'(i)} + V'(\pi'(i))`, so the walk of :math:`\pi'` from :math:`i` costs at most
+:math:`V'(i)` (policy improvement); the check guards zero-cost cycles. So the kept policy's cost never
+rises with more steps, at any node: Succ and Diff of the greedy walk are monotone in :math:`k`. The
+outputs at a node are those of the step whose move is kept.
+"""
+from __future__ import annotations
+
+import torch
+
+from torchrl_grmpn.graphs.hops import policy_cost
+
+__all__ = ["AnytimeKeeper"]
+
+#: relative margin by which a proposal must be cheaper to replace the kept move
+_RTOL = 1e-9
+
+
+class AnytimeKeeper:
+    """The best-so-far policy of a planner's steps (module docstring), for one batch of graphs.
+
+    Shapes:
+        - **nbr**, **nbr_mask**, **edge_cost**: ``[B, N, K]``; **goal**: ``[B]``
+        - :meth:`update` takes and returns ``value [B, N]``, ``logits [B, N, K]``
+
+    Examples:
+        >>> nbr = torch.tensor([[[1, 2], [2, 0], [2, 2]]])
+        >>> mask = torch.tensor([[[True, True], [True, True], [False, False]]])
+        >>> cost = torch.tensor([[[1.0, 5.0], [1.0, 1.0], [0.0, 0.0]]])
+        >>> keeper = AnytimeKeeper(nbr, mask, cost, torch.tensor([2]))
+        >>> good = torch.tensor([[[1.0, 0.0], [1.0, 0.0], [0.0, 0.0]]])  # 0 -> 1 -> 2: cost 2 from node 0
+        >>> _ = keeper.update(torch.zeros(1, 3), good)
+        >>> _, logits, improved = keeper.update(torch.zeros(1, 3), -good)  # 0 -> 2 (cost 5), 1 -> 0
+        >>> logits.argmax(-1).tolist(), keeper.cost.tolist(), improved
+        ([[0, 0, 0]], [[2.0, 1.0, 0.0]], False)
+    """
+
+    def __init__(self, nbr: torch.Tensor, nbr_mask: torch.Tensor, edge_cost: torch.Tensor, goal: torch.Tensor) -> None:
+        self.nbr, self.nbr_mask, self.edge_cost, self.goal = nbr, nbr_mask, edge_cost, goal
+        self.value = self.logits = self.action = self.cost = None
+
+    def _cost(self, action: torch.Tensor) -> torch.Tensor:
+        return policy_cost(self.nbr, self.nbr_mask, self.edge_cost, self.goal, action)
+
+    @torch.no_grad()
+    def _proposal(self, logits: torch.Tensor):
+        action = logits.argmax(-1)
+        if self.cost is None:
+            return None, action, self._cost(action)
+        cost = self._cost(action)
+        better = cost < self.cost * (1 - _RTOL)
+        merged = torch.where(better, action, self.action)
+        merged_cost = self._cost(merged)
+        return better, merged, merged_cost
+
+    def update(self, value: torch.Tensor, logits: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, bool]:
+        """Offer one step's outputs; return the kept ``(value, logits)`` and whether any node's cost fell."""
+        better, action, cost = self._proposal(logits)
+        if better is None:
+            self.value, self.logits, self.action, self.cost = value, logits, action, cost
+            return value, logits, True
+        if not bool((cost <= self.cost).all()) or not bool(better.any()):
+            return self.value, self.logits, False
+        improved = bool((cost < self.cost * (1 - _RTOL)).any())
+        self.value = torch.where(better, value, self.value)
+        self.logits = torch.where(better.unsqueeze(-1), logits, self.logits)
+        self.action, self.cost = action, cost
+        return self.value, self.logits, improved

@@ -1,0 +1,113 @@
+r"""The generalist planner: one GrMPN trained on a mix of graph families and sizes, for a user's own graph.
+
+The training mix (:data:`TRAIN_MIX`) holds small graphs (at most 200 nodes) of six families: 12x12 and
+16x16 mazes, Sparse and Tree-like irregular graphs, PRM* roadmaps and Delaunay triangulations. The
+street grids, k-nearest-neighbour and random geometric graphs of :mod:`torchrl_grmpn.domains.families`
+are held out: the scale evaluation (:mod:`torchrl_grmpn.report.scale`) tests on them zero-shot.
+Validation (:data:`VAL_MIX`) uses larger graphs of the training families, at ``steps="auto"``.
+
+The recipe (:data:`GENERALIST_MODEL`, :data:`GENERALIST_LOSS`) keeps every input free of the graph's
+scale and size (:func:`~torchrl_grmpn.modules.grmpn.edge_length_units`; the unit vector towards the goal)
+and trains with progressive steps: each minibatch runs :math:`n \sim \mathcal U\{0..60\}` steps without
+gradient and supervises the :math:`k \sim \mathcal U\{15..30\}` after them at every node within their
+hop horizon (docs/design.md, "Planning at scale").
+
+``python -m torchrl_grmpn.trainers.generalist --out runs/generalist`` trains it (resumable).
+"""
+from __future__ import annotations
+
+import argparse
+import logging
+import pathlib
+from typing import Any, Mapping, Sequence
+
+import numpy as np
+from tensordict import TensorDict
+
+from torchrl_grmpn.graphs import keys as K
+
+__all__ = ["TRAIN_MIX", "VAL_MIX", "GENERALIST_MODEL", "GENERALIST_LOSS", "GENERALIST_TRAINER", "mixed_batch",
+           "train_generalist", "main"]
+
+log = logging.getLogger(__name__)
+
+#: (generator, params, number of graphs) of the training graphs
+TRAIN_MIX: tuple[tuple[str, Mapping[str, Any], int], ...] = (
+    ("maze", {"size": 12}, 250),
+    ("maze", {"size": 16}, 250),
+    ("irregular", {"num_nodes": 100, "kind": "sparse"}, 250),
+    ("irregular", {"num_nodes": 50, "kind": "tree"}, 250),
+    ("prm2d", {"num_nodes": 200}, 250),
+    ("delaunay", {"num_nodes": 150}, 250),
+)
+#: the validation graphs: the training families, larger
+VAL_MIX: tuple[tuple[str, Mapping[str, Any], int], ...] = (
+    ("maze", {"size": 24}, 8),
+    ("irregular", {"num_nodes": 300, "kind": "sparse", "theta": 291.0}, 8),
+    ("prm2d", {"num_nodes": 500}, 8),
+    ("delaunay", {"num_nodes": 500}, 8),
+)
+GENERALIST_MODEL = {"_target_": "torchrl_grmpn.modules.GrMPN", "variant": "gat", "hidden": 32, "steps": "auto",
+                    "node_inputs": "direction", "length_scale": "edge", "readout": "q", "state_update": "residual"}
+GENERALIST_LOSS = {"nodes": "all", "train_steps": (15, 30), "warmup_steps": (0, 60), "horizon_mask": True}
+GENERALIST_TRAINER = {"optimizer": "rmsprop", "lr": 3e-3, "lr_schedule": "cosine", "batch_size": 32, "epochs": 12,
+                      "clip_norm": 10.0}
+
+
+def mixed_batch(mix: Sequence[tuple[str, Mapping[str, Any], int]], seed: int) -> TensorDict:
+    """One padded, labelled graph batch of every ``(generator, params, num)`` of ``mix`` (graph keys only).
+
+    Examples:
+        >>> gb = mixed_batch([("delaunay", {"num_nodes": 20}, 2), ("maze", {"size": 5}, 1)], seed=0)
+        >>> gb.batch_size, sorted(gb.keys())
+        (torch.Size([3]), ['demo', 'expert', 'goal', 'graph'])
+    """
+    from torchrl_grmpn.data.collate import collate
+    from torchrl_grmpn.domains import get_generator
+    from torchrl_grmpn.graphs import stack
+
+    parts = []
+    for i, (name, params, num) in enumerate(mix):
+        rng = np.random.default_rng([seed, i])
+        gen = get_generator(name)
+        td = collate([gen(rng, **dict(params)) for _ in range(num)])
+        parts.append(td.select(K.GRAPH, K.GOAL, K.EXPERT, K.DEMO_MASK))
+    return stack(parts)
+
+
+def train_generalist(out: str | pathlib.Path = "runs/generalist", *, seed: int = 0, epochs: int | None = None,
+                     train_mix=TRAIN_MIX, val_mix=VAL_MIX, progress_bar: bool = True):
+    """Train the generalist into ``out`` (resuming from its checkpoints); return the trainer."""
+    from torchrl_grmpn.objectives import GrMPNImitationLoss
+    from torchrl_grmpn.trainers.checkpoints import build_model
+    from torchrl_grmpn.trainers.imitation import ImitationTrainer, seed_everything
+
+    out = pathlib.Path(out)
+    train, val = mixed_batch(train_mix, seed), mixed_batch(val_mix, seed + 1)
+    log.info("generalist: %d training graphs (N = %d, K = %d), %d validation graphs", train.batch_size[0],
+             *train.get(K.NBR).shape[1:], val.batch_size[0])
+    seed_everything(seed)
+    net = build_model(GENERALIST_MODEL)
+    kw = {**GENERALIST_TRAINER, **({} if epochs is None else {"epochs": int(epochs)})}
+    trainer = ImitationTrainer(
+        GrMPNImitationLoss(net, **GENERALIST_LOSS), train, val, eval_kwargs={"steps": "auto", "threshold": 0.1}, logger="csv",
+        log_dir=out / "logs", exp_name="generalist", checkpoint_dir=out, model_spec=GENERALIST_MODEL, seed=seed,
+        progress_bar=progress_bar, **kw)
+    trainer.resume()
+    trainer.train()
+    return trainer
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    p = argparse.ArgumentParser(prog="python -m torchrl_grmpn.trainers.generalist", description=__doc__.splitlines()[0])
+    p.add_argument("--out", default="runs/generalist")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--epochs", type=int, default=None)
+    a = p.parse_args(argv)
+    logging.basicConfig(level=logging.INFO, format="%(message)s")
+    train_generalist(a.out, seed=a.seed, epochs=a.epochs)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
