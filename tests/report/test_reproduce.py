@@ -91,9 +91,12 @@ def test_a_done_row_gains_the_test_sets_added_to_its_preset_without_retraining(t
     # the Tree-like row is retrained (here: its selected checkpoint changes): the zero-shot row follows it
     import torch
 
+    from torchrl_grmpn.trainers.checkpoints import content_digest
+
     best = trained.parent / "best.pt"
     ck = torch.load(best, weights_only=True)
     ck["state_dict"] = {k: v + 1.0 if v.is_floating_point() else v for k, v in ck["state_dict"].items()}
+    ck["checksum"] = content_digest(ck)  # a new, valid model file (not a damaged one)
     torch.save(ck, best)
     assert main(args) == 0
     third = json.loads(zero_shot.read_text())
