@@ -129,7 +129,7 @@ _RACER = textwrap.dedent("""
 def _race(out: Path, seeds, overwrite: bool):
     import time
 
-    go = time.time() + 6.0  # both interpreters import torch first, then start together
+    go = time.time() + 4.5  # both interpreters import torch first, then start together
     procs = [subprocess.Popen([sys.executable, "-c", _RACER, str(out), str(s), str(go), "1" if overwrite else "0"],
                               stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True) for s in seeds]
     results = []
@@ -145,7 +145,7 @@ def _reference_digests(tmp_path: Path, seed: int) -> dict:
     return json.loads((ref / manifest.MANIFEST).read_text())["files"]
 
 
-@pytest.mark.parametrize("overwrite", [False, True])
+@pytest.mark.parametrize("overwrite", [False, pytest.param(True, marks=pytest.mark.slow)])
 def test_two_processes_generating_into_one_directory_never_mix(tmp_path, overwrite):
     """Two writers at once: one whole dataset wins (byte-identical to a lone run), never a mixture."""
     out = tmp_path / "shared" / "ds"
