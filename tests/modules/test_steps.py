@@ -169,3 +169,16 @@ def test_policy_cost_matches_walking_the_policy(graphs):
                 node = int(nbr[b, node, action[b, node]])
             want = walked if node == goal else float("inf")
             assert cost[b, i].item() == pytest.approx(want, rel=1e-6)
+
+
+def test_history_of_chosen_steps_reads_them_off_one_run(graphs):
+    torch.manual_seed(0)
+    net = GRAPH_MODELS["grmpn_gat"]().eval()
+    with torch.no_grad():
+        full = net(graphs.clone(), steps=9)
+        some = net(graphs.clone(), steps=9, history=(2, 5, 9))
+    torch.testing.assert_close(some[K.STEP_LOGITS], full[K.STEP_LOGITS][:, [1, 4, 8]])
+    torch.testing.assert_close(some[K.LOGITS], full[K.LOGITS])
+    for bad, err in (((0, 3), ValueError), ((3, 12), ValueError), ((), ValueError), ("1", TypeError)):
+        with pytest.raises(err, match="history"):
+            net(graphs.clone(), steps=9, history=bad)

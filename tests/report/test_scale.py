@@ -19,10 +19,15 @@ def test_evaluate_at_scale_runs_each_multiple_of_the_eccentricity_and_auto():
     gb = scale.scale_batch(TINY["tiny_delaunay"])
     r = scale.evaluate_at_scale(net, gb, 0.1)
     ecc = r["eccentricity"]
-    assert ecc > 1 and [r["at"][str(float(m))]["steps"] for m in STEP_MULTIPLES] == [max(1, round(m * ecc))
-                                                                                      for m in STEP_MULTIPLES]
-    assert ecc <= r["auto"]["steps"] <= 4 * ecc
-    assert all(0 <= v["succ"] <= 1 for v in r["at"].values())
+    want = [max(1, round(m * ecc)) for m in STEP_MULTIPLES]
+    assert ecc > 1 and [r["raw"][str(float(m))]["steps"] for m in STEP_MULTIPLES] == want
+    assert ecc <= r["auto"]["steps"] <= 4 * ecc and ecc <= r["auto_anytime"]["steps"] <= 4 * ecc
+    # the step counts read off one run equal separate runs at each count
+    for m, k in zip(STEP_MULTIPLES, want):
+        alone = tg.metrics.evaluate(net, gb, threshold=0.1, steps=k)
+        assert alone["acc"] == r["raw"][str(float(m))]["acc"] and alone["succ"] == r["raw"][str(float(m))]["succ"]
+    succ = [r["anytime"][str(float(m))]["succ"] for m in STEP_MULTIPLES]
+    assert succ == sorted(succ)  # anytime: more steps never lower Succ
 
 
 def test_run_scale_saves_after_each_pair_and_skips_what_is_there(tmp_path, monkeypatch):
@@ -46,8 +51,8 @@ def test_run_scale_saves_after_each_pair_and_skips_what_is_there(tmp_path, monke
 
 
 def test_drop_is_the_succ_lost_past_the_eccentricity():
-    row = {"at": {"0.5": {"succ": 0.2}, "1.0": {"succ": 0.9}, "2.0": {"succ": 0.8}, "4.0": {"succ": 0.85}}}
+    row = {"raw": {"0.5": {"succ": 0.2}, "1.0": {"succ": 0.9}, "2.0": {"succ": 0.8}, "4.0": {"succ": 0.85}}}
     assert abs(scale.drop(row) - 10.0) < 1e-9
-    row["at"]["2.0"]["succ"] = 0.95
-    row["at"]["4.0"]["succ"] = 0.95
+    row["raw"]["2.0"]["succ"] = 0.95
+    row["raw"]["4.0"]["succ"] = 0.95
     assert scale.drop(row) == 0.0

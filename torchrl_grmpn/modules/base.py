@@ -11,6 +11,8 @@ that iteration and decides, per call, how many steps run and what is kept:
   the greedy policy settles, with a cap);
 - ``history=False`` keeps only the last step (``values [B, 1, N]``, ``step_logits [B, 1, N, K]``), so
   inference on thousands of nodes for hundreds of steps never builds the ``[B, k, N, K]`` stack;
+  ``history=(t_1, t_2, ...)`` keeps just those steps (numbered from 1), to read several step counts
+  off one run;
 - ``warmup=n`` first runs :math:`n` steps without gradient and returns the :math:`k` steps after
   them (progressive training: the update learns to improve a state that iteration reached, not a
   step index);
@@ -105,9 +107,9 @@ class PlannerCore(nn.Module):
         steps = self.steps if steps is None else self._check_steps(steps)
         warmup = _check_count("warmup", warmup, 0)
         anytime = self.anytime if anytime is None else anytime
-        for name, flag in (("history", history), ("anytime", anytime)):
-            if not isinstance(flag, bool):
-                raise TypeError(f"{name} must be a bool, got {type(flag).__name__}")
+        if not isinstance(anytime, bool):
+            raise TypeError(f"anytime must be a bool, got {type(anytime).__name__}")
+        history = self._check_history(history, steps)
         if len(tensors) != len(self._trailing):
             raise TypeError(f"{type(self).__name__} takes {len(self._trailing)} graph tensors, got {len(tensors)}")
         for i, t in enumerate(tensors):
@@ -120,7 +122,20 @@ class PlannerCore(nn.Module):
             return outs
         return tuple(o.reshape(*lead, *o.shape[1:]) for o in outs)
 
-    def _drive(self, it: Iterator, flat: list, steps: Steps, history: bool, warmup: int, anytime: bool):
+    @staticmethod
+    def _check_history(history, steps: Steps) -> bool | frozenset:
+        if isinstance(history, bool):
+            return history
+        if isinstance(history, (str, bytes)) or not hasattr(history, "__iter__"):
+            raise TypeError(f"history must be a bool or a collection of step numbers, got {type(history).__name__}")
+        keep = frozenset(_check_count("history entry", t, 1) for t in history)
+        if not keep:
+            raise ValueError("history must name at least one step")
+        if steps == "auto" or max(keep) > steps:
+            raise ValueError(f"history names step {max(keep)}, but the call runs {steps} steps")
+        return keep
+
+    def _drive(self, it: Iterator, flat: list, steps: Steps, history: bool | frozenset, warmup: int, anytime: bool):
         if warmup:
             with torch.no_grad():
                 for _ in range(warmup):
@@ -136,10 +151,10 @@ class PlannerCore(nn.Module):
             v, lg = next(it)
             if keeper is not None:
                 v, lg, improved = keeper.update(v, lg)
-            if history or t == 1:
+            if history is True or (history is False and t == 1) or (not isinstance(history, bool) and t in history):
                 values.append(v)
                 logits.append(lg)
-            else:
+            elif history is False:
                 values[0], logits[0] = v, lg
             if patience:
                 if keeper is not None:  # settled: the kept policy's cost has stopped falling

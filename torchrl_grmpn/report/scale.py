@@ -7,8 +7,9 @@ batch's goal hop eccentricity :math:`\bar h` (:func:`~torchrl_grmpn.modules.step
 .. math::
     k_m = \max(1, \operatorname{round}(m\, \bar h)), \qquad m \in \{0.5, 1, 2, 4\},
 
-and at ``steps="auto"`` (:class:`~torchrl_grmpn.modules.steps.AutoSteps`). A value-iteration planner
-should improve up to :math:`m = 1` and stay put after it; the *drop* column is
+and at ``steps="auto"`` (:class:`~torchrl_grmpn.modules.steps.AutoSteps`), each as the planner is and
+with ``anytime=True`` (:mod:`~torchrl_grmpn.modules.anytime`). A value-iteration planner should improve
+up to :math:`m = 1` and stay put after it; the *drop* column is
 :math:`\max(\mathrm{Succ}(k_1) - \min(\mathrm{Succ}(k_2), \mathrm{Succ}(k_4)), 0)` in points, the number the
 project's target bounds at 0.5.
 
@@ -64,8 +65,8 @@ def _sparse(n: int) -> dict:
 #: the test sets, by name
 SCALE_SETS: dict[str, ScaleSet] = {
     "maze32": ScaleSet("maze 32×32", "maze", {"size": 32}, 16, 3.0, 32),
-    "maze64": ScaleSet("maze 64×64", "maze", {"size": 64}, 6, 3.0, 64),
-    "maze128": ScaleSet("maze 128×128", "maze", {"size": 128}, 2, 3.0, 128),
+    "maze64": ScaleSet("maze 64×64", "maze", {"size": 64}, 4, 3.0, 64),
+    "maze128": ScaleSet("maze 128×128", "maze", {"size": 128}, 1, 3.0, 128),
     "sparse1000": ScaleSet("Sparse, 1,000 nodes", "irregular", _sparse(1000), 4, 0.1, 1000, "θ × 10"),
     "sparse5000": ScaleSet("Sparse, 5,000 nodes", "irregular", _sparse(5000), 1, 0.1, 5000, "θ × 50"),
     "prm2000": ScaleSet("PRM*, 2,000 nodes", "prm2d", {"num_nodes": 2000}, 2, 0.1, 2000),
@@ -105,23 +106,34 @@ def scale_batch(spec: ScaleSet) -> TensorDict:
 
 def evaluate_at_scale(net, gb: TensorDict, threshold: float,
                       multiples: Sequence[float] = STEP_MULTIPLES) -> dict[str, Any]:
-    """Metrics of ``net`` on ``gb`` at every step multiple of the hop eccentricity, and at ``"auto"``.
+    """Metrics of ``net`` on ``gb`` at every step multiple of the hop eccentricity, and at ``"auto"``,
+    both as the planner is and with ``anytime=True`` (:mod:`~torchrl_grmpn.modules.anytime`).
 
-    Returns ``{"eccentricity", "nodes", "at": {"0.5": metrics, ...}, "auto": metrics}``, each metrics
-    dict from :func:`torchrl_grmpn.metrics.evaluate` with its ``"steps"`` and ``"seconds"``.
+    The step counts of one mode are read off one run (``history=`` the step numbers). Returns
+    ``{"eccentricity", "nodes", "raw": {"0.5": metrics, ...}, "anytime": {...}, "auto": metrics,
+    "auto_anytime": metrics}``, each metrics dict from :func:`torchrl_grmpn.metrics.evaluate` with its
+    ``"steps"`` (and ``"seconds"`` for a whole run).
     """
     from torchrl_grmpn import metrics
     from torchrl_grmpn.modules.steps import hop_eccentricity
 
     ecc = hop_eccentricity(gb.get(K.NBR), gb.get(K.NBR_MASK), gb.get(K.NODE_MASK), gb.get(K.GOAL))
-    out = {"eccentricity": ecc, "nodes": float(gb.get(K.NODE_MASK).sum(-1).float().mean()), "at": {}}
-    for m in multiples:
+    out: dict[str, Any] = {"eccentricity": ecc, "nodes": float(gb.get(K.NODE_MASK).sum(-1).float().mean())}
+    ks = {float(m): max(1, round(m * ecc)) for m in multiples}
+    kept = sorted(set(ks.values()))
+    td = gb.exclude(K.EXPERT, "demo")
+    for mode, anytime in (("raw", False), ("anytime", True)):
         t = time.perf_counter()
-        r = metrics.evaluate(net, gb, threshold=threshold, steps=max(1, round(m * ecc)))
-        out["at"][str(float(m))] = {**r, "seconds": time.perf_counter() - t}
-    t = time.perf_counter()
-    r = metrics.evaluate(net, gb, threshold=threshold, steps="auto")
-    out["auto"] = {**r, "seconds": time.perf_counter() - t}
+        with torch.no_grad():
+            step_logits = net(td.copy(), steps=kept[-1], history=tuple(kept), anytime=anytime).get(K.STEP_LOGITS)
+        seconds = time.perf_counter() - t
+        out[mode] = {}
+        for m, k in ks.items():
+            r = metrics.evaluate(step_logits[:, kept.index(k)], gb, threshold=threshold)
+            out[mode][str(m)] = {**r, "steps": k, "seconds": seconds}
+        t = time.perf_counter()
+        r = metrics.evaluate(net, gb, threshold=threshold, steps="auto", anytime=anytime)
+        out["auto" if mode == "raw" else "auto_anytime"] = {**r, "seconds": time.perf_counter() - t}
     return out
 
 
@@ -161,31 +173,33 @@ def _pct(x) -> str:
     return "-" if x is None or x != x else f"{100 * x:.1f}"
 
 
-def drop(row: Mapping[str, Any]) -> float:
+def drop(row: Mapping[str, Any], mode: str = "raw") -> float:
     """Points of Succ lost past the hop eccentricity: ``max(Succ(1x) - min(Succ(2x), Succ(4x)), 0)``."""
-    at = row["at"]
+    at = row[mode]
     return max(100 * (at["1.0"]["succ"] - min(at["2.0"]["succ"], at["4.0"]["succ"])), 0.0)
 
 
 def scale_markdown(results: Mapping[str, Any]) -> str:
     """The results table: one row per (model, test set)."""
     head = ("| model | trained on | test set | nodes | hop ecc. | Acc / Succ / Diff at 1× | Succ at 0.5× · 1× · 2× · 4× "
-            "| drop past 1× | auto: k, Acc / Succ |\n|---|---|---|---|---|---|---|---|---|")
+            "| drop past 1× | anytime: Succ at 0.5× · 1× · 2× · 4× | auto + anytime: k, Acc / Succ / Diff |\n"
+            "|---|---|---|---|---|---|---|---|---|---|")
     lines = [head]
     for name, entry in results.items():
         for set_name, r in entry["sets"].items():
-            at, auto = r["at"], r["auto"]
-            one = at["1.0"]
-            succ = " · ".join(_pct(at[str(float(m))]["succ"]) for m in STEP_MULTIPLES)
+            one, auto = r["raw"]["1.0"], r["auto_anytime"]
+            succ = {mode: " · ".join(_pct(r[mode][str(float(m))]["succ"]) for m in STEP_MULTIPLES)
+                    for mode in ("raw", "anytime")}
             lines.append(
                 f"| `{name}` | {entry['trained_on']} | {SCALE_SETS[set_name].label} | {r['nodes']:,.0f} | "
-                f"{r['eccentricity']} | {_pct(one['acc'])} / {_pct(one['succ'])} / {one['diff_grmpn']:.3f} | {succ} | "
-                f"{drop(r):.1f} | {auto['steps']}, {_pct(auto['acc'])} / {_pct(auto['succ'])} |")
+                f"{r['eccentricity']} | {_pct(one['acc'])} / {_pct(one['succ'])} / {one['diff_grmpn']:.3f} | "
+                f"{succ['raw']} | {drop(r):.1f} | {succ['anytime']} | {auto['steps']}, {_pct(auto['acc'])} / "
+                f"{_pct(auto['succ'])} / {auto['diff_grmpn']:.3f} |")
     return "\n".join(lines)
 
 
 def scale_figure(results: Mapping[str, Any], path: str | pathlib.Path = "docs/figures/scale.png") -> pathlib.Path:
-    """Succ against the step multiple, one panel per model, one line per test set."""
+    """Succ against the step multiple, one panel per model, one colour per test set (dashed: anytime)."""
     import matplotlib
 
     matplotlib.use("Agg", force=False)
@@ -196,9 +210,12 @@ def scale_figure(results: Mapping[str, Any], path: str | pathlib.Path = "docs/fi
     names = list(results)
     fig, axes = plt.subplots(1, len(names), figsize=(3.2 * len(names), 3.2), sharey=True, squeeze=False)
     for ax, name in zip(axes[0], names):
-        for set_name, r in results[name]["sets"].items():
-            ax.plot(STEP_MULTIPLES, [100 * r["at"][str(float(m))]["succ"] for m in STEP_MULTIPLES], marker="o",
-                    label=SCALE_SETS[set_name].label)
+        for i, (set_name, r) in enumerate(results[name]["sets"].items()):
+            color = f"C{i}"
+            ax.plot(STEP_MULTIPLES, [100 * r["raw"][str(float(m))]["succ"] for m in STEP_MULTIPLES], marker="o",
+                    color=color, label=SCALE_SETS[set_name].label)
+            ax.plot(STEP_MULTIPLES, [100 * r["anytime"][str(float(m))]["succ"] for m in STEP_MULTIPLES], ls="--",
+                    color=color)
         ax.set_xscale("log", base=2)
         ax.set_xticks(STEP_MULTIPLES, [f"{m:g}×" for m in STEP_MULTIPLES])
         ax.set_title(name, fontsize=9)
