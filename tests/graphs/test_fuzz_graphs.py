@@ -259,6 +259,8 @@ def _builder_cases(spec):
     G = _networkx(spec)
     first = f"n{0}"
     ragged = {f"n{i}": tuple(spec.pos[i]) + ((1.0,) if i == n - 1 else ()) for i in range(n)}
+    if n == 1:  # one node cannot disagree with another: give it a ragged coordinate list instead
+        ragged = {first: [[1.0], [2.0, 3.0]]}
     A = sp.coo_matrix((np.asarray(c, float), ([u for u, _ in e], [v for _, v in e])), shape=(n, n))
     return [
         ("edges", lambda: tg.graphs.from_edge_list([list(x) for x in e] + [[0]], n, cost=c + [1.0])),
@@ -272,7 +274,8 @@ def _builder_cases(spec):
         ("cost", lambda: tg.graphs.from_edge_list(e, n, cost=["a"] * len(c))),
         ("cost", lambda: tg.graphs.from_edge_list(e, n)),
         ("pos", lambda: tg.graphs.from_edge_list(e, n, pos=spec.pos[:-1] if n > 1 else np.zeros((2, 1)))),
-        ("pos", lambda: tg.graphs.from_edge_list(e, n, pos=[list(r) for r in spec.pos[:-1]] + [[1.0] * 5])),
+        ("pos", lambda: tg.graphs.from_edge_list(e, n, pos=[list(r) for r in spec.pos[:-1]] + [[1.0] * 5]
+                                                 if n > 1 else [[1.0], [1.0, 2.0]])),
         ("pos", lambda: tg.graphs.from_edge_list(e, n, pos=np.full_like(spec.pos, np.nan))),
         ("goal", lambda: tg.graphs.from_edge_list(e, n, cost=c, goal=n)),
         ("goal", lambda: tg.graphs.from_edge_list(e, n, cost=c, goal=-1)),
