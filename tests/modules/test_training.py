@@ -56,3 +56,32 @@ def test_grmpn_learns_to_plan(variant, one_thread):
     with torch.no_grad():
         acc, rand = accuracy(net(test.clone(), steps=10)["logits"], test)
     assert acc > rand + 0.3, (acc, rand)
+
+
+def test_scale_recipe_does_not_lose_accuracy_between_k_and_4k_steps_on_a_graph_4x_larger(one_thread):
+    """The generalist's recipe in small: trained on 5x5 mazes over a range of steps with horizon-masked
+    deep supervision, planning anytime on 10x10 mazes (4x the nodes) at k and 4k steps."""
+    from torchrl_grmpn.objectives import GrMPNImitationLoss
+    from torchrl_grmpn.trainers.generalist import mixed_batch
+
+    torch.manual_seed(0)
+    train = mixed_batch([("maze", {"size": 5}, 64)], seed=0)
+    test = mixed_batch([("maze", {"size": 10}, 16)], seed=1)
+    net = tg.modules.GrMPN(variant="gat", hidden=16, steps=6, heads=2, node_inputs="direction",
+                           length_scale="edge", state_update="residual")
+    loss_fn = GrMPNImitationLoss(net, nodes="all", train_steps=(4, 8), horizon_mask=True)
+    opt = torch.optim.Adam(net.parameters(), lr=3e-3)
+    g = torch.Generator().manual_seed(0)
+    for _ in range(120):
+        loss = loss_fn(train[torch.randint(0, 64, (16,), generator=g)])["loss_imitation"]
+        opt.zero_grad()
+        loss.backward()
+        opt.step()
+    ecc = tg.modules.steps.hop_eccentricity(test.get(K.NBR), test.get(K.NBR_MASK), test.get(K.NODE_MASK),
+                                            test.get(K.GOAL))
+    net.eval()
+    at = {k: tg.metrics.evaluate(net, test, threshold=3.0, steps=k, anytime=True) for k in (ecc, 4 * ecc)}
+    _, rand = accuracy(torch.zeros(test.get(K.NBR).shape).masked_fill(~test.get(K.NBR_MASK), float("-inf")), test)
+    assert at[ecc]["acc"] > rand + 0.2, (at[ecc]["acc"], rand)  # it learned to plan ...
+    assert at[4 * ecc]["acc"] >= at[ecc]["acc"] - 0.01  # ... and more steps do not undo it
+    assert at[4 * ecc]["succ"] >= at[ecc]["succ"]

@@ -56,3 +56,15 @@ def test_drop_is_the_succ_lost_past_the_eccentricity():
     row["raw"]["2.0"]["succ"] = 0.95
     row["raw"]["4.0"]["succ"] = 0.95
     assert scale.drop(row) == 0.0
+
+
+def test_write_section_replaces_only_its_block(tmp_path):
+    results = {"m": {"trained_on": "x", "sets": {}}}
+    md = tmp_path / "results.md"
+    md.write_text("# Results\n\ntext\n")
+    scale.write_section(results, md, "figures/scale.png")
+    once = md.read_text()
+    assert once.startswith("# Results\n\ntext\n") and once.count(scale.MARKER) == 2 and "## Planning at scale" in once
+    md.write_text(once + "\n## After\n")
+    scale.write_section(results, md, "figures/scale.png")
+    assert md.read_text() == once + "\n## After\n"

@@ -178,13 +178,18 @@ def main(argv: Sequence[str]) -> int:
     """``grmpn reproduce TABLE [--quick] [--rows REGEX] [--epochs N] [--patience N] [--workers N] [--fresh]``."""
     from torchrl_grmpn.cli import command_parser
 
+    if list(argv)[:1] == ["scale"]:  # planning at scale: evaluations of shipped planners, no training
+        from torchrl_grmpn.report.scale import main as scale_main
+
+        return scale_main(list(argv)[1:])
     p = command_parser("grmpn reproduce", "Train the rows of one of the paper's tables (skipping finished rows, "
                        "resuming interrupted ones) and write its section of docs/results.md, the paper's numbers "
                        "beside ours; --collect trains nothing and rewrites the section, and the summary table of "
                        "README.md and docs/results.md, from the runs already there.",
                        ["grmpn reproduce table1 --quick", "grmpn reproduce table7 --workers 2",
                         "grmpn reproduce table1 --rows 'GrMPN-GAT-200' --epochs 20",
-                        "grmpn reproduce table4 --collect"])
+                        "grmpn reproduce table4 --collect",
+                        "grmpn reproduce scale            # planning at scale: see grmpn reproduce scale --help"])
     p.add_argument("table", choices=sorted(TABLES))
     p.add_argument("--quick", action="store_true", help="tiny splits, one epoch, GrMPN rows only")
     p.add_argument("--rows", default=None, metavar="REGEX", help="only rows whose label or preset matches")

@@ -35,8 +35,8 @@ from tensordict import TensorDict
 from torchrl_grmpn.data.atomic import write_text_atomic
 from torchrl_grmpn.graphs import keys as K
 
-__all__ = ["ScaleSet", "SCALE_SETS", "SCALE_MODELS", "STEP_MULTIPLES", "scale_batch", "evaluate_at_scale",
-           "run_scale", "scale_markdown", "scale_figure", "main"]
+__all__ = ["ScaleSet", "SCALE_SETS", "SCALE_MODELS", "STEP_MULTIPLES", "MARKER", "scale_batch", "evaluate_at_scale",
+           "run_scale", "drop", "scale_markdown", "scale_figure", "write_section", "main"]
 
 log = logging.getLogger(__name__)
 
@@ -232,14 +232,49 @@ def scale_figure(results: Mapping[str, Any], path: str | pathlib.Path = "docs/fi
     return path
 
 
+#: the markers of the scale section in docs/results.md
+MARKER = "<!-- scale -->"
+
+
+def write_section(results: Mapping[str, Any], path: str | pathlib.Path, figure: str) -> pathlib.Path:
+    """Rewrite the block between the :data:`MARKER` lines of ``path`` (appended at the end if absent)."""
+    path = pathlib.Path(path)
+    text = path.read_text() if path.exists() else ""
+    block = (f"{MARKER}\n![Succ against the number of steps]({figure})\n\n{scale_markdown(results)}\n\n"
+             f"Written by `grmpn reproduce scale` from docs/scale.json.\n{MARKER}")
+    parts = text.split(MARKER)
+    if len(parts) == 3:
+        text = parts[0] + block + parts[2]
+    else:
+        text = text.rstrip("\n") + "\n\n## Planning at scale\n\n" + block + "\n"
+    return write_text_atomic(path, text)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="python -m torchrl_grmpn.report.scale", description=__doc__.splitlines()[0])
+    """``grmpn reproduce scale [--only NAME ...] [--out JSON] [--results MD] [--figure PNG]``."""
+    from torchrl_grmpn.cli import command_parser
+
+    p = command_parser("grmpn reproduce scale", "Evaluate shipped planners zero-shot on graphs 4x to 64x their "
+                       "training size and on graph families no training set holds, at 0.5x to 4x the hop "
+                       "eccentricity and at steps='auto', as they are and anytime; resumes from --out and "
+                       "rewrites the scale section of --results and its figure.",
+                       ["grmpn reproduce scale", "grmpn reproduce scale --only grmpn-gat-maze16",
+                        "grmpn reproduce scale --collect     # rewrite the section from docs/scale.json only"])
     p.add_argument("--out", default="docs/scale.json", help="results file (resumed if present)")
+    p.add_argument("--results", default="docs/results.md", help="markdown file whose scale section to rewrite")
     p.add_argument("--figure", default="docs/figures/scale.png")
     p.add_argument("--only", nargs="*", help="evaluate only these checkpoints")
+    p.add_argument("--collect", action="store_true", help="evaluate nothing: write the section from --out")
     a = p.parse_args(argv)
-    results = run_scale(a.out, only=a.only)
+    if a.collect:
+        results = json.loads(pathlib.Path(a.out).read_text())
+    else:
+        results = run_scale(a.out, only=a.only)
     scale_figure(results, a.figure)
+    if a.results:
+        rel = pathlib.Path(a.figure).resolve().relative_to(pathlib.Path(a.results).resolve().parent) \
+            if pathlib.Path(a.figure).resolve().is_relative_to(pathlib.Path(a.results).resolve().parent) else a.figure
+        write_section(results, a.results, str(rel))
     print(scale_markdown(results))
     return 0
 

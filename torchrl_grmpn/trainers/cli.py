@@ -79,6 +79,7 @@ def protocol(cfg, trainer, *, train_size: int, val_size: int, resumed: bool) -> 
         "deep_supervision": bool(cfg.loss.get("deep_supervision", True)),
         "horizon_mask": bool(cfg.loss.get("horizon_mask", False)),
         "train_steps": None if cfg.loss.get("train_steps") is None else [int(v) for v in cfg.loss.train_steps],
+        "warmup_steps": None if cfg.loss.get("warmup_steps") is None else [int(v) for v in cfg.loss.warmup_steps],
         "target_temperature": cfg.loss.get("target_temperature"),
         "selection": f"best validation {t.eval_metric} ({t.eval_mode}); the test split is never used for selection",
         "best_epoch": None if trainer.validation is None else trainer.validation.best_epoch,
@@ -211,7 +212,20 @@ def write_learning_curves(trainer_cfg, path: str | os.PathLike) -> pathlib.Path 
     return out
 
 
-def evaluate_with_progress(net, graphs, *, batch_size: int = 64, steps=None, desc: str = "evaluate",
+def steps_arg(text: str) -> int | str:
+    """``--steps``: a positive int or ``auto`` (the planner picks its steps from each graph)."""
+    if text == "auto":
+        return "auto"
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a positive int or 'auto', got {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"expected a positive int or 'auto', got {text!r}")
+    return value
+
+
+def evaluate_with_progress(net, graphs, *, batch_size: int = 64, steps=None, anytime=None, desc: str = "evaluate",
                            **kwargs) -> dict[str, float]:
     """:func:`~torchrl_grmpn.trainers.evaluation.evaluate_planner` with a tqdm bar over its forward passes.
 
@@ -222,7 +236,7 @@ def evaluate_with_progress(net, graphs, *, batch_size: int = 64, steps=None, des
 
     n = graphs.batch_size[0]
     if not log.isEnabledFor(logging.INFO) or n <= batch_size:
-        return evaluate_planner(net, graphs, batch_size=batch_size, steps=steps, **kwargs)
+        return evaluate_planner(net, graphs, batch_size=batch_size, steps=steps, anytime=anytime, **kwargs)
     import torch
     from tqdm.auto import tqdm
 
@@ -236,7 +250,7 @@ def evaluate_with_progress(net, graphs, *, batch_size: int = 64, steps=None, des
         parts = []
         for lo in range(0, n, batch_size):
             chunk = graphs[lo : lo + batch_size]
-            parts.append(planner_logits(net, chunk, batch_size=batch_size, steps=steps))
+            parts.append(planner_logits(net, chunk, batch_size=batch_size, steps=steps, anytime=anytime))
             bar.update(chunk.batch_size[0])
     out = metrics.evaluate(torch.cat(parts, 0), graphs, **kwargs)
     return {k: float(v) for k, v in out.items()}
@@ -302,7 +316,10 @@ def eval_main(argv: Sequence[str]) -> int:
     p.add_argument("--data", required=True, help="dataset directory (tg.data.load)")
     p.add_argument("--split", default="test")
     p.add_argument("--threshold", type=float, default=3.0, help="Succ threshold: 3.0 lattices, 0.1 irregular")
-    p.add_argument("--steps", type=int, default=None, help="processing steps at test time")
+    p.add_argument("--steps", type=steps_arg, default=None,
+                   help="processing steps at test time: an int, or auto (chosen from each graph)")
+    p.add_argument("--anytime", action="store_true",
+                   help="keep at every node the best move any step found (more steps never hurt)")
     p.add_argument("--nodes", choices=("all", "demo"), default="all",
                    help="Acc on every reachable node, or on the demonstration paths' nodes")
     p.add_argument("--starts", choices=("all", "demo"), default="all",
@@ -319,7 +336,8 @@ def eval_main(argv: Sequence[str]) -> int:
     except (OSError, ValueError, KeyError) as err:
         raise ValueError(f"--data {a.data!r} / --split {a.split!r}: {command_error(err)}") from err
     gb = as_graph_batch(split, a.split)
-    m = evaluate_with_progress(net, gb, batch_size=a.batch_size, steps=a.steps, threshold=a.threshold,
+    m = evaluate_with_progress(net, gb, batch_size=a.batch_size, steps=a.steps, anytime=a.anytime or None,
+                               threshold=a.threshold,
                                nodes=a.nodes, starts=a.starts)
     print(json.dumps(m, indent=2) if a.json else format_metrics({pathlib.Path(a.checkpoint).name: m}))
     return 0
@@ -409,7 +427,10 @@ def plan_main(argv: Sequence[str]) -> int:
     p.add_argument("--graph", required=True, help="GraphML, GML, NPZ or edge-list file")
     p.add_argument("--start", required=True, help="start node (its label in the file)")
     p.add_argument("--goal", required=True, help="goal node (its label in the file)")
-    p.add_argument("--steps", type=int, default=None, help="processing steps (default: the model's)")
+    p.add_argument("--steps", type=steps_arg, default=None,
+                   help="processing steps: an int, or auto (chosen from the graph); default: the model's")
+    p.add_argument("--anytime", action="store_true",
+                   help="keep at every node the best move any step found (more steps never hurt)")
     p.add_argument("--json", action="store_true")
     a = p.parse_args(list(argv))
     import math
@@ -421,7 +442,7 @@ def plan_main(argv: Sequence[str]) -> int:
     start, goal = _graph_node(graph, a.start, "--start"), _graph_node(graph, a.goal, "--goal")
     if not math.isfinite(_optimal_cost(graph, start, goal)):
         raise ValueError(f"no path from {a.start} to {a.goal} (--goal cannot be reached from --start)")
-    res = plan(net, graph, start, goal, steps=a.steps)
+    res = plan(net, graph, start, goal, steps=a.steps, anytime=a.anytime or None)
     if a.json:
         print(json.dumps(res, default=str))
     else:

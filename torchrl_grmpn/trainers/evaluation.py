@@ -14,7 +14,8 @@ __all__ = ["planner_logits", "evaluate_planner"]
 
 @torch.no_grad()
 def planner_logits(
-    net: TensorDictModuleBase, graphs: TensorDictBase, *, batch_size: int = 64, steps: int | str | None = None
+    net: TensorDictModuleBase, graphs: TensorDictBase, *, batch_size: int = 64, steps: int | str | None = None,
+    anytime: bool | None = None,
 ) -> torch.Tensor:
     """Final slot logits ``[B, N, K]`` of ``net`` on ``graphs``, computed ``batch_size`` graphs at a time.
 
@@ -24,6 +25,8 @@ def planner_logits(
         batch_size: graphs per forward pass.
         steps: processing steps at test time (passed as ``net(td, steps=steps)``; an int or
             ``"auto"``, chosen per chunk), default the model's own.
+        anytime: keep the best move any step found at every node (:mod:`~torchrl_grmpn.modules.anytime`);
+            ``None``: the planner's default.
 
     Examples:
         >>> import torch
@@ -40,6 +43,10 @@ def planner_logits(
     call = {} if steps is None else {"steps": steps}
     if isinstance(net, PlannerModule):
         call["history"] = False  # only the last step is read: no [B, k, N, K] stack
+        if anytime is not None:
+            call["anytime"] = anytime
+    elif anytime:
+        raise ValueError(f"anytime=True needs a planner of this package, got {type(net).__name__}")
     was_training = getattr(net, "training", False)
     if hasattr(net, "eval"):
         net.eval()
@@ -61,6 +68,7 @@ def evaluate_planner(
     *,
     batch_size: int = 64,
     steps: int | str | None = None,
+    anytime: bool | None = None,
     convention: str = "grmpn",
     threshold: float = 3.0,
     nodes: str = "all",
@@ -85,6 +93,6 @@ def evaluate_planner(
     for name, value in (("nodes", nodes), ("starts", starts)):
         if value not in ("all", "demo"):
             raise ValueError(f"{name} must be 'all' or 'demo', got {value!r}")
-    logits = planner_logits(net, graphs, batch_size=batch_size, steps=steps)
+    logits = planner_logits(net, graphs, batch_size=batch_size, steps=steps, anytime=anytime)
     out = metrics.evaluate(logits, graphs, convention=convention, threshold=threshold, nodes=nodes, starts=starts)
     return {k: float(v) for k, v in out.items()}

@@ -1,16 +1,17 @@
 r"""The generalist planner: one GrMPN trained on a mix of graph families and sizes, for a user's own graph.
 
 The training mix (:data:`TRAIN_MIX`) holds small graphs (at most 200 nodes) of six families: 12x12 and
-16x16 mazes, Sparse and Tree-like irregular graphs, PRM* roadmaps and Delaunay triangulations. The
+16x16 mazes, Sparse and Tree-like irregular graphs, PRM roadmaps (8 nearest neighbours, which keeps the
+slot count low; the PRM* roadmaps of the scale evaluation join about 25) and Delaunay triangulations. The
 street grids, k-nearest-neighbour and random geometric graphs of :mod:`torchrl_grmpn.domains.families`
 are held out: the scale evaluation (:mod:`torchrl_grmpn.report.scale`) tests on them zero-shot.
 Validation (:data:`VAL_MIX`) uses larger graphs of the training families, at ``steps="auto"``.
 
 The recipe (:data:`GENERALIST_MODEL`, :data:`GENERALIST_LOSS`) keeps every input free of the graph's
 scale and size (:func:`~torchrl_grmpn.modules.grmpn.edge_length_units`; the unit vector towards the goal)
-and trains with progressive steps: each minibatch runs :math:`n \sim \mathcal U\{0..60\}` steps without
-gradient and supervises the :math:`k \sim \mathcal U\{15..30\}` after them at every node within their
-hop horizon (docs/design.md, "Planning at scale").
+and trains over a range of steps: each minibatch runs :math:`k \sim \mathcal U\{15..30\}` steps and
+supervises every step at every node within its hop horizon. It plans with ``steps="auto"`` and
+``anytime=True`` (docs/design.md, "Planning at scale").
 
 ``python -m torchrl_grmpn.trainers.generalist --out runs/generalist`` trains it (resumable).
 """
@@ -33,23 +34,23 @@ log = logging.getLogger(__name__)
 
 #: (generator, params, number of graphs) of the training graphs
 TRAIN_MIX: tuple[tuple[str, Mapping[str, Any], int], ...] = (
-    ("maze", {"size": 12}, 250),
-    ("maze", {"size": 16}, 250),
-    ("irregular", {"num_nodes": 100, "kind": "sparse"}, 250),
-    ("irregular", {"num_nodes": 50, "kind": "tree"}, 250),
-    ("prm2d", {"num_nodes": 200}, 250),
-    ("delaunay", {"num_nodes": 150}, 250),
+    ("maze", {"size": 12}, 200),
+    ("maze", {"size": 16}, 200),
+    ("irregular", {"num_nodes": 100, "kind": "sparse"}, 200),
+    ("irregular", {"num_nodes": 50, "kind": "tree"}, 200),
+    ("prm2d", {"num_nodes": 200, "k": 8}, 200),
+    ("delaunay", {"num_nodes": 150}, 200),
 )
 #: the validation graphs: the training families, larger
 VAL_MIX: tuple[tuple[str, Mapping[str, Any], int], ...] = (
     ("maze", {"size": 24}, 8),
     ("irregular", {"num_nodes": 300, "kind": "sparse", "theta": 291.0}, 8),
-    ("prm2d", {"num_nodes": 500}, 8),
+    ("prm2d", {"num_nodes": 500, "k": 8}, 8),
     ("delaunay", {"num_nodes": 500}, 8),
 )
-GENERALIST_MODEL = {"_target_": "torchrl_grmpn.modules.GrMPN", "variant": "gat", "hidden": 32, "steps": "auto",
+GENERALIST_MODEL = {"_target_": "torchrl_grmpn.modules.GrMPN", "variant": "gat", "hidden": 16, "steps": "auto",
                     "node_inputs": "direction", "length_scale": "edge", "readout": "q", "state_update": "residual"}
-GENERALIST_LOSS = {"nodes": "all", "train_steps": (15, 30), "warmup_steps": (0, 60), "horizon_mask": True}
+GENERALIST_LOSS = {"nodes": "all", "train_steps": (15, 30), "horizon_mask": True}
 GENERALIST_TRAINER = {"optimizer": "rmsprop", "lr": 3e-3, "lr_schedule": "cosine", "batch_size": 32, "epochs": 12,
                       "clip_norm": 10.0}
 

@@ -11,6 +11,7 @@ from tensordict import TensorDictBase
 
 from torchrl_grmpn import graphs as G
 from torchrl_grmpn.graphs import keys as K
+from torchrl_grmpn.modules.base import PlannerModule
 
 __all__ = ["read_graph_file", "greedy_path", "plan"]
 
@@ -108,11 +109,16 @@ def greedy_path(logits: torch.Tensor, td: TensorDictBase, start: int) -> tuple[l
     return path, total, node == goal
 
 
-def plan(net, graph: nx.Graph, start: Any, goal: Any, *, steps: int | None = None) -> dict[str, Any]:
+def plan(net, graph: nx.Graph, start: Any, goal: Any, *, steps: int | str | None = None,
+         anytime: bool | None = None) -> dict[str, Any]:
     """Plan from ``start`` to ``goal`` on ``graph`` with ``net``, beside Dijkstra's optimum.
 
-    Returns ``{"path", "cost", "reached", "optimal_path", "optimal_cost", "excess"}`` with node labels
-    of ``graph``.
+    ``steps`` (an int, ``"auto"``, or ``None`` for the planner's default) and ``anytime`` (keep the best
+    move found at every node, :mod:`~torchrl_grmpn.modules.anytime`) are passed to a planner of this
+    package, which keeps only its last step.
+
+    Returns ``{"path", "cost", "reached", "optimal_path", "optimal_cost", "excess", "steps"}`` with node
+    labels of ``graph`` (``"steps"``: the processing steps the planner ran, ``None`` for other modules).
     """
     nodes = list(graph.nodes)
     s, g = _label(graph, start), _label(graph, goal)
@@ -123,7 +129,12 @@ def plan(net, graph: nx.Graph, start: Any, goal: Any, *, steps: int | None = Non
             d.setdefault("weight", 1.0)
     td = G.with_expert(G.from_networkx(graph, goal=g, pos="pos" if has_pos else None, weight="weight"))
     si = nodes.index(s)
-    out = net(td.copy(), steps=steps) if steps is not None else net(td.copy())
+    call = {} if steps is None else {"steps": steps}
+    if isinstance(net, PlannerModule):
+        call["history"] = False
+        if anytime is not None:
+            call["anytime"] = anytime
+    out = net(td.copy(), **call)
     path, cost, reached = greedy_path(out.get(K.LOGITS), td, si)
     opt = G.shortest_path(td, si)
     opt_cost = float(td.get(K.EXPERT_DIST)[0, si])
@@ -134,4 +145,5 @@ def plan(net, graph: nx.Graph, start: Any, goal: Any, *, steps: int | None = Non
         "optimal_path": None if opt is None else [nodes[i] for i in opt],
         "optimal_cost": opt_cost,
         "excess": cost - opt_cost if reached else float("inf"),
+        "steps": net.last_steps if isinstance(net, PlannerModule) else None,
     }
