@@ -36,7 +36,7 @@ from torchrl_grmpn.data.atomic import write_text_atomic
 from torchrl_grmpn.graphs import keys as K
 
 __all__ = ["ScaleSet", "SCALE_SETS", "SCALE_MODELS", "STEP_MULTIPLES", "MARKER", "scale_batch", "evaluate_at_scale",
-           "run_scale", "drop", "scale_markdown", "scale_figure", "write_section", "main"]
+           "run_scale", "drop", "scale_markdown", "targets_markdown", "scale_figure", "write_section", "TARGETS", "main"]
 
 log = logging.getLogger(__name__)
 
@@ -78,13 +78,13 @@ SCALE_SETS: dict[str, ScaleSet] = {
 
 _GRAPHS = ("sparse1000", "sparse5000", "prm2000", "delaunay2000", "streets48", "knn2000", "geometric2000")
 
-#: shipped checkpoint -> (what it was trained on, its test sets)
+#: shipped checkpoint -> (what it was trained on, its test sets), in the order they are evaluated
 SCALE_MODELS: dict[str, tuple[str, tuple[str, ...]]] = {
     "grmpn-gat-maze16": ("16×16 mazes (≈150 nodes)", ("maze32", "maze64", "maze128")),
-    "grmpn-gn-maze16": ("16×16 mazes (≈150 nodes)", ("maze32", "maze64", "maze128")),
-    "grmpn-gat-irregular-treelike": ("Tree-like, 50 nodes", _GRAPHS),
-    "grmpn-gn-irregular-treelike": ("Tree-like, 50 nodes", _GRAPHS),
+    "grmpn-general": ("a mix of ≤ 200-node graphs (trainers.generalist)", (*_GRAPHS, "maze32", "maze64", "maze128")),
     "grmpn-gat-prm2d": ("PRM*, 200 nodes", _GRAPHS),
+    "grmpn-gat-irregular-treelike": ("Tree-like, 50 nodes", _GRAPHS),
+    "grmpn-gn-maze16": ("16×16 mazes (≈150 nodes)", ("maze32", "maze64", "maze128")),
 }
 
 
@@ -144,6 +144,12 @@ def _load(name: str):
     return tg.trainers.load_model(path) if path.suffix == ".pt" else tg.load_pretrained(name)
 
 
+def _available(name: str) -> bool:
+    import torchrl_grmpn as tg
+
+    return pathlib.Path(name).suffix == ".pt" and pathlib.Path(name).is_file() or name in tg.list_pretrained()
+
+
 def run_scale(out: str | pathlib.Path = "docs/scale.json", models: Mapping[str, tuple[str, Sequence[str]]] | None = None,
               *, only: Sequence[str] | None = None) -> dict:
     """Evaluate every (model, test set) pair not yet in ``out``; save ``out`` after each pair."""
@@ -154,6 +160,9 @@ def run_scale(out: str | pathlib.Path = "docs/scale.json", models: Mapping[str, 
     torch.manual_seed(0)
     for name, (trained_on, sets) in models.items():
         if only and name not in only:
+            continue
+        if not _available(name):
+            log.warning("scale: %s is not shipped here, skipped", name)
             continue
         net = None
         for set_name in sets:
@@ -235,12 +244,47 @@ def scale_figure(results: Mapping[str, Any], path: str | pathlib.Path = "docs/fi
 #: the markers of the scale section in docs/results.md
 MARKER = "<!-- scale -->"
 
+#: the targets of the scale evaluation: (what, test sets, models trained on what, least Succ in %)
+TARGETS = (
+    ("trained on 16×16 mazes, Succ on 64×64", ("maze64",), "maze", 95.0),
+    ("trained on 16×16 mazes, Succ on 128×128", ("maze128",), "maze", 90.0),
+    ("trained on ≤ 500-node graphs, Succ on 2,000-node PRM* roadmaps", ("prm2000",), "graph", 95.0),
+    ("trained on ≤ 500-node graphs, Succ on 5,000-node irregular graphs", ("sparse5000",), "graph", 95.0),
+)
+
+
+def targets_markdown(results: Mapping[str, Any]) -> str:
+    """One line per target: the best planner's Succ (at ``steps="auto"``, anytime) against it, and the drop rule."""
+    lines = []
+    for what, sets, kind, least in TARGETS:
+        best = None
+        for name, entry in results.items():
+            for set_name in sets:
+                r = entry["sets"].get(set_name)
+                if r is not None and (kind == "maze") == set_name.startswith("maze"):
+                    succ = 100 * r["auto_anytime"]["succ"]
+                    best = max(best or (succ, name), (succ, name))
+        if best is None:
+            lines.append(f"- {what} ≥ {least:g}: not evaluated.")
+            continue
+        verdict = "met" if best[0] >= least else f"missed by {least - best[0]:.1f} points"
+        lines.append(f"- {what} ≥ {least:g}: {best[0]:.1f} (`{best[1]}`, auto + anytime), {verdict}.")
+    for mode, label in (("raw", "as the planner is"), ("anytime", "anytime")):
+        worst = max(((drop(r, mode), name, set_name) for name, e in results.items() for set_name, r in e["sets"].items()),
+                    default=None)
+        if worst is not None:
+            ok = "met" if worst[0] <= 0.5 else f"missed by {worst[0] - 0.5:.1f} points"
+            lines.append(f"- Succ at 2× and 4× the hop eccentricity at most 0.5 below 1×, {label}: largest drop "
+                         f"{worst[0]:.1f} (`{worst[1]}` on {SCALE_SETS[worst[2]].label}), {ok}.")
+    return "\n".join(lines)
+
 
 def write_section(results: Mapping[str, Any], path: str | pathlib.Path, figure: str) -> pathlib.Path:
     """Rewrite the block between the :data:`MARKER` lines of ``path`` (appended at the end if absent)."""
     path = pathlib.Path(path)
     text = path.read_text() if path.exists() else ""
-    block = (f"{MARKER}\n![Succ against the number of steps]({figure})\n\n{scale_markdown(results)}\n\n"
+    block = (f"{MARKER}\n{targets_markdown(results)}\n\n{scale_markdown(results)}\n\n"
+             f"![Succ against the number of steps, solid as the planner is, dashed anytime]({figure})\n\n"
              f"Written by `grmpn reproduce scale` from docs/scale.json.\n{MARKER}")
     parts = text.split(MARKER)
     if len(parts) == 3:
