@@ -19,7 +19,7 @@ def test_index_lists_every_shipped_checkpoint():
     index = json.loads((PRETRAINED_DIR / "index.json").read_text()) if names else {}
     assert sorted(index) == names
     for entry in index.values():
-        assert entry["trained_by"].startswith("grmpn train trainer=")
+        assert entry["trained_by"].startswith(("grmpn train trainer=", "python -m torchrl_grmpn.trainers.generalist"))
 
 
 @pytest.mark.parametrize("name", [n for n in tg.list_pretrained() if "maze" in n])
@@ -41,7 +41,8 @@ def test_index_steps_become_the_loaded_default_k():
     with_steps = {name: e["steps"] for name, e in index.items() if "steps" in e}
     assert with_steps, "the maze checkpoints trained over a range of k record the k they were tested at"
     for name, steps in with_steps.items():
-        assert tg.load_pretrained(name).steps == steps
+        net = tg.load_pretrained(name)
+        assert net.steps == steps and net.anytime == index[name].get("anytime", False)
 
 
 @pytest.mark.parametrize("name", [n for n in tg.list_pretrained() if "prm2d" in n])

@@ -8,8 +8,11 @@ refused with a :class:`~torchrl_grmpn.trainers.checkpoints.CheckpointError` that
 entry in ``pretrained/index.json``, refusing a run that its preset no longer matches. The index says
 where each checkpoint came from. Its ``steps`` entry, when present, is the number of processing steps
 the model was validated and tested at (a model trained over a range of k, see
-``GrMPNImitationLoss(train_steps=...)``), and becomes the
-loaded planner's default ``k``.
+``GrMPNImitationLoss(train_steps=...)``), or ``"auto"``, and becomes the loaded planner's default ``k``;
+its ``anytime`` entry, when present, the default of ``anytime`` (:mod:`torchrl_grmpn.modules.anytime`).
+
+``grmpn-general`` is the default planner for a graph of your own: trained on a mix of graph families and
+sizes (:mod:`torchrl_grmpn.trainers.generalist`), it picks its steps from the graph and plans anytime.
 """
 from __future__ import annotations
 
@@ -61,9 +64,12 @@ def load_pretrained(name: str) -> nn.Module:
     net = load_model(PRETRAINED_DIR / f"{name}.pt")
     index = PRETRAINED_DIR / "index.json"
     try:
-        steps = json.loads(index.read_text()).get(name, {}).get("steps") if index.is_file() else None
+        entry = json.loads(index.read_text()).get(name, {}) if index.is_file() else {}
+        steps, anytime = entry.get("steps"), entry.get("anytime")
     except (json.JSONDecodeError, AttributeError) as err:
         raise ValueError(f"{str(index)!r} is not a valid pretrained index (reinstall the package): {err}") from err
     if steps is not None:
-        net.steps = int(steps)
+        net.steps = steps if steps == "auto" else int(steps)
+    if anytime is not None:
+        net.anytime = bool(anytime)
     return net

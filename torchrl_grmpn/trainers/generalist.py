@@ -13,11 +13,13 @@ and trains over a range of steps: each minibatch runs :math:`k \sim \mathcal U\{
 supervises every step at every node within its hop horizon. It plans with ``steps="auto"`` and
 ``anytime=True`` (docs/design.md, "Planning at scale").
 
-``python -m torchrl_grmpn.trainers.generalist --out runs/generalist`` trains it (resumable).
+``python -m torchrl_grmpn.trainers.generalist --out runs/generalist`` trains it (resumable);
+``... --ship`` copies its selected model into the package as ``grmpn-general`` (:func:`ship_generalist`).
 """
 from __future__ import annotations
 
 import argparse
+import json
 import logging
 import pathlib
 from typing import Any, Mapping, Sequence
@@ -27,8 +29,8 @@ from tensordict import TensorDict
 
 from torchrl_grmpn.graphs import keys as K
 
-__all__ = ["TRAIN_MIX", "VAL_MIX", "GENERALIST_MODEL", "GENERALIST_LOSS", "GENERALIST_TRAINER", "mixed_batch",
-           "train_generalist", "main"]
+__all__ = ["TRAIN_MIX", "VAL_MIX", "GENERALIST_MODEL", "GENERALIST_LOSS", "GENERALIST_TRAINER", "SHIPPED_NAME",
+           "mixed_batch", "train_generalist", "ship_generalist", "main"]
 
 log = logging.getLogger(__name__)
 
@@ -99,14 +101,58 @@ def train_generalist(out: str | pathlib.Path = "runs/generalist", *, seed: int =
     return trainer
 
 
+#: the name the generalist ships under
+SHIPPED_NAME = "grmpn-general"
+
+
+def ship_generalist(run: str | pathlib.Path = "runs/generalist", scale: str | pathlib.Path | None = "docs/scale.json",
+                    target: str | pathlib.Path | None = None) -> dict:
+    """Copy the run's ``best.pt`` into the pretrained directory as :data:`SHIPPED_NAME`; return its index entry.
+
+    The entry records the selection (best validation epoch and its metrics), that the planner loads with
+    ``steps="auto"`` and ``anytime=True``, and, when ``scale`` holds its results
+    (:mod:`torchrl_grmpn.report.scale`), its Acc / Succ / Diff at ``"auto"`` on every scale test set.
+    """
+    import shutil
+
+    from torchrl_grmpn.data.atomic import atomic_path, write_json_atomic
+    from torchrl_grmpn.pretrained import PRETRAINED_DIR
+    from torchrl_grmpn.trainers.checkpoints import read_model_file
+
+    best = pathlib.Path(run) / "best.pt"
+    meta = read_model_file(best)["meta"]
+    entry = {"anytime": True, "steps": "auto", "env": "mix: " + ", ".join(f"{g} {dict(p)}" for g, p, _ in TRAIN_MIX),
+             "best_val_epoch": int(meta["epoch"]), "validation": {k[4:]: round(float(meta[k]), 4) for k in
+                                                               ("val_acc", "val_succ", "val_diff_grmpn")},
+             "trained_by": "python -m torchrl_grmpn.trainers.generalist"}
+    results = json.loads(pathlib.Path(scale).read_text()) if scale and pathlib.Path(scale).is_file() else {}
+    sets = results.get(SHIPPED_NAME, {}).get("sets", {})
+    if sets:
+        entry["test"] = {name: {m: round(float(r["auto_anytime"][m]), 4) for m in ("acc", "succ", "diff_grmpn")}
+                         for name, r in sets.items()}
+    target = pathlib.Path(PRETRAINED_DIR if target is None else target)
+    with atomic_path(target / f"{SHIPPED_NAME}.pt") as tmp:
+        shutil.copyfile(best, tmp)
+    index_path = target / "index.json"
+    index = json.loads(index_path.read_text()) if index_path.is_file() else {}
+    index[SHIPPED_NAME] = entry
+    write_json_atomic(index_path, index)
+    return entry
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     p = argparse.ArgumentParser(prog="python -m torchrl_grmpn.trainers.generalist", description=__doc__.splitlines()[0])
     p.add_argument("--out", default="runs/generalist")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--epochs", type=int, default=None)
+    p.add_argument("--ship", action="store_true",
+                   help=f"train nothing: ship OUT/best.pt as {SHIPPED_NAME} (with its docs/scale.json results)")
     a = p.parse_args(argv)
     logging.basicConfig(level=logging.INFO, format="%(message)s")
-    train_generalist(a.out, seed=a.seed, epochs=a.epochs)
+    if a.ship:
+        print(json.dumps(ship_generalist(a.out), indent=1))
+    else:
+        train_generalist(a.out, seed=a.seed, epochs=a.epochs)
     return 0
 
 

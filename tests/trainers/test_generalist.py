@@ -1,0 +1,33 @@
+"""The generalist: its mixed training batch, a tiny training run, and shipping it with its scale results."""
+from __future__ import annotations
+
+import json
+
+import torch
+
+import torchrl_grmpn as tg
+from torchrl_grmpn.graphs import keys as K
+from torchrl_grmpn.trainers import generalist
+
+
+def test_mixed_batch_pads_every_family_into_one_labelled_batch():
+    gb = generalist.mixed_batch([("maze", {"size": 6}, 2), ("delaunay", {"num_nodes": 30}, 3)], seed=0)
+    assert gb.batch_size == torch.Size([5]) and gb.get(K.NBR).shape[1] >= 30
+    again = generalist.mixed_batch([("maze", {"size": 6}, 2), ("delaunay", {"num_nodes": 30}, 3)], seed=0)
+    assert (gb == again).all()  # seeded
+
+
+def test_a_tiny_generalist_trains_ships_and_loads_as_auto_anytime(tmp_path):
+    mix = (("maze", {"size": 5}, 8), ("delaunay", {"num_nodes": 20}, 8))
+    trainer = generalist.train_generalist(tmp_path / "run", epochs=2, train_mix=mix, val_mix=mix[:1],
+                                          progress_bar=False)
+    assert trainer.validation.best_epoch >= 1
+    target = tmp_path / "pretrained"
+    scale = tmp_path / "scale.json"
+    scale.write_text(json.dumps({generalist.SHIPPED_NAME: {"sets": {"knn2000": {"auto_anytime": {
+        "acc": 0.5, "succ": 0.9, "diff_grmpn": 0.01}}}}}))
+    entry = generalist.ship_generalist(tmp_path / "run", scale, target)
+    assert entry["anytime"] is True and entry["steps"] == "auto" and entry["test"]["knn2000"]["succ"] == 0.9
+    assert json.loads((target / "index.json").read_text())[generalist.SHIPPED_NAME] == entry
+    net = tg.trainers.load_model(target / f"{generalist.SHIPPED_NAME}.pt")
+    assert net.steps == "auto"
