@@ -10,6 +10,8 @@ where each checkpoint came from. Its ``steps`` entry, when present, is the numbe
 the model was validated and tested at (a model trained over a range of k, see
 ``GrMPNImitationLoss(train_steps=...)``), or ``"auto"``, and becomes the loaded planner's default ``k``;
 its ``anytime`` entry, when present, the default of ``anytime`` (:mod:`torchrl_grmpn.modules.anytime`).
+Every shipped planner loads with ``anytime=True``, so that more steps never make its greedy walk costlier;
+the ``test`` numbers of the index were measured as the paper's tables are, without it.
 
 ``grmpn-general`` is the default planner for a graph of your own: trained on a mix of graph families and
 sizes (:mod:`torchrl_grmpn.trainers.generalist`), it picks its steps from the graph and plans anytime.

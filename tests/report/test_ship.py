@@ -31,7 +31,7 @@ def test_ship_copies_the_selected_model_and_writes_its_index_entry(tmp_path):
     (target / "index.json").write_text(json.dumps({"other": {"env": "x"}}))
     entry = ship_pretrained("grmpn-gat-irregular-treelike", "t7_grmpn_gat_treelike", root=str(tmp_path / "runs"),
                             target=target)
-    assert entry == {"best_val_epoch": 7, "env": "treelike50", "epochs_run": 8, "steps": 40,
+    assert entry == {"anytime": True, "best_val_epoch": 7, "env": "treelike50", "epochs_run": 8, "steps": 40,
                      "test": {"test": {"acc": 0.8891, "diff_grmpn": 0.0091, "diff_gvin": 0.0074, "succ": 0.986}},
                      "trained_by": "grmpn train trainer=t7_grmpn_gat_treelike"}
     text = (target / "index.json").read_text()

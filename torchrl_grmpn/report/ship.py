@@ -65,6 +65,7 @@ def ship_pretrained(
         "test": {split: {m: round(float(res[split][m]), 4) for m in INDEX_METRICS if m in res[split]}
                  for split in row.test_splits if isinstance(res.get(split), dict)},
         "trained_by": f"grmpn train trainer={preset}",
+        "anytime": True,  # a loaded planner keeps its best moves: more steps never make its walk costlier
     }
     if proto.get("eval_steps") is not None:
         entry["steps"] = int(proto["eval_steps"])

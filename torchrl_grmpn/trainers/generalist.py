@@ -5,7 +5,8 @@ The training mix (:data:`TRAIN_MIX`) holds small graphs (at most 200 nodes) of s
 slot count low; the PRM* roadmaps of the scale evaluation join about 25) and Delaunay triangulations. The
 street grids, k-nearest-neighbour and random geometric graphs of :mod:`torchrl_grmpn.domains.families`
 are held out: the scale evaluation (:mod:`torchrl_grmpn.report.scale`) tests on them zero-shot.
-Validation (:data:`VAL_MIX`) uses larger graphs of the training families, at ``steps="auto"``.
+Validation (:data:`VAL_MIX`) uses larger graphs of the training families, at ``steps="auto"`` with
+``anytime=True``, as the planner is used (the raw policy of a long run says little about what it plans).
 
 The recipe (:data:`GENERALIST_MODEL`, :data:`GENERALIST_LOSS`) keeps every input free of the graph's
 scale and size (:func:`~torchrl_grmpn.modules.grmpn.edge_length_units`; the unit vector towards the goal)
@@ -78,6 +79,26 @@ def mixed_batch(mix: Sequence[tuple[str, Mapping[str, Any], int]], seed: int) ->
     return stack(parts)
 
 
+def _cached(path: pathlib.Path, mix, seed: int) -> TensorDict:
+    """:func:`mixed_batch`, memmapped under ``path`` on the first call (written to a temporary directory, then
+    renamed, so that an interrupted write leaves nothing that loads) and loaded from there afterwards."""
+    import shutil
+    import tempfile
+
+    if path.is_dir():
+        return TensorDict.load_memmap(path)
+    td = mixed_batch(mix, seed)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = pathlib.Path(tempfile.mkdtemp(dir=path.parent, prefix=f".{path.name}."))
+    try:
+        td.memmap(tmp)
+        tmp.rename(path)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+    return TensorDict.load_memmap(path)
+
+
 def train_generalist(out: str | pathlib.Path = "runs/generalist", *, seed: int = 0, epochs: int | None = None,
                      train_mix=TRAIN_MIX, val_mix=VAL_MIX, progress_bar: bool = True):
     """Train the generalist into ``out`` (resuming from its checkpoints); return the trainer."""
@@ -86,14 +107,15 @@ def train_generalist(out: str | pathlib.Path = "runs/generalist", *, seed: int =
     from torchrl_grmpn.trainers.imitation import ImitationTrainer, seed_everything
 
     out = pathlib.Path(out)
-    train, val = mixed_batch(train_mix, seed), mixed_batch(val_mix, seed + 1)
+    train, val = _cached(out / "data" / "train", train_mix, seed), _cached(out / "data" / "val", val_mix, seed + 1)
     log.info("generalist: %d training graphs (N = %d, K = %d), %d validation graphs", train.batch_size[0],
              *train.get(K.NBR).shape[1:], val.batch_size[0])
     seed_everything(seed)
     net = build_model(GENERALIST_MODEL)
     kw = {**GENERALIST_TRAINER, **({} if epochs is None else {"epochs": int(epochs)})}
     trainer = ImitationTrainer(
-        GrMPNImitationLoss(net, **GENERALIST_LOSS), train, val, eval_kwargs={"steps": "auto", "threshold": 0.1}, logger="csv",
+        GrMPNImitationLoss(net, **GENERALIST_LOSS), train, val,
+        eval_kwargs={"steps": "auto", "anytime": True, "threshold": 0.1}, logger="csv",
         log_dir=out / "logs", exp_name="generalist", checkpoint_dir=out, model_spec=GENERALIST_MODEL, seed=seed,
         progress_bar=progress_bar, **kw)
     trainer.resume()
