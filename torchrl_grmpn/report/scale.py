@@ -216,23 +216,38 @@ def scale_figure(results: Mapping[str, Any], path: str | pathlib.Path = "docs/fi
 
     from torchrl_grmpn.data.atomic import atomic_path
 
+    from matplotlib.lines import Line2D
+
     names = list(results)
-    fig, axes = plt.subplots(1, len(names), figsize=(3.2 * len(names), 3.2), sharey=True, squeeze=False)
-    for ax, name in zip(axes[0], names):
-        for i, (set_name, r) in enumerate(results[name]["sets"].items()):
-            color = f"C{i}"
+    cols = min(3, len(names))
+    rows = -(-len(names) // cols)
+    fig, axes = plt.subplots(rows, cols, figsize=(4.0 * cols, 3.0 * rows + 0.9), sharey=True, squeeze=False)
+    order = list(SCALE_SETS)
+    shown = []
+    for ax, name in zip(axes.flat, names):
+        for set_name, r in results[name]["sets"].items():
+            color = f"C{order.index(set_name) % 10}"
             ax.plot(STEP_MULTIPLES, [100 * r["raw"][str(float(m))]["succ"] for m in STEP_MULTIPLES], marker="o",
-                    color=color, label=SCALE_SETS[set_name].label)
+                    ms=3, color=color)
             ax.plot(STEP_MULTIPLES, [100 * r["anytime"][str(float(m))]["succ"] for m in STEP_MULTIPLES], ls="--",
                     color=color)
+            if set_name not in shown:
+                shown.append(set_name)
         ax.set_xscale("log", base=2)
         ax.set_xticks(STEP_MULTIPLES, [f"{m:g}×" for m in STEP_MULTIPLES])
         ax.set_title(name, fontsize=9)
-        ax.set_xlabel("steps / hop eccentricity")
+        ax.set_xlabel("steps / hop eccentricity", fontsize=8)
         ax.grid(alpha=0.3)
-        ax.legend(fontsize=6)
-    axes[0][0].set_ylabel("Succ (%)")
-    fig.tight_layout()
+    for ax in axes.flat[len(names):]:
+        ax.set_visible(False)
+    for row in axes:
+        row[0].set_ylabel("Succ (%)")
+    handles = [Line2D([], [], color=f"C{order.index(n) % 10}", marker="o", ms=3, label=SCALE_SETS[n].label)
+               for n in sorted(shown, key=order.index)]
+    handles += [Line2D([], [], color="k", marker="o", ms=3, label="as the planner is"),
+                Line2D([], [], color="k", ls="--", label="anytime")]
+    fig.legend(handles=handles, loc="lower center", ncol=min(6, len(handles)), fontsize=7, frameon=False)
+    fig.tight_layout(rect=(0, 0.12 if rows == 1 else 0.07, 1, 1))
     path = pathlib.Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     with atomic_path(path) as tmp:

@@ -100,8 +100,12 @@ def _cached(path: pathlib.Path, mix, seed: int) -> TensorDict:
 
 
 def train_generalist(out: str | pathlib.Path = "runs/generalist", *, seed: int = 0, epochs: int | None = None,
-                     train_mix=TRAIN_MIX, val_mix=VAL_MIX, progress_bar: bool = True):
-    """Train the generalist into ``out`` (resuming from its checkpoints); return the trainer."""
+                     train_mix=TRAIN_MIX, val_mix=VAL_MIX, progress_bar: bool = True,
+                     model: Mapping[str, Any] | None = None):
+    """Train the generalist into ``out`` (resuming from its checkpoints); return the trainer.
+
+    ``model`` overrides entries of :data:`GENERALIST_MODEL` (an ablation).
+    """
     from torchrl_grmpn.objectives import GrMPNImitationLoss
     from torchrl_grmpn.trainers.checkpoints import build_model
     from torchrl_grmpn.trainers.imitation import ImitationTrainer, seed_everything
@@ -111,12 +115,13 @@ def train_generalist(out: str | pathlib.Path = "runs/generalist", *, seed: int =
     log.info("generalist: %d training graphs (N = %d, K = %d), %d validation graphs", train.batch_size[0],
              *train.get(K.NBR).shape[1:], val.batch_size[0])
     seed_everything(seed)
-    net = build_model(GENERALIST_MODEL)
+    spec = {**GENERALIST_MODEL, **dict(model or {})}
+    net = build_model(spec)
     kw = {**GENERALIST_TRAINER, **({} if epochs is None else {"epochs": int(epochs)})}
     trainer = ImitationTrainer(
         GrMPNImitationLoss(net, **GENERALIST_LOSS), train, val,
         eval_kwargs={"steps": "auto", "anytime": True, "threshold": 0.1}, logger="csv",
-        log_dir=out / "logs", exp_name="generalist", checkpoint_dir=out, model_spec=GENERALIST_MODEL, seed=seed,
+        log_dir=out / "logs", exp_name="generalist", checkpoint_dir=out, model_spec=spec, seed=seed,
         progress_bar=progress_bar, **kw)
     trainer.resume()
     trainer.train()
@@ -167,6 +172,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     p.add_argument("--out", default="runs/generalist")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--epochs", type=int, default=None)
+    p.add_argument("--model", type=json.loads, default=None, metavar="JSON",
+                   help='overrides of the model, e.g. \'{"length_scale": "none"}\' (an ablation)')
     p.add_argument("--ship", action="store_true",
                    help=f"train nothing: ship OUT/best.pt as {SHIPPED_NAME} (with its docs/scale.json results)")
     a = p.parse_args(argv)
@@ -174,7 +181,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     if a.ship:
         print(json.dumps(ship_generalist(a.out), indent=1))
     else:
-        train_generalist(a.out, seed=a.seed, epochs=a.epochs)
+        train_generalist(a.out, seed=a.seed, epochs=a.epochs, model=a.model)
     return 0
 
 
