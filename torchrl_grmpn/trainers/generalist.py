@@ -8,11 +8,11 @@ are held out: the scale evaluation (:mod:`torchrl_grmpn.report.scale`) tests on 
 Validation (:data:`VAL_MIX`) uses larger graphs of the training families, at ``steps="auto"`` with
 ``anytime=True``, as the planner is used (the raw policy of a long run says little about what it plans).
 
-The recipe (:data:`GENERALIST_MODEL`, :data:`GENERALIST_LOSS`) keeps every input free of the graph's
-scale and size (:func:`~torchrl_grmpn.modules.grmpn.edge_length_units`; the unit vector towards the goal)
-and trains over a range of steps: each minibatch runs :math:`k \sim \mathcal U\{15..30\}` steps and
-supervises every step at every node within its hop horizon. It plans with ``steps="auto"`` and
-``anytime=True`` (docs/design.md, "Planning at scale").
+The recipe (:data:`GENERALIST_MODEL`, :data:`GENERALIST_LOSS`) is GrMPN-GAT with the Q readout, a residual
+state and the offset to the goal as node input (inputs free of the graph's scale, ``length_scale="edge"``
+and ``node_inputs="direction"``, validated lower: docs/design.md), and trains over a range of steps: each
+minibatch runs :math:`k \sim \mathcal U\{15..30\}` steps and supervises every step at every node within
+its hop horizon. It plans with ``steps="auto"`` and ``anytime=True`` (docs/design.md, "Planning at scale").
 
 ``python -m torchrl_grmpn.trainers.generalist --out runs/generalist`` trains it (resumable);
 ``... --ship`` copies its selected model into the package as ``grmpn-general`` (:func:`ship_generalist`).
@@ -52,7 +52,7 @@ VAL_MIX: tuple[tuple[str, Mapping[str, Any], int], ...] = (
     ("delaunay", {"num_nodes": 500}, 8),
 )
 GENERALIST_MODEL = {"_target_": "torchrl_grmpn.modules.GrMPN", "variant": "gat", "hidden": 16, "steps": "auto",
-                    "node_inputs": "direction", "length_scale": "edge", "readout": "q", "state_update": "residual"}
+                    "node_inputs": "relative", "readout": "q", "state_update": "residual"}
 GENERALIST_LOSS = {"nodes": "all", "train_steps": (15, 30), "horizon_mask": True}
 GENERALIST_TRAINER = {"optimizer": "rmsprop", "lr": 3e-3, "lr_schedule": "cosine", "batch_size": 32, "epochs": 12,
                       "clip_norm": 10.0}
