@@ -50,6 +50,22 @@ def _check_outputs(out, gb):
     assert torch.isfinite(out["value"][node_mask]).all(), "a real node has a non-finite value"
 
 
+def _check_equivariant(net, gb, seed):
+    """Finite, masked outputs that follow a permutation of the nodes and slots; returns the reference run."""
+    ref = net(gb.clone())
+    _check_outputs(ref, gb)
+    perm, sigma, tau = permute_nodes(gb, seed)
+    out = net(perm)
+    _check_outputs(out, perm)
+    B, N, Kk = gb.get(K.NBR).shape
+    node_mask = gb.get(K.NODE_MASK)
+    torch.testing.assert_close(out["value"][:, torch.argsort(sigma)][node_mask], ref["value"][node_mask],
+                               atol=1e-4, rtol=1e-4)
+    torch.testing.assert_close(out["logits"], ref["logits"][:, sigma].gather(2, tau.expand(B, N, Kk)),
+                               atol=1e-4, rtol=1e-4)
+    return ref
+
+
 @pytest.mark.parametrize("examples", runs(200))
 def test_graph_planners_are_finite_masked_and_permutation_equivariant(examples):
     @fuzz_settings(examples)
@@ -59,17 +75,8 @@ def test_graph_planners_are_finite_masked_and_permutation_equivariant(examples):
         _, gb = case
         net = _graph_net(name, gb.get(K.POS).shape[-1])
         with torch.no_grad():
-            ref = net(gb.clone())
-            _check_outputs(ref, gb)
-            perm, sigma, tau = permute_nodes(gb, seed)
-            out = net(perm)
-            _check_outputs(out, perm)
+            ref = _check_equivariant(net, gb, seed)
             B, N, Kk = gb.get(K.NBR).shape
-            node_mask = gb.get(K.NODE_MASK)
-            torch.testing.assert_close(out["value"][:, torch.argsort(sigma)][node_mask], ref["value"][node_mask],
-                                       atol=1e-4, rtol=1e-4)
-            expect = ref["logits"][:, sigma].gather(2, tau.expand(B, N, Kk))
-            torch.testing.assert_close(out["logits"], expect, atol=1e-4, rtol=1e-4)
             padded = net(tg.graphs.pad(gb.clone(), N + 2, Kk + 1))
             torch.testing.assert_close(padded["logits"][:, :N, :Kk], ref["logits"], atol=1e-4, rtol=1e-4)
             assert torch.isneginf(padded["logits"][:, N:]).all() and torch.isneginf(padded["logits"][:, :, Kk:]).all()
@@ -100,16 +107,6 @@ def test_lattice_planners_are_finite_masked_and_node_order_free(examples):
     def prop(gb, seed, name):
         net = nets[name]
         with torch.no_grad():
-            ref = net(gb.clone())
-            _check_outputs(ref, gb)
-            perm, sigma, tau = permute_nodes(gb, seed)
-            out = net(perm)
-            _check_outputs(out, perm)
-            B, N, Kk = gb.get(K.NBR).shape
-            node_mask = gb.get(K.NODE_MASK)
-            torch.testing.assert_close(out["value"][:, torch.argsort(sigma)][node_mask], ref["value"][node_mask],
-                                       atol=1e-4, rtol=1e-4)
-            torch.testing.assert_close(out["logits"], ref["logits"][:, sigma].gather(2, tau.expand(B, N, Kk)),
-                                       atol=1e-4, rtol=1e-4)
+            _check_equivariant(net, gb, seed)
 
     prop()

@@ -6,6 +6,7 @@ import torch
 
 import torchrl_grmpn as tg
 from torchrl_grmpn.graphs import keys as K
+from tests.fuzzing import permute_nodes
 
 GRAPH_MODELS = {
     "grmpn-gat": lambda: tg.modules.GrMPN(variant="gat", hidden=16, steps=6, heads=3),
@@ -27,24 +28,6 @@ GRAPH_MODELS = {
 def _net(name):
     torch.manual_seed(0)
     return GRAPH_MODELS[name]()
-
-
-def permute(gb, seed: int = 0):
-    """Permute nodes (sigma) and, per node, slots (tau); return the batch and the permutations."""
-    g = torch.Generator().manual_seed(seed)
-    B, N, Kk = gb.get(K.NBR).shape
-    sigma = torch.randperm(N, generator=g)
-    inv = torch.argsort(sigma)
-    tau = torch.stack([torch.randperm(Kk, generator=g) for _ in range(N)])  # [N, K]
-    out = gb.clone()
-    tb = tau.expand(B, N, Kk)
-    for key in (K.NBR, K.NBR_MASK, K.EDGE_COST):
-        out.set(key, gb.get(key)[:, sigma].gather(2, tb))
-    out.set(K.NBR, inv[out.get(K.NBR)])
-    for key in (K.POS, K.NODE_MASK):
-        out.set(key, gb.get(key)[:, sigma])
-    out.set(K.GOAL, inv[gb.get(K.GOAL)])
-    return out, sigma, tau
 
 
 @pytest.mark.parametrize("name", list(GRAPH_MODELS))
@@ -87,7 +70,7 @@ def test_extra_padding_changes_nothing(name, graphs):
 def test_permutation_equivariance(name, graphs):
     net = _net(name)
     ref = net(graphs.clone())
-    perm, sigma, tau = permute(graphs, seed=1)
+    perm, sigma, tau = permute_nodes(graphs, seed=1)
     out = net(perm)
     torch.testing.assert_close(out["values"], ref["values"][:, :, sigma], atol=1e-5, rtol=1e-5)
     B, N, Kk = graphs.get(K.NBR).shape
