@@ -39,6 +39,7 @@ def main() -> None:
     p.add_argument("--steps", type=int, default=40)
     p.add_argument("--threads", type=int, default=2)
     p.add_argument("--repeat", type=int, default=3)
+    p.add_argument("--chunk", type=int, default=32, help="roadmaps per forward pass (as evaluation batches them)")
     a = p.parse_args()
     torch.set_num_threads(a.threads)
     rng = np.random.default_rng(0)
@@ -46,18 +47,23 @@ def main() -> None:
     net = tg.load_pretrained("grmpn-gat-prm2d").eval()
     td = gb.exclude(K.EXPERT, "demo")
     print(f"{a.graphs} PRM* roadmaps of {a.nodes} nodes (K = {gb.get(K.NBR).shape[-1]} slots), k = {a.steps}, "
-          f"{a.threads} threads")
+          f"{a.chunk} a forward pass, {a.threads} threads")
     rows = {}
-    for history in (True, False):
-        rss0 = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+
+    def forward(history: bool) -> None:
         with torch.no_grad():
-            t = timeit(lambda: net(td.copy(), steps=a.steps, history=history), 1, a.repeat, "cpu")
+            for lo in range(0, a.graphs, a.chunk):
+                net(td[lo : lo + a.chunk].copy(), steps=a.steps, history=history)
+
+    for history in (False, True):  # the last-step forward first: peak RSS only grows
+        rss0 = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+        t = timeit(lambda: forward(history), 1, a.repeat, "cpu")
         rows[f"GrMPN-GAT history={history}"] = (min(t), resource.getrusage(resource.RUSAGE_SELF).ru_maxrss - rss0)
     t = timeit(lambda: dijkstra_all(gb), 1, a.repeat, "cpu")
     rows["scipy Dijkstra (all goals)"] = (min(t), 0)
     base = rows["scipy Dijkstra (all goals)"][0]
     for name, (s, rss) in rows.items():
-        print(f"{name:32s} {s:8.3f} s  {s / base:7.1f}x Dijkstra  peak RSS +{rss / 1024:.0f} MiB")
+        print(f"{name:32s} {s:8.3f} s  {s / base:7.1f}x Dijkstra  peak RSS growth +{rss / 1024:.0f} MiB")
 
 
 if __name__ == "__main__":
