@@ -48,11 +48,11 @@ LENGTH_SCALES = ("none", "edge")
 
 
 def edge_length_units(pos: torch.Tensor, edge_cost: torch.Tensor, nbr_mask: torch.Tensor):
-    r"""Positions and edge costs in units of each graph's mean edge cost :math:`ar c_b`.
+    r"""Positions and edge costs in units of each graph's mean edge cost :math:`\bar c_b`.
 
     .. math::
-        ar c_b = rac{\sum_{i,k} m_{bik}\, c_{bik}}{\max(1, \sum_{i,k} m_{bik})}, \qquad
-        x 	o x / ar c_b, \quad c 	o c / ar c_b
+        \bar c_b = \frac{\sum_{i,k} m_{bik}\, c_{bik}}{\max(1, \sum_{i,k} m_{bik})}, \qquad
+        x \to x / \bar c_b, \quad c \to c / \bar c_b
 
     so that a planner's inputs do not depend on the scale at which a graph is drawn: a roadmap of
     5,000 nodes in the unit square has edges about five times shorter than one of 200.
