@@ -13,8 +13,10 @@ its ``anytime`` entry, when present, the default of ``anytime`` (:mod:`torchrl_g
 Every shipped planner loads with ``anytime=True``, so that more steps never make its greedy walk costlier;
 the ``test`` numbers of the index were measured as the paper's tables are, without it.
 
-``grmpn-general`` is the default planner for a graph of your own: trained on a mix of graph families and
-sizes (:mod:`torchrl_grmpn.trainers.generalist`), it picks its steps from the graph and plans anytime.
+``grmpn-general`` is trained on a mix of graph families and sizes (:mod:`torchrl_grmpn.trainers.generalist`)
+and picks its steps from the graph. On graphs far larger than their training graphs,
+``grmpn-gat-irregular-treelike`` transfers better on most families (docs/results.md, "Planning at scale"),
+so the README plans with that one.
 """
 from __future__ import annotations
 

@@ -39,16 +39,23 @@ def _check_state(td, env):
 BATCH_SHAPES = st.sampled_from([(1,), (3,), (2, 3), (1, 2, 2)])
 
 
+@st.composite
+def reset_envs(draw):
+    """``(bank, env, shape, td)``: an env on a random bank of graphs that have a start, batch shape
+    ``shape`` (extra batch dimensions included), just reset."""
+    bank = _bank(draw(graph_batches(max_graphs=3, max_nodes=8, min_nodes=2))[1])
+    assume(bank is not None)
+    shape = draw(BATCH_SHAPES)
+    env = GraphPlanningEnv(bank, batch_size=list(shape), seed=draw(st.integers(0, 2**16)))
+    return bank, env, shape, env.reset()
+
+
 @pytest.mark.parametrize("examples", runs(200))
 def test_reset_and_step_with_arbitrary_actions(examples):
     @fuzz_settings(examples)
-    @given(graph_batches(max_graphs=3, max_nodes=8, min_nodes=2), BATCH_SHAPES, st.integers(0, 2**16),
-           st.data())
-    def prop(case, shape, seed, data):
-        bank = _bank(case[1])
-        assume(bank is not None)
-        env = GraphPlanningEnv(bank, batch_size=list(shape), seed=seed)
-        td = env.reset()
+    @given(reset_envs(), st.data())
+    def prop(case, data):
+        bank, env, shape, td = case
         Kk = env.num_slots
         dist = bank.get(K.EXPERT_DIST)[td.get("graph_index")]
         node, goal = td.get("node"), td.get(K.GOAL)
@@ -97,13 +104,9 @@ def test_reset_and_step_with_arbitrary_actions(examples):
 @pytest.mark.parametrize("examples", runs(200))
 def test_partial_resets_renew_only_the_masked_episodes(examples):
     @fuzz_settings(examples)
-    @given(graph_batches(max_graphs=3, max_nodes=8, min_nodes=2), BATCH_SHAPES, st.integers(0, 2**16),
-           st.data())
-    def prop(case, shape, seed, data):
-        bank = _bank(case[1])
-        assume(bank is not None)
-        env = GraphPlanningEnv(bank, batch_size=list(shape), seed=seed)
-        td = env.reset()
+    @given(reset_envs(), st.data())
+    def prop(case, data):
+        bank, env, shape, td = case
         n = td.numel()
         mask = torch.tensor(data.draw(st.lists(st.booleans(), min_size=n, max_size=n))).reshape(*shape, 1)
         req = td.clone()

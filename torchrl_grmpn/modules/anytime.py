@@ -55,24 +55,26 @@ class AnytimeKeeper:
         return policy_cost(self.nbr, self.nbr_mask, self.edge_cost, self.goal, action)
 
     @torch.no_grad()
-    def _proposal(self, logits: torch.Tensor):
+    def _merge(self, logits: torch.Tensor):
+        """``(better [B, N], merged action, its cost)``, or ``None`` when no node has a cheaper proposal."""
         action = logits.argmax(-1)
-        if self.cost is None:
-            return None, action, self._cost(action)
-        cost = self._cost(action)
-        better = cost < self.cost * (1 - _RTOL)
+        better = self._cost(action) < self.cost * (1 - _RTOL)
+        if not bool(better.any()):
+            return None
         merged = torch.where(better, action, self.action)
-        merged_cost = self._cost(merged)
-        return better, merged, merged_cost
+        return better, merged, self._cost(merged)
 
     def update(self, value: torch.Tensor, logits: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, bool]:
         """Offer one step's outputs; return the kept ``(value, logits)`` and whether any node's cost fell."""
-        better, action, cost = self._proposal(logits)
-        if better is None:
-            self.value, self.logits, self.action, self.cost = value, logits, action, cost
+        if self.cost is None:
+            self.value, self.logits = value, logits
+            self.action = logits.argmax(-1)
+            self.cost = self._cost(self.action)
             return value, logits, True
-        if not bool((cost <= self.cost).all()) or not bool(better.any()):
+        merge = self._merge(logits)
+        if merge is None or not bool((merge[2] <= self.cost).all()):
             return self.value, self.logits, False
+        better, action, cost = merge
         improved = bool((cost < self.cost * (1 - _RTOL)).any())
         self.value = torch.where(better, value, self.value)
         self.logits = torch.where(better.unsqueeze(-1), logits, self.logits)

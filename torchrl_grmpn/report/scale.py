@@ -23,6 +23,7 @@ from __future__ import annotations
 import argparse
 import json
 import logging
+import os
 import pathlib
 import time
 from dataclasses import dataclass
@@ -331,9 +332,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         results = run_scale(a.out, only=a.only)
     scale_figure(results, a.figure)
     if a.results:
-        rel = pathlib.Path(a.figure).resolve().relative_to(pathlib.Path(a.results).resolve().parent) \
-            if pathlib.Path(a.figure).resolve().is_relative_to(pathlib.Path(a.results).resolve().parent) else a.figure
-        write_section(results, a.results, str(rel))
+        write_section(results, a.results, os.path.relpath(a.figure, pathlib.Path(a.results).parent))
     print(scale_markdown(results))
     return 0
 
