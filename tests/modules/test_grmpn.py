@@ -183,7 +183,7 @@ def test_gn_max_aggregation_is_the_max_over_real_slots():
     edges = step.edge_update(torch.cat([backup, e, e], -1))
     seen = {}
     step.node_update.register_forward_hook(lambda mod, args, out: seen.setdefault("m", args[0][..., :4]))
-    step(x, x, torch.zeros_like(x), e, e, flat_index(nbr), mask, torch.tensor(0.99))
+    step(x, x, torch.zeros_like(x), e, step.prepare_edges(e), flat_index(nbr), mask, torch.tensor(0.99))
     m = seen["m"][0]
     torch.testing.assert_close(m[0], edges[0, 0].amax(0))
     torch.testing.assert_close(m[1], edges[0, 1, 0])

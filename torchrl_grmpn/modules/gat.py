@@ -130,20 +130,25 @@ class GATStep(nn.Module):
         bias = torch.cat([(c * self.att_src).sum(-1), (c * self.att_dst).sum(-1)])
         xb = r + gamma * v  # [B, N, H]
         sc = torch.addmm(bias, xb.reshape(B * N, H), proj).view(B, N, 2 * A)
-        # one gather for the neighbours' backups and their attention terms
-        nb = gather_nodes(torch.cat([xb, sc[..., A:]], -1), index, mask.shape)  # [B, N, K, H + A]
-        s = nn.functional.leaky_relu(sc[..., :A].unsqueeze(2) + nb[..., H:] + se, self.negative_slope)
+        # the neighbours' backups and their attention terms, gathered apart (slicing one gathered tensor
+        # would cost a full-size zero fill and copy per slice in the backward pass)
+        nb = gather_nodes(xb, index, mask.shape)  # [B, N, K, H]
+        s = sc[..., :A].unsqueeze(2) + gather_nodes(sc[..., A:].contiguous(), index, mask.shape) + se
+        s = nn.functional.leaky_relu(s, self.negative_slope)
         if self.attention_scale == "log_degree":
             s = s * torch.log1p(mask.sum(-1, dtype=s.dtype)).view(B, N, 1, 1)
         alpha = masked_softmax(s, mask.unsqueeze(-1), dim=2)  # [B, N, K, A]
-        # per-head attention-weighted sums of the backups and edge encodings: [B*N, A, 2H]
-        x = torch.cat([nb[..., :H], e_hat], -1)  # [B, N, K, 2H]
+        # per-head attention-weighted sums of the backups and of the edge encodings: [B*N, A, H] each
+        W_edge = self.lin_edge.weight.view(A, H, H)
         if Kk <= _BROADCAST_MAX_SLOTS:  # few slots (lattices): a broadcast product summed over K is fastest
-            z = (alpha.unsqueeze(-1) * x.unsqueeze(3)).sum(2)  # [B, N, A, 2H]
-        else:  # many slots (roadmaps): contract K in a batched matmul, never building [B, N, K, A, 2H]
-            z = torch.bmm(alpha.reshape(B * N, Kk, A).transpose(1, 2), x.reshape(B * N, Kk, 2 * H))
-        W_all = torch.cat([W, self.lin_edge.weight.view(A, H, H)], 2)  # [a, out, 2*in]
-        m = z.reshape(B * N, A * 2 * H) @ W_all.permute(0, 2, 1).reshape(A * 2 * H, H)
+            zb = (alpha.unsqueeze(-1) * nb.unsqueeze(3)).sum(2)  # [B, N, A, H]
+            ze = (alpha.unsqueeze(-1) * e_hat.unsqueeze(3)).sum(2)
+        else:  # many slots (roadmaps): contract K in batched matmuls, never building [B, N, K, A, H]
+            at = alpha.reshape(B * N, Kk, A).transpose(1, 2)
+            zb = torch.bmm(at, nb.reshape(B * N, Kk, H))
+            ze = torch.bmm(at, e_hat.reshape(B * N, Kk, H))
+        m = zb.reshape(B * N, A * H) @ W.permute(0, 2, 1).reshape(A * H, H)
+        m = m + ze.reshape(B * N, A * H) @ W_edge.permute(0, 2, 1).reshape(A * H, H)
         m = m + alpha.sum(2).reshape(B * N, A) @ c  # bias c^a weighted by the attention mass
         m = m.view(B, N, H)
         if self.head_reduce == "mean":

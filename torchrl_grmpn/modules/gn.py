@@ -40,7 +40,8 @@ class GNStep(nn.Module):
         aggregate: ``"sum"`` (paper) or ``"max"`` over the out-neighbours.
 
     Shapes:
-        - **r**, **h**, **v**: ``[B, N, H]``; **e**, **e_hat**: ``[B, N, K, H]``;
+        - **r**, **h**, **v**: ``[B, N, H]``; **e**: ``[B, N, K, H]``; **edge_term**: ``[B, N, K, H]``
+          (:meth:`prepare_edges` of the edge encodings :math:`\\hat e`);
           **index**: ``[B * N * K]`` (:func:`~torchrl_grmpn.modules.ops.flat_index`); **mask**: ``[B, N, K]``;
           **gamma**: ``[]``
         - **output**: ``(v [B, N, H], e [B, N, K, H])``
@@ -50,7 +51,7 @@ class GNStep(nn.Module):
         >>> step = GNStep(8)
         >>> nbr = torch.tensor([[[1], [0], [2]]]); mask = torch.tensor([[[True], [True], [False]]])
         >>> x = torch.randn(1, 3, 8); e = torch.zeros(1, 3, 1, 8)
-        >>> v, e = step(x, x, x, e, e, flat_index(nbr), mask, torch.tensor(0.9))
+        >>> v, e = step(x, x, x, e, step.prepare_edges(e), flat_index(nbr), mask, torch.tensor(0.9))
         >>> v.shape, e.shape
         (torch.Size([1, 3, 8]), torch.Size([1, 3, 1, 8]))
     """
@@ -64,13 +65,25 @@ class GNStep(nn.Module):
         self.node_update = MLP(2 * hidden, hidden, hidden, layers, activation)
 
     def prepare_edges(self, e_hat: torch.Tensor) -> torch.Tensor:
-        """Step-independent edge terms (identity here; kept for a common interface with GAT)."""
-        return e_hat
+        """Step-independent edge terms: the ``e_hat`` part of :math:`g^e`'s first layer, with its bias.
 
-    def forward(self, r, h, v, e, e_hat, index, mask, gamma):
-        backup = gather_nodes(r + gamma * v, index, mask.shape)
+        The first layer of :math:`g^e` is linear in the concatenation, :math:`W [b, e, \\hat e] + c
+        = W_b b + W_e e + (W_{\\hat e} \\hat e + c)`: the last term is the same at every step, and
+        :math:`W_b b_j` is computed per node before the gather (``N`` rows instead of ``N K``).
+        """
+        first = self.edge_update[0]
+        H = e_hat.shape[-1]
+        return nn.functional.linear(e_hat, first.weight[:, 2 * H:], first.bias)
+
+    def forward(self, r, h, v, e, edge_term, index, mask, gamma):
+        first = self.edge_update[0]
+        H = v.shape[-1]
+        backup = gather_nodes(nn.functional.linear(r + gamma * v, first.weight[:, :H]), index, mask.shape)
+        pre = backup + nn.functional.linear(e, first.weight[:, H:2 * H]) + edge_term
+        for layer in list(self.edge_update)[1:]:  # the rest of g^e (LayerNorm, activation, linear)
+            pre = layer(pre)
         real = mask.unsqueeze(-1)
-        e = self.edge_update(torch.cat([backup, e, e_hat], -1)) * real.to(v.dtype)
+        e = pre * real.to(v.dtype)
         if self.aggregate == "max":  # a node without out-neighbours aggregates zeros
             m = e.masked_fill(~real, float("-inf")).amax(2).masked_fill(~real.any(2), 0.0)
         else:
