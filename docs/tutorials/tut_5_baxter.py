@@ -3,61 +3,73 @@ Baxter: a scene, a roadmap, a planned motion
 ============================================
 
 The paper's 7-DoF domain: Baxter's right arm (the real URDF of ``example-robot-data``) among random
-tables and objects. A batched PRM* roadmap is built in joint space (collision checking with a torch
-checker over the arm's links; the SRDF's disabled pairs for self-collision), and the graph batch it
-gives is planned on like any other: here with the Dijkstra expert, whose walk over roadmap edges is
-the motion drawn below. Edge costs are joint-space lengths,
+tables and objects. :func:`~torchrl_grmpn.trainers.arm_planning.plan_arm_motion` answers one query
+``start -> goal`` end to end:
 
-.. math::
-    c_{ij} = \lVert q_j - q_i \rVert_2, \qquad q \in \mathbb R^7 .
+1. a batched PRM* roadmap in joint space holds the start (node 0) and the goal (node 1); collision
+   checking is a torch checker over the arm's links (the SRDF's disabled pairs for self-collision), and
+   edge costs are joint-space lengths
 
-``GRMPN_TUTORIAL_SCALE=tiny`` shrinks the roadmap.
+   .. math::
+       c_{ij} = \lVert q_j - q_i \rVert_2, \qquad q \in \mathbb R^7 ;
+
+2. the planner runs once on the roadmap's graph batch and its greedy policy is followed from the start;
+3. every state of the motion at the edge resolution (each joint moves at most 1% of its range between
+   checked states) goes through the exact FCL checker;
+4. Dijkstra on the same roadmap and OMPL's PRM* on the same query (a wall-time budget) stand beside it.
+
+``GRMPN_TUTORIAL_SCALE=tiny`` shrinks the roadmap and OMPL's budget. ``grmpn plan-arm`` does the same
+on the command line (``--gif arm.gif`` animates the motion).
 """
 
 # %%
-# A scene and a roadmap
-# ---------------------
+# A scene, a start and a goal
+# ---------------------------
+# Random configurations within the joint limits, redrawn until they are collision-free.
 import os
 
 import matplotlib.pyplot as plt
 import numpy as np
-import torch
 
 import torchrl_grmpn as tg
-from torchrl_grmpn.domains.baxter import Scene, baxter_generator
+from torchrl_grmpn.domains.baxter import random_scene
 from torchrl_grmpn.report.baxter_plot import plot_arm_motion
+from torchrl_grmpn.trainers.arm_planning import format_arm_plan, plan_arm_motion, random_free_configuration
 
 TINY = os.environ.get("GRMPN_TUTORIAL_SCALE", "full") == "tiny"
 rng = np.random.default_rng(0)
-sample = baxter_generator(rng, num_nodes=60 if TINY else 300, num_starts=5)
-g = tg.graphs.with_expert(
-    tg.graphs.from_edge_list(sample.edges, len(sample.pos), cost=sample.cost, pos=sample.pos, goal=sample.goal)
-)
-print(f"roadmap: {len(sample.pos)} configurations, {len(sample.edges)} directed edges; goal node {sample.goal}")
+scene = random_scene(rng)
+start, goal = random_free_configuration(scene, rng), random_free_configuration(scene, rng)
+print(f"scene: {scene.num_obstacles} obstacles; start {np.round(start, 2)}; goal {np.round(goal, 2)}")
 
 # %%
-# A planned motion
-# ----------------
-# From the demonstration start farthest from the goal, the optimal walk over the roadmap.
-
-dist = g["expert", "dist"][0]
-start = max((int(s) for s in sample.demo_starts), key=lambda s: float(dist[s]))
-path = tg.graphs.shortest_path(g, start)
-print(f"start {start}: {len(path) - 1} roadmap edges, joint-space cost {float(dist[start]):.3f}")
-
-# %%
-# An untrained GrMPN (7-D configurations, the node encoder over the kinematic chain) runs on the same
-# graph batch; training it is the ``grmpn train env=baxter`` preset.
+# The planner
+# -----------
+# A GrMPN over 7-D configurations (its node encoder reads the joint angles). It is untrained here, so it
+# will usually miss the goal; ``fallback="dijkstra"`` then returns Dijkstra's motion, flagged in the
+# result. Training it is the ``grmpn train env=baxter`` preset.
 
 net = tg.modules.GrMPN(variant="gat", hidden=32, steps=10, pos_dim=7, node_inputs="config", node_encoder="mlp")
-with torch.no_grad():
-    print("GrMPN value map:", tuple(net(g.exclude("expert").clone())["value"].shape))
+# net = tg.load_pretrained("grmpn-gat-baxter")  # <-- SWITCH HERE once the Baxter checkpoint ships
+
+# %%
+# Planning, beside Dijkstra and OMPL PRM*
+# ---------------------------------------
+# Costs are joint-space lengths; ``excess`` is the cost above Dijkstra's on the same roadmap (OMPL builds
+# its own roadmap in its budget, so it may be cheaper or dearer).
+
+plan = plan_arm_motion(net, scene, start, goal, num_nodes=100 if TINY else 1200, seed=0, steps="auto",
+                       ompl_time=1.0 if TINY else 10.0, fallback="dijkstra")
+print(format_arm_plan(plan))
+print(f"motion: {len(plan.path)} configurations, {plan.checked_states} states checked with FCL, "
+      f"collision-free: {plan.collision_free}; returned: {'Dijkstra' if plan.fallback else 'the planner'}'s motion")
 
 # %%
 # The scene and the arm along the motion (colour: time).
 
 fig = plt.figure(figsize=(6, 6))
 ax = fig.add_subplot(projection="3d")
-plot_arm_motion(Scene.from_extra(sample.extra), sample.pos[path], ax=ax,
-                title="Baxter right arm along the Dijkstra plan")
+whose = "Dijkstra's motion (planner missed)" if plan.fallback else "the planner's motion"
+plot_arm_motion(scene, plan.path, ax=ax, optimal=plan.dijkstra_path, kind="optimal" if plan.fallback else "greedy",
+                title=f"Baxter right arm: {whose}")
 plt.show()

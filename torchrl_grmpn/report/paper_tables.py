@@ -35,8 +35,8 @@ from dataclasses import dataclass, field
 from typing import NamedTuple
 
 __all__ = ["Row", "TABLES", "GRMPN_RECIPE", "WEIGHTED_GRAPH_RECIPE", "BASELINE_TRAINER", "BASELINE_LOSS",
-           "BAXTER_TRAINER", "T1_BUDGET", "STEPS_RANGE_FACTOR", "NODES_BEYOND_K", "MIN_NODES_BEYOND_K", "Roadmap",
-           "ROADMAPS", "rows", "write_presets", "preset_text", "columns", "steps_range_recipe"]
+           "BAXTER_TRAINER", "BAXTER_BUDGET", "BAXTER_STEPS", "BAXTER_LOSS", "FULL_POLICY", "T1_BUDGET",
+           "STEPS_RANGE_FACTOR", "NODES_BEYOND_K", "MIN_NODES_BEYOND_K", "Roadmap", "ROADMAPS", "rows", "write_presets", "preset_text", "columns", "steps_range_recipe"]
 
 #: our training recipe for every GrMPN row: preset entries of the model (``"gn"``: GrMPN-GN only) and trainer
 GRMPN_RECIPE = {"model": {"state_update": "residual"}, "gn": {"aggregate": "max"},
@@ -73,12 +73,22 @@ _PAPER_TRAINER = {"optimizer": "rmsprop", "lr": 0.001, "lr_schedule": "none", "b
 #: validation Acc either way)
 T1_BUDGET = {"grmpn": {200: (120, 120), 1000: (30, 30), 5000: (10, 10)},
              "baseline": {200: (120, 10), 1000: (30, 10), 5000: (10, 5)}}
-#: budget of the irregular-graph rows (8571 training graphs; Tables 2, 3, 7), of Table 4's roadmap rows
-#: (2000 roadmaps of 200 nodes) and of Table 5's Baxter rows
-IRREGULAR_BUDGET, ROADMAP_BUDGET, BAXTER_BUDGET = (8, 8), (4, 4), (8, 8)
+#: budget of the irregular-graph rows (8571 training graphs; Tables 2, 3, 7) and of Table 4's roadmap rows
+#: (2000 roadmaps of 200 nodes)
+IRREGULAR_BUDGET, ROADMAP_BUDGET = (8, 8), (4, 4)
+#: Table 5's rows: 30 epochs of the 280 training roadmaps at batch 8 (1,050 optimizer updates, against 72 at the
+#: 8 epochs of batch 32 before), patience equal to the budget so that the cosine schedule runs to its end
+BAXTER_BUDGET = (30, 30)
 #: Table 5's GrMPN rows train at lr 1e-3 with gradients clipped to norm 1 (cosine schedule and residual update
-#: kept): at 3e-3 GN-GrMPN-GAT's loss stays at ln K (uniform over the ~20 slots) and its value head collapses
-BAXTER_TRAINER = {"lr": 0.001, "clip_norm": 1.0}
+#: kept): at 3e-3 GN-GrMPN-GAT's loss stays at ln K (uniform over the ~20 slots) and its value head collapses.
+#: Batch 8 gives four times the updates per epoch at the same cost per roadmap
+BAXTER_TRAINER = {"lr": 0.001, "clip_norm": 1.0, "batch_size": 8}
+#: Table 5's k: the optimal paths of the 300-node training roadmaps take at most 8 hops and those of the ~1200-node
+#: test roadmaps at most 9 (``python -m torchrl_grmpn.report.analysis hops --data data/baxter --split test``), so
+#: 12 steps reach every node with value information, at 0.6 of the cost of the paper's 20; step t supervises only
+#: the nodes at most t expert hops from the goal (``horizon_mask``)
+BAXTER_STEPS = 12
+BAXTER_LOSS = {"horizon_mask": True}
 
 
 @dataclass(frozen=True)
@@ -192,15 +202,24 @@ def _table4_row(label: str, c200: tuple, c500: tuple | None, roadmap: Roadmap) -
 
 
 def _table5() -> list[Row]:
+    """The paper's six rows (demonstration nodes: 20 starts per roadmap), then ours beside the two MLP rows:
+    every node of a training roadmap supervised (Dijkstra labels them all at no extra cost)."""
     out = []
-    for label, c in _T5.items():
-        enc, core = label.split("-", 1)
-        model = _MODEL[core]
-        out.append(Row("table5", label, f"t5_{enc.lower()}_{_slug(core)}_baxter", "baxter", model, 20, 32, 0.1,
-                       "demo", {"Baxter (~1200 configurations)": dict(zip(_MET, c))},
+    for label, c in (*_T5.items(), *((label + FULL_POLICY, _T5[label]) for label in _T5_FULL_POLICY)):
+        enc, core = label.removesuffix(FULL_POLICY).split("-", 1)
+        full = label.endswith(FULL_POLICY)
+        out.append(Row("table5", label, f"t5_{enc.lower()}_{_slug(core)}_baxter" + ("_full" if full else ""), "baxter",
+                       _MODEL[core], BAXTER_STEPS, 32, 0.1, "all" if full else "demo",
+                       {"Baxter (~1200 configurations)": dict(zip(_MET, c))},
                        model_params={"node_inputs": "config", "node_encoder": enc.lower(), "pos_dim": 7},
-                       trainer_params=BAXTER_TRAINER, epochs=BAXTER_BUDGET[0], patience=BAXTER_BUDGET[1]))
+                       loss_params=BAXTER_LOSS, trainer_params=BAXTER_TRAINER, epochs=BAXTER_BUDGET[0],
+                       patience=BAXTER_BUDGET[1]))
     return out
+
+
+#: the label suffix of Table 5's rows of ours (full-policy supervision), and the paper rows they go beside
+FULL_POLICY = ", full policy (ours)"
+_T5_FULL_POLICY = ("MLP-GrMPN-GAT", "MLP-GrMPN-GN")
 
 
 def _slug(label: str) -> str:
@@ -273,7 +292,7 @@ def rows(table: str) -> list[Row]:
 
     Examples:
         >>> [len(rows(t)) for t in ("table1", "table2", "table3", "table4", "table5", "table7")]
-        [45, 6, 6, 12, 6, 3]
+        [45, 6, 6, 12, 8, 3]
         >>> r = rows("table4")[1]; r.preset, r.train_from, r.test_sets["prm2d_500"]["steps"]
         ('t4_grmpn_gat_t', 't7_grmpn_gat_treelike', 40)
         >>> r = rows("table1")[-1]; r.preset, r.steps, r.hidden, r.epochs, r.patience

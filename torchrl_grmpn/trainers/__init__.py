@@ -9,7 +9,11 @@ gloo on CPU, NCCL on CUDA)::
 
 Extra test datasets (e.g. Table 4's 500-node roadmaps, with ``steps: auto``) are a config's
 ``test_sets`` (:mod:`torchrl_grmpn.trainers.testsets`).
+
+A Baxter arm motion with a trained planner, beside Dijkstra and OMPL PRM*:
+:func:`~torchrl_grmpn.trainers.arm_planning.plan_arm_motion` (``grmpn plan-arm``).
 """
+from torchrl_grmpn.trainers.arm_planning import ArmPlan, plan_arm_motion, random_free_configuration
 from torchrl_grmpn.trainers.checkpoints import build_model, load_model, read_model_file, save_model
 from torchrl_grmpn.trainers.evaluation import evaluate_planner, planner_logits
 from torchrl_grmpn.trainers.hooks import LRSchedulerHook, MinibatchSampler, TrainingClock, ValidationHook
@@ -34,4 +38,7 @@ __all__ = [
     "as_graph_batch",
     "make_logger",
     "seed_everything",
+    "plan_arm_motion",
+    "ArmPlan",
+    "random_free_configuration",
 ]

@@ -6,7 +6,7 @@ defaults:
   - override /model: grmpn_gat
   - _self_
 model:
-  steps: 20
+  steps: 12
   hidden: 32
   state_update: residual
   readout: q
@@ -15,14 +15,15 @@ model:
   pos_dim: 7
 loss:
   nodes: demo
+  horizon_mask: true
 trainer:
   optimizer: rmsprop
   lr: 0.001
   lr_schedule: cosine
-  batch_size: 32
+  batch_size: 8
   clip_norm: 1.0
-  epochs: 8
-  patience: 8
+  epochs: 30
+  patience: 30
   threshold: 0.1
   exp_name: t5_gn_grmpn_gat_baxter
   log_dir: runs/table5/t5_gn_grmpn_gat_baxter/logs

@@ -32,12 +32,60 @@ from typing import Tuple
 import numpy as np
 import torch
 
-__all__ = ["batched_prm", "prm_star_k"]
+__all__ = ["batched_prm", "prm_star_k", "motion_steps", "motion_states"]
 
 
 def prm_star_k(n: int, dim: int = 7) -> int:
     """The PRM* neighbour count :math:`\\lceil e (1 + 1/d) \\log n \\rceil`."""
     return int(math.ceil(math.e * (1.0 + 1.0 / dim) * math.log(max(n, 2))))
+
+
+def motion_steps(a: torch.Tensor, b: torch.Tensor, resolution: float, joint_range: torch.Tensor) -> torch.Tensor:
+    """Number of steps :math:`n` of each straight joint-space motion ``a -> b``: long ``[...]``.
+
+    Every joint moves at most ``resolution`` of its range :math:`r_j` per step:
+
+    .. math:: n = \\max\\bigl(1,\\ \\lceil \\max_j |b_j - a_j| / (\\text{resolution}\\; r_j) \\rceil\\bigr).
+
+    The motion's checked states are :math:`q(i/n) = a + (i/n)(b - a)`, :math:`0 < i < n` (the edge
+    validation of :func:`batched_prm`; :func:`motion_states` lists them along a path).
+
+    Shapes:
+        - ``a``, ``b``: ``[..., 7]`` (float64); ``joint_range``: ``[7]``; returns ``[...]``.
+    """
+    return ((b - a).abs() / (resolution * joint_range)).amax(-1).ceil().clamp_min(1).long()
+
+
+def motion_states(path: np.ndarray | torch.Tensor, joint_range: np.ndarray, resolution: float = 0.01) -> np.ndarray:
+    """Every state the roadmap's edge validation checks along the joint-space polyline ``path``, in order.
+
+    Segment :math:`t` (from :math:`q_t` to :math:`q_{t+1}`, :math:`n_t` steps by :func:`motion_steps`)
+    contributes :math:`q_t + (i/n_t)(q_{t+1} - q_t)` for :math:`0 \\le i < n_t`; the last node closes the
+    list. So the result holds the path's nodes and, between them, exactly the interior states
+    :func:`batched_prm` checks on that edge (the same float64 arithmetic, bit for bit).
+
+    Shapes:
+        - ``path``: ``[T, 7]`` (``T >= 1``); ``joint_range``: ``[7]``; returns ``[S, 7]`` float64 with
+          :math:`S = 1 + \\sum_t n_t`.
+
+    Examples:
+        >>> q = np.array([[0.0] * 7, [0.3] + [0.0] * 6])
+        >>> motion_states(q, np.ones(7), resolution=0.1)[:, 0].round(6).tolist()
+        [0.0, 0.1, 0.2, 0.3]
+    """
+    q = torch.as_tensor(np.asarray(path.detach().cpu() if torch.is_tensor(path) else path, dtype=np.float64))
+    if q.ndim != 2 or q.shape[0] < 1 or q.shape[1] != 7:
+        raise ValueError(f"path must have shape [T, 7] with T >= 1, got {list(q.shape)}")
+    if not 0 < resolution <= 1:
+        raise ValueError(f"resolution must be in (0, 1], got {resolution}")
+    rng_t = torch.as_tensor(np.asarray(joint_range, dtype=np.float64))
+    a, b = q[:-1], q[1:]
+    n = motion_steps(a, b, resolution, rng_t)  # [T - 1]
+    seg = torch.repeat_interleave(torch.arange(len(n)), n)  # segment of every state
+    i = torch.arange(len(seg)) - torch.repeat_interleave(torch.cumsum(n, 0) - n, n)  # 0 .. n_t - 1
+    t = (i.to(torch.float64) / n[seg].to(torch.float64))[:, None]
+    states = a[seg] + t * (b - a)[seg]
+    return torch.cat([states, q[-1:]]).numpy()
 
 
 def _sample_free(checker, n: int, rng: np.random.Generator, max_rounds: int = 200) -> np.ndarray:
@@ -64,7 +112,7 @@ def _validate_edges(checker, pos: torch.Tensor, pairs: torch.Tensor, resolution:
     """
     dev = pos.device
     a, b = pos[pairs[:, 0]], pos[pairs[:, 1]]
-    n = ((b - a).abs() / (resolution * joint_range)).amax(-1).ceil().clamp_min(1).long()  # [E] steps
+    n = motion_steps(a, b, resolution, joint_range)  # [E] steps
     top = torch.floor(torch.log2(n.to(torch.float64))).long()  # L per edge (n >= 2**L)
     alive = torch.ones(len(pairs), dtype=torch.bool, device=dev)
     max_level = int(top.max()) if len(pairs) else -1
