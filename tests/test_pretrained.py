@@ -56,3 +56,14 @@ def test_roadmap_checkpoints_reach_the_goal_on_fresh_roadmaps(name):
     assert metrics["succ"] > 0.8  # 0.92 (PRM*) and 0.99 (forest) on the 1000 test roadmaps of index.json
     if connection == "forest":
         assert metrics["acc"] > 0.9
+
+
+@pytest.mark.parametrize("name", [n for n in tg.list_pretrained() if "baxter" in n])
+def test_baxter_checkpoints_plan_on_fresh_roadmaps(name):
+    """Fresh scenes and 300-node PRM* roadmaps (the training size): the greedy walk stays within 0.1 of optimal."""
+    from torchrl_grmpn.domains.baxter import baxter_generator
+
+    gb = _expert_batch([baxter_generator(np.random.default_rng([300, i]), num_nodes=300) for i in range(2)])
+    with torch.no_grad():
+        metrics = tg.metrics.evaluate(tg.load_pretrained(name), gb, threshold=0.1)
+    assert metrics["acc"] > 0.75 and metrics["succ"] > 0.8  # 0.84 / 0.88 on the 80 test roadmaps of ~1200 nodes

@@ -45,12 +45,12 @@ print(f"scene: {scene.num_obstacles} obstacles; start {np.round(start, 2)}; goal
 # %%
 # The planner
 # -----------
-# A GrMPN over 7-D configurations (its node encoder reads the joint angles). It is untrained here, so it
-# will usually miss the goal; ``fallback="dijkstra"`` then returns Dijkstra's motion, flagged in the
-# result. Training it is the ``grmpn train env=baxter`` preset.
+# The shipped Baxter planner: GrMPN-GAT over 7-D configurations (an MLP node encoder reads the joint
+# angles), trained by ``grmpn reproduce table5`` (the row "MLP-GrMPN-GAT, full policy (ours)": every node of
+# 280 roadmaps of 300 configurations supervised). It plans *anytime* and picks its steps from the roadmap
+# (``steps="auto"``). ``fallback="dijkstra"`` would return Dijkstra's motion, flagged, if it missed.
 
-net = tg.modules.GrMPN(variant="gat", hidden=32, steps=10, pos_dim=7, node_inputs="config", node_encoder="mlp")
-# net = tg.load_pretrained("grmpn-gat-baxter")  # <-- SWITCH HERE once the Baxter checkpoint ships
+net = tg.load_pretrained("grmpn-gat-baxter")
 
 # %%
 # Planning, beside Dijkstra and OMPL PRM*
@@ -69,7 +69,7 @@ print(f"motion: {len(plan.path)} configurations, {plan.checked_states} states ch
 
 fig = plt.figure(figsize=(6, 6))
 ax = fig.add_subplot(projection="3d")
-whose = "Dijkstra's motion (planner missed)" if plan.fallback else "the planner's motion"
+whose = "Dijkstra's motion (the planner missed)" if plan.fallback else "the planner's motion"
 plot_arm_motion(scene, plan.path, ax=ax, optimal=plan.dijkstra_path, kind="optimal" if plan.fallback else "greedy",
                 title=f"Baxter right arm: {whose}")
 plt.show()

@@ -24,6 +24,15 @@ def test_readme_python_example_runs(capsys):
     assert "'optimal_path'" in out and "'acc'" in out
 
 
+def test_readme_arm_example_runs(capsys):
+    text = README.read_text()
+    code = re.search(r"## Plan an arm motion\n\n```python\n(.*?)```", text, re.S).group(1)
+    assert len(code.strip().splitlines()) <= 10
+    exec(compile(code, "README.md", "exec"), {})
+    out = capsys.readouterr().out
+    assert "Dijkstra" in out and "OMPL" in out
+
+
 def test_summary_blocks_are_generated_from_the_results_tables():
     results = RESULTS.read_text()
     for path in (README, RESULTS):

@@ -391,3 +391,18 @@ def test_arm_plan_summary_is_json_ready(oracle_plan):
     s = oracle_plan.summary()
     assert isinstance(oracle_plan, ArmPlan) and s["reached"] is True and s["nodes"][0] == 0
     json.dumps(s)
+
+
+# ------------------------------------------------------------------------------------- the shipped planner
+def test_the_shipped_baxter_planner_plans_on_a_fresh_scene():
+    """``grmpn-gat-baxter`` loads, and on a scene no dataset holds plans a motion that FCL passes."""
+    net = tg.load_pretrained("grmpn-gat-baxter")
+    assert net.anytime and net.pos_dim == 7
+    scene = random_scene(np.random.default_rng(123))
+    rng = np.random.default_rng(7)
+    for seed in range(3):
+        start, goal = random_free_configuration(scene, rng), random_free_configuration(scene, rng)
+        res = plan_arm_motion(net, scene, start, goal, num_nodes=300, seed=seed, ompl=False)
+        assert res.learned_reached and res.learned_collision_free and res.fallback is None
+        assert res.nodes[0] == 0 and res.nodes[-1] == 1
+        assert 0 <= res.excess <= 0.1  # Succ's rule: within 0.1 of Dijkstra's cost on the same roadmap

@@ -13,7 +13,7 @@ from tensordict import TensorDictBase
 from torchrl_grmpn.data.atomic import atomic_path
 from torchrl_grmpn.graphs import keys as K
 
-__all__ = ["value_maps", "plot_graph_paths", "learning_curves", "save_figure", "draw_paths", "farthest_start", "STYLE"]
+__all__ = ["value_maps", "plot_graph_paths", "learning_curves", "rows_learning_curves", "save_figure", "draw_paths", "farthest_start", "STYLE"]
 
 
 def _plt():
@@ -241,5 +241,56 @@ def learning_curves(log_dir: str | os.PathLike, path: str | os.PathLike,
         ax.set_title(_CURVE_TITLES.get(k, k))
         ax.set_xlabel("training graphs seen")
         ax.grid(alpha=0.3)
+    fig.tight_layout()
+    return save_figure(fig, path)
+
+
+def _scalars(log_dir: pathlib.Path, key: str) -> dict[float, float] | None:
+    files = sorted(pathlib.Path(log_dir).rglob(f"scalars/{key}.csv"))
+    if not files:
+        return None
+    with open(files[-1]) as fh:
+        return {float(a): float(b) for a, b in csv.reader(fh)}
+
+
+def rows_learning_curves(runs: dict[str, str | os.PathLike], path: str | os.PathLike,
+                         keys: Sequence[str] = ("val/acc", "loss_imitation")) -> pathlib.Path:
+    """One panel per scalar of ``keys``, one line per run, against the optimizer updates made so far.
+
+    ``runs`` maps a row label to its CSV-logger directory. The x axis comes from each run's
+    ``optim_steps`` scalar (logged with every record), so rows trained at different batch sizes compare
+    by updates; a run without it is drawn against training graphs seen.
+
+    Examples:
+        >>> import tempfile, pathlib
+        >>> with tempfile.TemporaryDirectory() as d:
+        ...     for key, rows in {"val/acc": "8,0.5\\n16,0.7\\n", "loss_imitation": "8,2.0\\n16,1.0\\n",
+        ...                       "optim_steps": "8,1\\n16,2\\n"}.items():
+        ...         f = pathlib.Path(d, "run", "scalars", f"{key}.csv")
+        ...         f.parent.mkdir(parents=True, exist_ok=True)
+        ...         _ = f.write_text(rows)
+        ...     rows_learning_curves({"a row": d}, f"{d}/curves.png").exists()
+        True
+    """
+    plt = _plt()
+    series = {label: {k: _scalars(pathlib.Path(d), k) for k in (*keys, "optim_steps")} for label, d in runs.items()}
+    series = {label: s for label, s in series.items() if any(s[k] for k in keys)}
+    if not series:
+        raise FileNotFoundError(f"no CSV scalars {list(keys)} in the runs {list(runs)}")
+    fig, axes = plt.subplots(1, len(keys), figsize=(5 * len(keys), 3.4))
+    axes = np.atleast_1d(axes)
+    by_updates = all(s["optim_steps"] for s in series.values())
+    for ax, key in zip(axes, keys):
+        for label, s in series.items():
+            if not s[key]:
+                continue
+            xs = sorted(s[key])
+            x = [s["optim_steps"].get(v, np.nan) for v in xs] if by_updates else xs
+            y = [100 * s[key][v] if key in ("val/acc", "val/succ") else s[key][v] for v in xs]
+            ax.plot(x, y, label=label, lw=1.4)
+        ax.set_title(_CURVE_TITLES.get(key, key) + (" (%)" if key in ("val/acc", "val/succ") else ""))
+        ax.set_xlabel("optimizer updates" if by_updates else "training graphs seen")
+        ax.grid(alpha=0.3)
+    axes[0].legend(fontsize=7, loc="lower right")
     fig.tight_layout()
     return save_figure(fig, path)

@@ -152,11 +152,37 @@ def reproduce(
             log.warning("row %s failed: %s", row.preset, e)
             done[row.preset] = {"error": f"{type(e).__name__}: {e}"}
     if results:
+        figure = _curves_figure(table, done, kw, results) if table in CURVES_TABLES else None
         write_results(results, table, done, quick=quick, only_done=only_done, root=root,
-                      keep_previous=keep_previous)
+                      keep_previous=keep_previous, figure=figure)
         readme = default_readme(results) if readme == "auto" else readme
         write_summary(results, *([readme] if readme else []))
     return done
+
+
+#: tables whose section shows the learning curves of its rows (``<results dir>/figures/<table>_curves.png``)
+CURVES_TABLES = ("table5",)
+
+
+def _curves_figure(table: str, done: dict, kw: dict, results: str | pathlib.Path) -> str | None:
+    """Draw the learning curves of ``done``'s rows that have a CSV log here; the figure's path relative to
+    ``results`` (``None`` when no row has one)."""
+    import os
+
+    from torchrl_grmpn.report.figures import rows_learning_curves
+
+    logs = {}
+    for row in rows(table):
+        if row.preset in done and "error" not in done[row.preset]:
+            t = row_config(row, **kw).trainer
+            log_dir = pathlib.Path(str(t.log_dir)) / str(t.exp_name)
+            if log_dir.is_dir():
+                logs[row.label] = log_dir
+    if not logs:
+        return None
+    out = pathlib.Path(results).parent / "figures" / f"{table}{'_quick' if kw.get('quick') else ''}_curves.png"
+    rows_learning_curves(logs, out)
+    return os.path.relpath(out, pathlib.Path(results).parent)
 
 
 def default_readme(results: str | pathlib.Path) -> pathlib.Path | None:

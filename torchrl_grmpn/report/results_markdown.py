@@ -21,12 +21,13 @@ __all__ = ["previous_results", "results_markdown", "write_results", "summary_mar
 
 def write_results(
     results: str | pathlib.Path, table: str, done: dict, *, quick: bool = False, only_done: bool = False,
-    root: str = "runs", keep_previous: bool = True,
+    root: str = "runs", keep_previous: bool = True, figure: str | None = None,
 ) -> pathlib.Path:
     """Replace (or append) ``table``'s section of the markdown file ``results``, atomically.
 
     With ``keep_previous``, a row that has no result in ``done`` keeps the cells and protocol line that
-    the section being replaced shows for it (see :func:`previous_results`).
+    the section being replaced shows for it (see :func:`previous_results`). ``figure`` (a path relative to
+    ``results``) is the rows' learning curves, shown after the protocol table.
     """
     path = pathlib.Path(results)
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -34,7 +35,8 @@ def write_results(
     marker = f"<!-- {table}{'-quick' if quick else ''} -->"
     parts = old.split(marker)
     previous = previous_results(parts[1]) if keep_previous and len(parts) > 2 else None
-    section = results_markdown(table, done, quick=quick, only_done=only_done, root=root, previous=previous)
+    section = results_markdown(table, done, quick=quick, only_done=only_done, root=root, previous=previous,
+                               figure=figure)
     text = parts[0].rstrip() + "\n\n" + marker + "\n" + section + "\n" + marker + (parts[2] if len(parts) > 2 else "\n")
     return write_text_atomic(path, text)
 
@@ -238,14 +240,15 @@ def _below_paper(table_lines: list[str]) -> str:
 
 def results_markdown(
     table: str, done: dict, *, quick: bool = False, only_done: bool = False, root: str = "runs",
-    previous: dict | None = None,
+    previous: dict | None = None, figure: str | None = None,
 ) -> str:
     """The markdown section of ``table``: every row, the paper's numbers beside ours, and the protocol.
 
     ``previous`` (from :func:`previous_results`) fills in the rows that have no result in ``done``. Their
     status is the one written then; it is not checked against the presets again. ``root`` is where the
     runs are, for the status column (which presets changed since a run, which zero-shot sources were
-    retrained).
+    retrained). ``figure``: the path of the rows' learning curves (validation Acc and training loss against
+    optimizer updates), linked after the protocol table.
 
     Rates are percentages; "ours Diff" uses the GrMPN convention (total excess over successes,
     the original code's), and a column gives ours under GVIN's (mean excess over successes); another
@@ -342,6 +345,9 @@ def results_markdown(
             f"{k} | {p.get('seed', '-')} | {wall} |"
         )
     lines += ["", "Model selection: the best validation Acc; the test sets are never used for selection."]
+    if figure:
+        lines += ["", "Learning curves of the rows run on this machine (validation Acc and training loss against "
+                  f"optimizer updates):", "", f"![{table} learning curves]({figure})"]
     return "\n".join(lines)
 
 
