@@ -16,7 +16,8 @@ the ``test`` numbers of the index were measured as the paper's tables are, witho
 ``grmpn-general`` is trained on a mix of graph families and sizes (:mod:`torchrl_grmpn.trainers.generalist`)
 and picks its steps from the graph. On graphs far larger than their training graphs,
 ``grmpn-gat-irregular-treelike`` transfers better on most families (docs/results.md, "Planning at scale"),
-so the README plans with that one.
+so the README plans with that one. ``grmpn-gat-baxter`` and ``grmpn-gn-baxter`` plan Baxter arm motions on
+7-D PRM* roadmaps (Table 5's full-policy rows; :func:`torchrl_grmpn.trainers.arm_planning.plan_arm_motion`).
 """
 from __future__ import annotations
 
