@@ -15,22 +15,22 @@ def test_readme_opens_with_the_two_setup_commands():
     assert [line.split("#")[0].strip() for line in first.strip().splitlines()] == ["make demo", "make test"]
 
 
-def test_readme_python_example_runs(capsys):
-    text = README.read_text()
-    code = re.search(r"## Plan on your own graph\n\n```python\n(.*?)```", text, re.S).group(1)
+def _run_readme_block(heading: str, capsys) -> str:
+    """Run the README's Python block under ``## heading`` (at most 10 lines); its printed output."""
+    code = re.search(rf"## {heading}\n\n```python\n(.*?)```", README.read_text(), re.S).group(1)
     assert len(code.strip().splitlines()) <= 10
     exec(compile(code, "README.md", "exec"), {})
-    out = capsys.readouterr().out
+    return capsys.readouterr().out
+
+
+def test_readme_python_example_runs(capsys):
+    out = _run_readme_block("Plan on your own graph", capsys)
     assert "'optimal_path'" in out and "'acc'" in out
 
 
 def test_readme_arm_example_runs(capsys):
-    text = README.read_text()
-    code = re.search(r"## Plan an arm motion\n\n```python\n(.*?)```", text, re.S).group(1)
-    assert len(code.strip().splitlines()) <= 10
-    exec(compile(code, "README.md", "exec"), {})
-    out = capsys.readouterr().out
-    assert "Dijkstra" in out and "OMPL" in out
+    out = _run_readme_block("Plan an arm motion", capsys)
+    assert "Dijkstra" in out and "OMPL" in out and "reached" in out
 
 
 def test_summary_blocks_are_generated_from_the_results_tables():
