@@ -18,7 +18,9 @@ the moves (all but the mazes and the basic-PRM forests) their slot logits also s
 (:data:`WEIGHTED_GRAPH_RECIPE`). Where at least 1% of the training nodes lie more than k hops from their goal
 along the optimal path (:data:`NODES_BEYOND_K`: Table 1's mazes, Table 7's Tree-like graphs) the GrMPN rows also
 train with k drawn from k..2k and validate and test at 2k (:data:`STEPS_RANGE_FACTOR`); Table 5's train at lr 1e-3,
-clipped (:data:`BAXTER_TRAINER`). Each row carries its epoch budget and patience (:data:`T1_BUDGET`
+clipped, at batch 8 for 30 epochs with k = 12 and horizon-masked steps (:data:`BAXTER_TRAINER`,
+:data:`BAXTER_BUDGET`, :data:`BAXTER_STEPS`), and two rows of ours beside them supervise every node of the
+training roadmaps (labels ending in :data:`FULL_POLICY`). Each row carries its epoch budget and patience (:data:`T1_BUDGET`
 and its neighbours: the paper states none). The baselines keep their papers' settings,
 except that GVIN and VIN clip their gradients and VIN trains at lr 5e-3 on its final step's output
 (:data:`BASELINE_TRAINER`, :data:`BASELINE_LOSS`): without that both stall near their first epochs'
