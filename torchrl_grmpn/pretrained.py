@@ -10,14 +10,16 @@ where each checkpoint came from. Its ``steps`` entry, when present, is the numbe
 the model was validated and tested at (a model trained over a range of k, see
 ``GrMPNImitationLoss(train_steps=...)``), or ``"auto"``, and becomes the loaded planner's default ``k``;
 its ``anytime`` entry, when present, the default of ``anytime`` (:mod:`torchrl_grmpn.modules.anytime`).
-Every shipped planner loads with ``anytime=True``, so that more steps never make its greedy walk costlier;
-the ``test`` numbers of the index were measured as the paper's tables are, without it.
+The paper's models (GrMPN-GAT/GN) load with ``anytime=True``, so that more steps never make their greedy
+walk costlier; GrMPN-BF (``grmpn-bf-*``, :mod:`torchrl_grmpn.modules.bellman`) runs to its fixed point and
+needs none. The ``test`` numbers of the index were measured as the paper's tables are, without it.
 
-``grmpn-general`` is trained on a mix of graph families and sizes (:mod:`torchrl_grmpn.trainers.generalist`)
-and picks its steps from the graph. On graphs far larger than their training graphs,
-``grmpn-gat-irregular-treelike`` transfers better on most families (docs/results.md, "Planning at scale"),
-so the README plans with that one. ``grmpn-gat-baxter`` and ``grmpn-gn-baxter`` plan Baxter arm motions on
-7-D PRM* roadmaps (Table 5's full-policy rows; :func:`torchrl_grmpn.trainers.arm_planning.plan_arm_motion`).
+``grmpn-bf-general`` (GrMPN-BF on a mix of graph families and sizes, :mod:`torchrl_grmpn.trainers.generalist`
+``--recipe bf``) is the default planner for a user's own graph: it plans zero-shot on graphs 25x its
+training graphs (docs/results.md, "Planning at scale"); ``grmpn-general`` is the GrMPN-GAT generalist.
+``grmpn-bf-maze16`` is GrMPN-BF trained on 16x16 mazes only. ``grmpn-bf-baxter`` (Table 5's GrMPN-BF row),
+``grmpn-gat-baxter`` and ``grmpn-gn-baxter`` (its full-policy GrMPN rows) plan Baxter arm motions on 7-D
+PRM* roadmaps (:func:`torchrl_grmpn.trainers.arm_planning.plan_arm_motion`).
 """
 from __future__ import annotations
 

@@ -2,22 +2,23 @@ r"""
 Plan on your own graph
 ======================
 
-GrMPN plans on any graph: nothing in the network depends on the number of nodes, their degree or
-their layout. This tutorial takes a graph built with ``networkx`` (a street-like grid with closed
-junctions), plans on it **zero-shot** with a GrMPN-GAT network trained on other graphs, and compares
-the greedy plan with Dijkstra's shortest path.
+A learned planner should plan on any graph: nothing in the network may depend on the number of nodes,
+their degree or their layout. This tutorial takes a graph built with ``networkx`` (a street-like grid with
+closed junctions), plans on it **zero-shot** with GrMPN-BF trained on other graphs, and compares the
+greedy plan with Dijkstra's shortest path.
 
-The planner's action at node :math:`s` is the greedy choice among its out-neighbours' slot logits:
-the neighbour's value :math:`V(j)`, plus a learned term :math:`u^\top \hat e_{sj}` of the edge taken
-for a Q-readout model (``readout="q"``). Its plan is the walk
+GrMPN-BF (:mod:`torchrl_grmpn.modules.bellman`) learns a cost :math:`\hat c_{sj}` for every edge and
+iterates the Bellman backup on those costs, one hop per processing step, to its fixed point:
 
 .. math::
-    s_{t+1} = \operatorname*{arg\,max}_{j \in \mathcal N(s_t)} V(j) + u^\top \hat e_{s_t j},
+    V^{(t)}_s = \max_{j \in \mathcal N(s)} \big(V^{(t-1)}_j - \hat c_{sj}\big), \qquad V_g = 0, \qquad
+    s_{t+1} = \operatorname*{arg\,max}_{j \in \mathcal N(s_t)} V(j) - \hat c_{s_t j},
 
-whose cost is compared with the optimal cost-to-go :math:`d(s_0)` of Dijkstra's algorithm.
+so more steps never change a converged plan, on a graph of any size. Its walk's cost is compared with
+the optimal cost-to-go :math:`d(s_0)` of Dijkstra's algorithm.
 
-If the pretrained Tree-like checkpoint is shipped (``tg.list_pretrained()``), it is used;
-otherwise a GrMPN-GAT is trained for a short while on random irregular graphs with
+If the shipped ``grmpn-bf-general`` is there (``tg.list_pretrained()``), it is used; otherwise a
+GrMPN-BF is trained for a short while on random irregular graphs with
 :class:`~torchrl_grmpn.trainers.ImitationTrainer`. ``GRMPN_TUTORIAL_SCALE=tiny`` shrinks the run.
 """
 
@@ -38,8 +39,8 @@ TINY = os.environ.get("GRMPN_TUTORIAL_SCALE", "full") == "tiny"
 torch.manual_seed(0)
 workdir = tempfile.mkdtemp(prefix="grmpn-tut2-")
 
-# trained on sparse 50-node graphs, the closest of the shipped models to a street grid
-shipped = "grmpn-gat-irregular-treelike"
+# trained on a mix of small mazes, irregular graphs, PRM roadmaps and Delaunay triangulations
+shipped = "grmpn-bf-general"
 if shipped in tg.list_pretrained():
     net = tg.load_pretrained(shipped)
     print("using the shipped checkpoint", shipped)
@@ -51,16 +52,17 @@ else:
             num_nodes=15 if TINY else 30, kind="dense", seed=0, progress=False,
         )
     )
-    model = {"_target_": "torchrl_grmpn.modules.GrMPN", "variant": "gat", "hidden": 16, "steps": 4 if TINY else 12}
+    model = {"_target_": "torchrl_grmpn.modules.BellmanGrMPN", "hidden": 16, "steps": "auto"}
     net = tg.trainers.build_model(model)
     trainer = tg.trainers.ImitationTrainer(
-        tg.objectives.GrMPNImitationLoss(net, nodes="all"), data.split("train"), data.split("val"),
+        tg.objectives.GrMPNImitationLoss(net, nodes="all", **tg.objectives.BELLMAN_LOSS),
+        data.split("train"), data.split("val"),
         epochs=2 if TINY else 20, batch_size=16, optimizer="adam", lr=3e-3, eval_kwargs={"threshold": 0.1},
         logger="none", checkpoint_dir=f"{workdir}/checkpoints", model_spec=model, progress_bar=False, seed=0,
     )
     trainer.train()
     net = tg.trainers.load_model(f"{workdir}/checkpoints/best.pt")
-    print("trained GrMPN-GAT for", 2 if TINY else 20, "epochs on", len(data.split("train")), "irregular graphs")
+    print("trained GrMPN-BF for", 2 if TINY else 20, "epochs on", len(data.split("train")), "irregular graphs")
 
 # %%
 # Your graph, in networkx
@@ -88,13 +90,14 @@ print(f"{G.number_of_nodes()} junctions, {G.number_of_edges()} streets -> N, K =
 # %%
 # Plan zero-shot, compare with Dijkstra
 # -------------------------------------
-# The processing steps ``k`` can be raised at test time: information must travel across the graph's
-# diameter.
+# ``steps="auto"`` (the shipped planner's default) iterates until no value changes: as many steps as
+# the longest planned path has hops, plus one. ``net.last_steps`` says how many ran.
 
-steps = 2 * nx.diameter(G)
 with torch.no_grad():
-    out = net(g.clone(), steps=steps)
+    out = net(g.clone(), steps="auto")
+steps = net.last_steps
 logits, value = out["logits"][0], out["value"][0]
+print(f"fixed point after {steps} steps (graph diameter {nx.diameter(G)} hops)")
 
 
 def greedy_walk(s: int) -> list:
@@ -112,7 +115,7 @@ s = nodes.index(start)
 planned = greedy_walk(s)
 optimal = tg.graphs.shortest_path(g, s)
 reference = nx.dijkstra_path_length(G, start, goal, weight=lambda u, v, _: float(np.linalg.norm(np.subtract(pos[u], pos[v]))))
-print(f"GrMPN plan: {len(planned) - 1} moves, cost {cost(planned):.3f}, reaches goal: {planned[-1] == nodes.index(goal)}")
+print(f"GrMPN-BF:   {len(planned) - 1} moves, cost {cost(planned):.3f}, reaches goal: {planned[-1] == nodes.index(goal)}")
 print(f"Dijkstra:   {len(optimal) - 1} moves, cost {cost(optimal):.3f} (networkx says {reference:.3f})")
 
 # %%
@@ -125,10 +128,11 @@ print({k: round(m[k], 3) for k in ("acc", "succ", "diff_gvin", "gppn_succ")}, f"
 
 # %%
 # The value map and both paths, drawn by :func:`torchrl_grmpn.report.figures.value_maps` (as
-# ``grmpn plot values`` draws them): the values after a few processing steps on one colour scale, then
-# the planner's greedy path beside Dijkstra's from the same start.
+# ``grmpn plot values`` draws them): the values after a few processing steps on the colour scale of
+# the final ones (a node the goal's value has not reached yet shows the lowest colour), then the
+# planner's greedy path beside Dijkstra's from the same start.
 
 from torchrl_grmpn.report.figures import value_maps
 
-fig = value_maps(net, g, None, steps=steps, start=s, title="GrMPN on your own graph (zero-shot)")
+fig = value_maps(net, g, None, steps=steps, start=s, title="GrMPN-BF on your own graph (zero-shot)")
 plt.show()

@@ -45,12 +45,13 @@ print(f"scene: {scene.num_obstacles} obstacles; start {np.round(start, 2)}; goal
 # %%
 # The planner
 # -----------
-# The shipped Baxter planner: GrMPN-GAT over 7-D configurations (an MLP node encoder reads the joint
-# angles), trained by ``grmpn reproduce table5`` (the row "MLP-GrMPN-GAT, full policy (ours)": every node of
-# 280 roadmaps of 300 configurations supervised). It plans *anytime* and picks its steps from the roadmap
-# (``steps="auto"``). ``fallback="dijkstra"`` would return Dijkstra's motion, flagged, if it missed.
+# The best shipped Baxter planner: GrMPN-BF over 7-D roadmaps (value iteration over learned edge costs,
+# :mod:`torchrl_grmpn.modules.bellman`), trained by ``grmpn reproduce table5`` (the row "GrMPN-BF, full policy
+# (ours)": every node of 280 roadmaps of 300 configurations supervised). It runs to its fixed point
+# (``steps="auto"``). ``grmpn-gat-baxter`` is the best GrMPN-GAT row; it plans *anytime*.
+# ``fallback="dijkstra"`` would return Dijkstra's motion, flagged, if the planner missed.
 
-net = tg.load_pretrained("grmpn-gat-baxter")
+net = tg.load_pretrained("grmpn-bf-baxter")
 
 # %%
 # Planning, beside Dijkstra and OMPL PRM*

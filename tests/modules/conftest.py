@@ -65,3 +65,12 @@ def graphs():
 @pytest.fixture
 def lattices():
     return lattice_batch(0, 3)
+
+
+@pytest.fixture
+def one_thread():
+    """Tiny models train faster on one thread than on cores shared with other processes."""
+    n = torch.get_num_threads()
+    torch.set_num_threads(1)
+    yield
+    torch.set_num_threads(n)

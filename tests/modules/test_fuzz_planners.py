@@ -24,6 +24,7 @@ GRAPH_PLANNERS = {  # name -> builder of a small planner for positions of dimens
     "grmpn-gat-q": lambda d: tg.modules.GrMPN(variant="gat", hidden=8, steps=STEPS, heads=2, readout="q", pos_dim=d),
     "grmpn-gn-max-residual": lambda d: tg.modules.GrMPN(variant="gn", hidden=8, steps=STEPS, aggregate="max",
                                                         state_update="residual", pos_dim=d),
+    "grmpn-bf": lambda d: tg.modules.BellmanGrMPN(hidden=8, steps=STEPS, pos_dim=d, cost_init="random"),
     "gvin": lambda d: tg.modules.GVIN(steps=STEPS, hidden=8, channels=2, pos_dim=d),
 }
 LATTICE_PLANNERS = {

@@ -1,4 +1,4 @@
-"""GrMPN (GN and GAT) and GVIN on graph batches: shapes, masking, padding, equivariance, gradients, k."""
+"""GrMPN (GN, GAT and BF) and GVIN on graph batches: shapes, masking, padding, equivariance, gradients, k."""
 from __future__ import annotations
 
 import pytest
@@ -20,6 +20,7 @@ GRAPH_MODELS = {
     "grmpn-gn-gru": lambda: tg.modules.GrMPN(variant="gn", steps=6, state_update="gru"),
     "grmpn-gn-max-residual": lambda: tg.modules.GrMPN(variant="gn", steps=6, aggregate="max", state_update="residual"),
     "grmpn-gn-parity": lambda: tg.modules.GrMPN(variant="gn", steps=6, edge_parity=True, node_inputs="goal"),
+    "grmpn-bf": lambda: tg.modules.BellmanGrMPN(hidden=16, steps=6, cost_init="random"),
     "gvin": lambda: tg.modules.GVIN(steps=6),
     "gvin-degree-kernel": lambda: tg.modules.GVIN(steps=6, kernel_norm="degree"),
 }

@@ -30,15 +30,6 @@ def deep_supervised_ce(step_logits, gb):
     return -(chosen * valid.unsqueeze(1)).sum() / (valid.sum() * k)
 
 
-@pytest.fixture
-def one_thread():
-    """Tiny models train faster on one thread than on cores shared with other processes."""
-    n = torch.get_num_threads()
-    torch.set_num_threads(1)
-    yield
-    torch.set_num_threads(n)
-
-
 @pytest.mark.parametrize("variant", ["gat", "gn"])
 def test_grmpn_learns_to_plan(variant, one_thread):
     torch.manual_seed(0)

@@ -235,3 +235,36 @@ def test_soft_target_loss_is_the_cross_entropy_against_them_and_tends_to_the_exp
 def test_target_temperature_rejects_bad_values(bad, err):
     with pytest.raises(err, match="target_temperature"):
         GrMPNImitationLoss(_net(), target_temperature=bad)
+
+
+def test_optimal_target_is_the_probability_of_any_optimal_slot():
+    gb = _diamond()
+    gb[K.EXPERT_OPTIMAL][0, 0] = gb[K.NBR_MASK][0, 0]  # pretend every move of node 0 is optimal
+    net = _net(k=2)
+    loss = GrMPNImitationLoss(net, nodes="all", target="optimal", deep_supervision=False)
+    logits = net(gb.copy())[K.LOGITS]
+    logp = torch.log_softmax(logits.clamp_min(-1e9), -1)
+    mask = gb[K.NODE_MASK] & (gb[K.EXPERT_ACTION] >= 0)
+    opt = gb[K.EXPERT_OPTIMAL]
+    want = -torch.logsumexp(logp.masked_fill(~opt, float("-inf")), -1)[mask].mean()
+    assert torch.allclose(loss(gb)["loss_imitation"], want, atol=1e-6)
+    assert torch.allclose(want.new_tensor(0.0), -torch.logsumexp(logp[0, 0][gb[K.NBR_MASK][0, 0]], -1), atol=1e-6)
+    assert K.EXPERT_OPTIMAL in loss.in_keys
+    with pytest.raises(ValueError, match="target must be"):
+        GrMPNImitationLoss(net, target="best")
+    with pytest.raises(ValueError, match="two kinds of target"):
+        GrMPNImitationLoss(net, target="optimal", target_temperature=0.1)
+
+
+def test_temperature_in_edge_units_scales_with_each_graphs_mean_edge_cost():
+    gb = _diamond()
+    mean = float(gb[K.EDGE_COST][gb[K.NBR_MASK]].mean())
+    edge = GrMPNImitationLoss(_net(), nodes="all", target_temperature=0.5, temperature_unit="edge")
+    cost = GrMPNImitationLoss(_net(), nodes="all", target_temperature=0.5 * mean)
+    assert torch.allclose(edge.soft_targets(gb), cost.soft_targets(gb), atol=1e-6)
+    big = gb.clone()
+    big.set(K.EDGE_COST, gb[K.EDGE_COST] * 7.0)
+    big.set(K.EXPERT_DIST, gb[K.EXPERT_DIST] * 7.0)  # the same graph drawn 7x larger: the same targets
+    assert torch.allclose(edge.soft_targets(big), edge.soft_targets(gb), atol=1e-6)
+    with pytest.raises(ValueError, match="temperature_unit"):
+        GrMPNImitationLoss(_net(), temperature_unit="metres")

@@ -57,3 +57,26 @@ def test_ship_refuses_a_run_its_preset_no_longer_matches(tmp_path):
         ship_pretrained("grmpn-gat-t", "t4_grmpn_gat_t", root=str(tmp_path / "runs"))
     with pytest.raises(ValueError, match="name must be"):
         ship_pretrained("Bad Name", "t7_grmpn_gat_treelike", root=str(tmp_path / "runs"))
+
+
+def test_ship_takes_a_trainer_preset_of_no_table(tmp_path):
+    """The scale evaluation's presets ship too; a planner that converges ships without anytime, at "auto"."""
+    from torchrl_grmpn.trainers.config import compose
+
+    cfg = compose(["trainer=scale_grmpn_bf_maze16"])
+    spec = OmegaConf.to_container(cfg.model, resolve=True)
+    run = tmp_path / "runs" / "scale" / "scale_grmpn_bf_maze16"
+    run.mkdir(parents=True)
+    save_model(run / "best.pt", build_model(spec), spec, {"epoch": 2})
+    res = {"config": OmegaConf.to_container(cfg, resolve=True),
+           "test": {"acc": 1.0, "succ": 1.0, "diff_grmpn": 0.0, "diff_gvin": 0.0},
+           "test_demo": {"acc": 0.99991, "succ": 1.0, "diff_grmpn": 0.0, "diff_gvin": 0.0},
+           "protocol": {"epochs_budget": int(cfg.trainer.epochs), "patience": cfg.trainer.patience, "epochs_run": 4,
+                        "best_epoch": 2, "steps": "auto", "eval_steps": None}}
+    (run / "metrics.json").write_text(json.dumps(res))
+    entry = ship_pretrained("grmpn-bf-maze16", "scale_grmpn_bf_maze16", root=str(tmp_path / "runs"),
+                            target=tmp_path / "pretrained")
+    assert entry["anytime"] is False and entry["steps"] == "auto" and entry["env"] == "maze16_1000"
+    assert entry["test"]["test_demo"]["acc"] == 0.9999 and entry["trained_by"] == "grmpn train trainer=scale_grmpn_bf_maze16"
+    with pytest.raises(ValueError, match="no table row or trainer preset"):
+        ship_pretrained("grmpn-x", "no_such_preset", root=str(tmp_path / "runs"))

@@ -394,10 +394,11 @@ def test_arm_plan_summary_is_json_ready(oracle_plan):
 
 
 # ------------------------------------------------------------------------------------- the shipped planner
-def test_the_shipped_baxter_planner_plans_on_a_fresh_scene():
-    """``grmpn-gat-baxter`` loads, and on a scene no dataset holds plans a motion that FCL passes."""
-    net = tg.load_pretrained("grmpn-gat-baxter")
-    assert net.anytime and net.pos_dim == 7
+@pytest.mark.parametrize("name, anytime", [("grmpn-gat-baxter", True), ("grmpn-bf-baxter", False)])
+def test_the_shipped_baxter_planner_plans_on_a_fresh_scene(name, anytime):
+    """The shipped Baxter planners load, and on a scene no dataset holds plan motions that FCL passes."""
+    net = tg.load_pretrained(name)
+    assert net.anytime is anytime and net.pos_dim == 7
     scene = random_scene(np.random.default_rng(123))
     rng = np.random.default_rng(7)
     for seed in range(3):

@@ -32,6 +32,15 @@ def test_fixed_and_auto_steps_on_another_dataset(tmp_path):
     assert net.steps == 3  # the model's own k is untouched
 
 
+def test_auto_steps_are_left_to_a_model_whose_own_k_is_auto(tmp_path):
+    """GrMPN-BF runs to its fixed point: a test set at "auto" calls it so, and records no fixed k."""
+    big = _maze_env(tmp_path, "big", 12, {"test": 3})
+    net = tg.modules.BellmanGrMPN()
+    res = evaluate_test_sets(net, {"trainer": {"threshold": 3.0}, "test_sets": {"auto": {"env": big, "steps": "auto"}}})
+    assert res["auto"]["acc"] == 1.0 and res["auto"]["steps"] != res["auto"]["steps"]  # NaN: the model chose
+    assert net.steps == "auto"
+
+
 def test_bad_test_set_specs():
     with pytest.raises(ValueError, match="test_sets.x"):
         collect_test_sets({"test_sets": {"x": {"split": "test"}}})

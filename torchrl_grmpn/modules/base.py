@@ -66,6 +66,9 @@ class PlannerCore(nn.Module):
     """
 
     _trailing: tuple[int, ...] = (2, 1, 2, 2, 2, 0)
+    #: the node values are the whole state of the iteration and reach a fixed point: ``steps="auto"`` then
+    #: runs until a step changes no value (at most one step per node), not by :class:`AutoSteps`
+    converges: bool = False
 
     def __init__(self, steps: Steps, auto: AutoSteps | None = None, anytime: bool = False) -> None:
         super().__init__()
@@ -116,7 +119,8 @@ class PlannerCore(nn.Module):
             if t is None:
                 raise KeyError(f"{type(self).__name__}: input {i} of the graph batch is missing")
         lead = tensors[5].shape  # the goal: one per graph
-        flat = [t.reshape(-1, *t.shape[t.dim() - n :]) for t, n in zip(tensors, self._trailing)]
+        graphs = lead.numel()  # also right for tensors without elements (no positions: pos_dim=0)
+        flat = [t.reshape(graphs, *t.shape[t.dim() - n :]) for t, n in zip(tensors, self._trailing)]
         outs = self._drive(self._iterate(*flat), flat, steps, history, warmup, anytime)
         if len(lead) == 1:
             return outs
@@ -141,14 +145,19 @@ class PlannerCore(nn.Module):
                 for _ in range(warmup):
                     next(it)
         _, node_mask, nbr, nbr_mask, edge_cost, goal = flat[:6]
-        if steps == "auto":
+        if steps == "auto" and self.converges:
+            k0, cap, patience = 1, max(1, int(node_mask.sum(1).max()) + 1), 0
+        elif steps == "auto":
             k0, cap, patience = self.auto.bounds(hop_eccentricity(nbr, nbr_mask, node_mask, goal))
         else:
             k0, cap, patience = steps, steps, 0
         keeper = AnytimeKeeper(nbr, nbr_mask, edge_cost, goal) if anytime else None
-        values, logits, policy, settled = [], [], None, 0
+        values, logits, policy, settled, previous = [], [], None, 0, None
+        to_fixed_point = steps == "auto" and self.converges
         for t in range(1, cap + 1):
             v, lg = next(it)
+            fixed = to_fixed_point and previous is not None and torch.equal(v, previous)
+            previous = v if to_fixed_point else None
             if keeper is not None:
                 v, lg, improved = keeper.update(v, lg)
             if history is True or (history is False and t == 1) or (not isinstance(history, bool) and t in history):
@@ -165,6 +174,8 @@ class PlannerCore(nn.Module):
                     policy = greedy
                 if t >= k0 and settled >= patience:
                     break
+            if fixed:
+                break
         self.last_steps = t
         return v, torch.stack(values, 1), lg, torch.stack(logits, 1)
 

@@ -6,7 +6,9 @@ Node inputs (``node_inputs=``), with :math:`\mathbb 1_g` the goal flag and :math
 * ``"relative"``: :math:`[\mathbb 1_g(i),\; x_g - x_i]` (irregular graphs and roadmaps);
 * ``"direction"``: :math:`[\mathbb 1_g(i),\; (x_g - x_i) / \max(\lVert x_g - x_i \rVert, \epsilon)]`, the unit
   vector towards the goal: bounded, and the same on a graph drawn at any scale or size;
-* ``"config"``: :math:`[\mathbb 1_g(i),\; x_i,\; x_g]` (raw configurations, for arms).
+* ``"config"``: :math:`[\mathbb 1_g(i),\; x_i,\; x_g]` (raw configurations, for arms);
+* ``"position"``: :math:`[\mathbb 1_g(i),\; x_i]` (where a node is, not where its goal is: what a cost of
+  moving there may depend on).
 
 Edge inputs (``edge_inputs=``) of the edge :math:`i \to j` with cost :math:`c_{ij}`:
 
@@ -21,7 +23,7 @@ from torchrl_grmpn.modules.ops import gather_goal, gather_nodes, goal_flag
 
 __all__ = ["NODE_INPUTS", "EDGE_INPUTS", "node_input_dim", "edge_input_dim", "node_inputs", "edge_inputs"]
 
-NODE_INPUTS = ("goal", "relative", "direction", "config")
+NODE_INPUTS = ("goal", "relative", "direction", "config", "position")
 EDGE_INPUTS = ("cost_rel", "cost", "rel", "ones")
 
 
@@ -38,7 +40,8 @@ def node_input_dim(mode: str, pos_dim: int) -> int:
         3
     """
     _check("node_inputs", mode, NODE_INPUTS)
-    return {"goal": 1, "relative": 1 + pos_dim, "direction": 1 + pos_dim, "config": 1 + 2 * pos_dim}[mode]
+    return {"goal": 1, "relative": 1 + pos_dim, "direction": 1 + pos_dim, "config": 1 + 2 * pos_dim,
+            "position": 1 + pos_dim}[mode]
 
 
 def edge_input_dim(mode: str, pos_dim: int) -> int:
@@ -66,6 +69,8 @@ def node_inputs(mode: str, pos: torch.Tensor, goal: torch.Tensor) -> torch.Tenso
     flag = goal_flag(goal, pos.shape[1], pos.dtype).unsqueeze(-1)
     if mode == "goal":
         return flag
+    if mode == "position":
+        return torch.cat([flag, pos], -1)
     gpos = gather_goal(pos, goal)
     if mode == "relative":
         return torch.cat([flag, gpos - pos], -1)

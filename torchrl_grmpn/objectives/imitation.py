@@ -13,8 +13,14 @@ from torchrl.objectives.common import LossModule
 from torchrl_grmpn.graphs import keys as K
 from torchrl_grmpn.graphs.expert import cost_through_slots
 from torchrl_grmpn.graphs.hops import expert_hops
+from torchrl_grmpn.modules.base import PlannerModule
 
-__all__ = ["GrMPNImitationLoss", "masked_slot_nll"]
+__all__ = ["GrMPNImitationLoss", "masked_slot_nll", "any_optimal_nll", "BELLMAN_LOSS"]
+
+#: the loss settings GrMPN-BF (:mod:`torchrl_grmpn.modules.bellman`) trains with: its fixed point supervised (no
+#: per-step supervision) with Boltzmann targets over the expert's excess costs at 5% of the mean edge cost, which
+#: the exact costs fit best; one-hot targets reward distorting the costs to break near-ties (docs/design.md)
+BELLMAN_LOSS = {"deep_supervision": False, "target_temperature": 0.05, "temperature_unit": "edge"}
 
 _NEG = -1e9  # finite stand-in for -inf logits: keeps log-softmax and its gradient finite
 
@@ -45,6 +51,28 @@ def masked_slot_nll(logits: torch.Tensor, target: torch.Tensor) -> torch.Tensor:
     idx = target.clamp_min(0).unsqueeze(-1)
     nll = -logp.gather(-1, idx).squeeze(-1)
     return torch.where(target >= 0, nll, torch.zeros_like(nll))
+
+
+def any_optimal_nll(logits: torch.Tensor, optimal: torch.Tensor) -> torch.Tensor:
+    """Negative log-probability of moving along *some* optimal slot, :math:`-\log \sum_{k \in O} p_k`.
+
+    Ties between optimal moves then cost nothing: nothing pushes a planner to break them the way
+    the expert happened to. Nodes without an optimal slot give 0.
+
+    Shapes:
+        - **logits**: ``[..., N, K]``; **optimal**: broadcastable to ``logits`` (bool)
+        - **output**: ``[..., N]``
+
+    Examples:
+        >>> logits = torch.tensor([[[0.0, 0.0, float("-inf")], [1.0, 1.0, 1.0]]])
+        >>> optimal = torch.tensor([[[True, True, False], [False, False, False]]])
+        >>> any_optimal_nll(logits, optimal).abs().tolist()
+        [[0.0, 0.0]]
+    """
+    logp = _slot_log_probs(logits)
+    optimal = optimal.expand_as(logp)
+    best = torch.logsumexp(logp.masked_fill(~optimal, float("-inf")), -1)
+    return torch.where(optimal.any(-1), -best, torch.zeros_like(best))
 
 
 def _soft_nll(logits: torch.Tensor, target: torch.Tensor) -> torch.Tensor:
@@ -147,6 +175,12 @@ class GrMPNImitationLoss(LossModule):
         warmup_steps (tuple of two ints, optional): the range ``(lo, hi)``, ``0 <= lo <= hi``, of the
             number of steps run without gradient before the supervised ones; ``None`` (default)
             runs none. Needs a planner whose call takes ``warmup=``.
+        temperature_unit (str): the unit of ``target_temperature``: ``"cost"`` (default, the graph's
+            cost units) or ``"edge"`` (each graph's mean edge cost, so that one :math:`\tau` fits graphs
+            drawn at any scale).
+        target (str): ``"expert"`` (default: the expert's slot :math:`a^*_s`) or ``"optimal"``
+            (:func:`any_optimal_nll`: the log-probability of moving along any optimal slot of
+            ``("expert", "optimal")``, so that ties are not broken as the expert's were).
         target_temperature (float, optional): the temperature :math:`\tau > 0` (in cost units) of
             Boltzmann targets over the expert's excess costs; ``None`` (default) supervises the
             expert's slot. Needs ``("expert", "dist")``, ``("graph", "edge_cost")``, ``("graph", "nbr")``
@@ -232,6 +266,8 @@ class GrMPNImitationLoss(LossModule):
         train_steps: tuple[int, int] | None = None,
         target_temperature: float | None = None,
         warmup_steps: tuple[int, int] | None = None,
+        target: Literal["expert", "optimal"] = "expert",
+        temperature_unit: Literal["cost", "edge"] = "cost",
     ) -> None:
         if not isinstance(actor_network, TensorDictModule) and not hasattr(actor_network, "in_keys"):
             raise TypeError(
@@ -239,6 +275,12 @@ class GrMPNImitationLoss(LossModule):
             )
         if nodes not in ("demo", "all"):
             raise ValueError(f"nodes must be 'demo' or 'all', got {nodes!r}")
+        if temperature_unit not in ("cost", "edge"):
+            raise ValueError(f"temperature_unit must be 'cost' or 'edge', got {temperature_unit!r}")
+        if target not in ("expert", "optimal"):
+            raise ValueError(f"target must be 'expert' or 'optimal', got {target!r}")
+        if target == "optimal" and target_temperature is not None:
+            raise ValueError("target='optimal' and target_temperature are two kinds of target; give one")
         if horizon_mask and not deep_supervision:
             raise ValueError("horizon_mask=True masks the step outputs of deep supervision; it needs deep_supervision=True")
         train_steps = _step_range("train_steps", train_steps, 1)
@@ -251,6 +293,8 @@ class GrMPNImitationLoss(LossModule):
             target_temperature = float(target_temperature)
         super().__init__()
         self.target_temperature = target_temperature
+        self.target = target
+        self.temperature_unit = temperature_unit
         self.train_steps = train_steps
         self.warmup_steps = warmup_steps
         self._in_keys = None
@@ -268,6 +312,8 @@ class GrMPNImitationLoss(LossModule):
             keys.append(self.tensor_keys.demo_mask)
         if self.horizon_mask:
             keys += [self.tensor_keys.expert_dist, self.tensor_keys.nbr]
+        if self.target == "optimal":
+            keys.append(self.tensor_keys.expert_optimal)
         if self.target_temperature is not None:
             keys += [self.tensor_keys.expert_dist, self.tensor_keys.nbr, self.tensor_keys.nbr_mask,
                      self.tensor_keys.edge_cost]
@@ -313,7 +359,13 @@ class GrMPNImitationLoss(LossModule):
                                      get(self.tensor_keys.nbr_mask), dist)
         ok = torch.isfinite(through) & torch.isfinite(dist).unsqueeze(-1)
         excess = torch.where(ok, through - dist.unsqueeze(-1), torch.zeros_like(through))
-        score = (-excess.clamp_min(0) / self.target_temperature).masked_fill(~ok, float("-inf"))
+        tau = torch.as_tensor(self.target_temperature, dtype=excess.dtype, device=excess.device)
+        if self.temperature_unit == "edge":  # in units of each graph's mean edge cost
+            real = get(self.tensor_keys.nbr_mask).to(excess.dtype)
+            cost = get(self.tensor_keys.edge_cost).to(excess.dtype) * real
+            mean = cost.flatten(-3).sum(-1) / real.flatten(-3).sum(-1).clamp_min(1.0)
+            tau = tau * torch.where(mean > 0, mean, torch.ones_like(mean))[..., None, None]
+        score = (-excess.clamp_min(0) / tau).masked_fill(~ok, float("-inf"))
         p = torch.softmax(score, -1)
         return torch.where(ok, p, torch.zeros_like(p))
 
@@ -336,6 +388,8 @@ class GrMPNImitationLoss(LossModule):
         if self.warmup_steps is not None:
             lo, hi = self.warmup_steps
             offset = call["warmup"] = int(torch.randint(lo, hi + 1, ()))
+        if not self.deep_supervision and isinstance(self.actor_network, PlannerModule):
+            call["history"] = False  # only the last step is supervised: no [B, k, N, K] stack
         with self.actor_network_params.to_module(self.actor_network, preserve_module_state=False):
             tensordict = self.actor_network(tensordict, **call)
         logits = tensordict.get(self.tensor_keys.logits)
@@ -345,8 +399,11 @@ class GrMPNImitationLoss(LossModule):
         count = mask.sum()
         denom = count.clamp_min(1).to(logits.dtype)
         soft = None if self.target_temperature is None else self.soft_targets(tensordict).to(logits.dtype)
+        optimal = tensordict.get(self.tensor_keys.expert_optimal) if self.target == "optimal" else None
         if step_logits is not None:
-            if soft is None:
+            if optimal is not None:
+                nll = any_optimal_nll(step_logits, optimal.unsqueeze(1))
+            elif soft is None:
                 nll = masked_slot_nll(step_logits, action.unsqueeze(1).expand(step_logits.shape[:-1]))
             else:
                 nll = _soft_nll(step_logits, soft.unsqueeze(1))
@@ -358,7 +415,10 @@ class GrMPNImitationLoss(LossModule):
                 step_mask = step_mask & (hops.unsqueeze(1) <= step)
             loss = (nll * step_mask).sum() / step_mask.sum().clamp_min(1).to(logits.dtype)
         else:
-            nll = masked_slot_nll(logits, action) if soft is None else _soft_nll(logits, soft)
+            if optimal is not None:
+                nll = any_optimal_nll(logits, optimal)
+            else:
+                nll = masked_slot_nll(logits, action) if soft is None else _soft_nll(logits, soft)
             loss = (nll * mask).sum() / denom
         with torch.no_grad():
             pred = logits.argmax(-1)

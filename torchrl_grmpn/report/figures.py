@@ -129,9 +129,11 @@ def value_maps(net, graph: TensorDictBase, path: str | os.PathLike | None, *, st
         optimal = shortest_path(g, start)
         greedy, _, reached = greedy_path(out.get(K.LOGITS), g, start)
     chosen = _pick_steps(vals.shape[0], max(panels - 1, 1))
-    shown = np.concatenate([vals[t][mask] for t in chosen])
+    # the colour scale of the final values, earlier panels clipped to it: where a planner's value has not
+    # arrived yet (GrMPN-BF's "no path found yet" floor) a node shows the lowest colour
+    shown = vals[chosen[-1]][mask]
     shown = shown[np.isfinite(shown)]
-    norm = Normalize(*(np.percentile(shown, [1, 99]) if shown.size else (0.0, 1.0)))
+    norm = Normalize(*(np.percentile(shown, [1, 99]) if shown.size else (0.0, 1.0)), clip=True)
     lattice = pos.shape[1] == 2 and np.allclose(pos[mask], np.round(pos[mask]))
     xy = _xy(pos, lattice)
     fig, axes = plt.subplots(1, len(chosen) + 1, figsize=(3 * (len(chosen) + 1) + 0.6, 3.3), squeeze=False)

@@ -20,7 +20,7 @@ along the optimal path (:data:`NODES_BEYOND_K`: Table 1's mazes, Table 7's Tree-
 train with k drawn from k..2k and validate and test at 2k (:data:`STEPS_RANGE_FACTOR`); Table 5's train at lr 1e-3,
 clipped, at batch 8 for 30 epochs with k = 12 and horizon-masked steps (:data:`BAXTER_TRAINER`,
 :data:`BAXTER_BUDGET`, :data:`BAXTER_STEPS`), and two rows of ours beside them supervise every node of the
-training roadmaps (labels ending in :data:`FULL_POLICY`). Each row carries its epoch budget and patience (:data:`T1_BUDGET`
+training roadmaps (labels ending in :data:`FULL_POLICY`), one of them GrMPN-BF (:data:`BELLMAN_ROW`). Each row carries its epoch budget and patience (:data:`T1_BUDGET`
 and its neighbours: the paper states none). The baselines keep their papers' settings,
 except that GVIN and VIN clip their gradients and VIN trains at lr 5e-3 on its final step's output
 (:data:`BASELINE_TRAINER`, :data:`BASELINE_LOSS`): without that both stall near their first epochs'
@@ -36,8 +36,10 @@ import pathlib
 from dataclasses import dataclass, field
 from typing import NamedTuple
 
+from torchrl_grmpn.objectives.imitation import BELLMAN_LOSS as _BELLMAN_LOSS
+
 __all__ = ["Row", "TABLES", "GRMPN_RECIPE", "WEIGHTED_GRAPH_RECIPE", "BASELINE_TRAINER", "BASELINE_LOSS",
-           "BAXTER_TRAINER", "BAXTER_BUDGET", "BAXTER_STEPS", "BAXTER_LOSS", "FULL_POLICY", "T1_BUDGET",
+           "BAXTER_TRAINER", "BAXTER_BUDGET", "BAXTER_STEPS", "BAXTER_LOSS", "FULL_POLICY", "BELLMAN_ROW", "BELLMAN_LOSS", "T1_BUDGET",
            "STEPS_RANGE_FACTOR", "NODES_BEYOND_K", "MIN_NODES_BEYOND_K", "Roadmap", "ROADMAPS", "rows", "write_presets", "preset_text", "columns", "steps_range_recipe"]
 
 #: our training recipe for every GrMPN row: preset entries of the model (``"gn"``: GrMPN-GN only) and trainer
@@ -100,7 +102,7 @@ class Row:
     preset: str
     env: str
     model: str
-    steps: int
+    steps: int | str  # "auto": the model runs to its fixed point (GrMPN-BF)
     hidden: int
     threshold: float
     loss_nodes: str
@@ -216,12 +218,22 @@ def _table5() -> list[Row]:
                        model_params={"node_inputs": "config", "node_encoder": enc.lower(), "pos_dim": 7},
                        loss_params=BAXTER_LOSS, trainer_params=BAXTER_TRAINER, epochs=BAXTER_BUDGET[0],
                        patience=BAXTER_BUDGET[1]))
+    best = max(_T5, key=lambda label: _T5[label][1])  # the paper's best Succ, the row GrMPN-BF is set against
+    out.append(Row("table5", BELLMAN_ROW, "t5_grmpn_bf_baxter_full", "baxter", "grmpn_bf", "auto", 16, 0.1, "all",
+                   {"Baxter (~1200 configurations)": dict(zip(_MET, _T5[best]))}, model_params={"pos_dim": 7},
+                   loss_params=BELLMAN_LOSS, trainer_params=BAXTER_TRAINER, epochs=BAXTER_BUDGET[0],
+                   patience=BAXTER_BUDGET[1]))
     return out
 
 
 #: the label suffix of Table 5's rows of ours (full-policy supervision), and the paper rows they go beside
 FULL_POLICY = ", full policy (ours)"
 _T5_FULL_POLICY = ("MLP-GrMPN-GAT", "MLP-GrMPN-GN")
+#: Table 5's GrMPN-BF row (ours: value iteration over learned edge costs, :mod:`torchrl_grmpn.modules.bellman`),
+#: full policy, run to its fixed point; its paper cells are those of the paper's row with the best Succ
+BELLMAN_ROW = "GrMPN-BF" + FULL_POLICY
+#: GrMPN-BF's loss (:data:`torchrl_grmpn.objectives.BELLMAN_LOSS`)
+BELLMAN_LOSS = dict(_BELLMAN_LOSS)
 
 
 def _slug(label: str) -> str:
@@ -294,7 +306,7 @@ def rows(table: str) -> list[Row]:
 
     Examples:
         >>> [len(rows(t)) for t in ("table1", "table2", "table3", "table4", "table5", "table7")]
-        [45, 6, 6, 12, 8, 3]
+        [45, 6, 6, 12, 9, 3]
         >>> r = rows("table4")[1]; r.preset, r.train_from, r.test_sets["prm2d_500"]["steps"]
         ('t4_grmpn_gat_t', 't7_grmpn_gat_treelike', 40)
         >>> r = rows("table1")[-1]; r.preset, r.steps, r.hidden, r.epochs, r.patience
@@ -331,12 +343,13 @@ def preset_text(row: Row) -> str:
     paper = "\n".join(
         f"    {col!r}: {{{', '.join(f'{k}: {v}' for k, v in m.items())}}}" for col, m in row.paper.items()
     )
-    grmpn = row.model.startswith("grmpn")
-    model = {"steps": row.steps, **({"hidden": row.hidden} if grmpn else {}),
+    grmpn = row.model in ("grmpn_gat", "grmpn_gn")  # GrMPN-BF (ours) has none of their recipe's keys
+    model = {"steps": row.steps, **({"hidden": row.hidden} if row.model.startswith("grmpn") else {}),
              **(GRMPN_RECIPE["model"] if grmpn else {}), **(GRMPN_RECIPE["gn"] if row.model == "grmpn_gn" else {}),
              **(WEIGHTED_GRAPH_RECIPE if grmpn and not row.value_ranks_moves else {}), **row.model_params}
     loss = {**BASELINE_LOSS.get(row.model, {}), **row.loss_params}
-    trainer = {**_PAPER_TRAINER, **(GRMPN_RECIPE["trainer"] if grmpn else BASELINE_TRAINER.get(row.model, {})),
+    trainer = {**_PAPER_TRAINER,
+               **(GRMPN_RECIPE["trainer"] if row.model.startswith("grmpn") else BASELINE_TRAINER.get(row.model, {})),
                **row.trainer_params, "epochs": row.epochs, "patience": row.patience, "threshold": row.threshold,
                "exp_name": row.preset, "log_dir": f"runs/{row.table}/{row.preset}/logs",
                "checkpoint_dir": f"runs/{row.table}/{row.preset}"}

@@ -133,10 +133,15 @@ def _recipe(res: dict) -> str:
         lo, hi = p["train_steps"]
         text += f", k drawn from {lo}..{hi}"
     if p.get("target_temperature") is not None:
-        text += f", soft targets (tau {p['target_temperature']})"
+        unit = " mean edge" if p.get("temperature_unit") == "edge" else ""
+        text += f", soft targets (tau {p['target_temperature']}{unit})"
+    if p.get("target") == "optimal":
+        text += ", any optimal move"
     if "GVIN" in str(m.get("_target_", "")):
         text += f"; {m.get('kernel_norm', 'degree')} kernel"  # runs before the option had the degree kernel
-    if "GrMPN" in str(m.get("_target_", "")):
+    if "BellmanGrMPN" in str(m.get("_target_", "")):
+        text += "; value iteration over learned edge costs, to its fixed point"
+    elif "GrMPN" in str(m.get("_target_", "")):
         text += f"; {get('state_update', 'mlp')} update"
         if m.get("variant") == "gn":
             text += f", {get('aggregate', 'sum')} aggregation"

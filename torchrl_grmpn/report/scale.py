@@ -86,6 +86,9 @@ SCALE_MODELS: dict[str, tuple[str, tuple[str, ...]]] = {
     "grmpn-gat-prm2d": ("PRM*, 200 nodes", _GRAPHS),
     "grmpn-gat-irregular-treelike": ("Tree-like, 50 nodes", _GRAPHS),
     "grmpn-gn-maze16": ("16×16 mazes (≈150 nodes)", ("maze32", "maze64", "maze128")),
+    "grmpn-bf-maze16": ("16×16 mazes (≈150 nodes)", ("maze32", "maze64", "maze128")),
+    "grmpn-bf-general": ("a mix of ≤ 200-node graphs (trainers.generalist --recipe bf)",
+                         (*_GRAPHS, "maze32", "maze64", "maze128")),
 }
 
 

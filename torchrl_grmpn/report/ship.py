@@ -40,16 +40,32 @@ def ship_pretrained(
     """Copy the selected model of ``preset``'s finished run into ``target`` as ``<name>.pt``; return its index entry.
 
     Raises:
-        ValueError: ``name`` is not a valid checkpoint name, ``preset`` is no table row (or a zero-shot
-            one, which trains nothing), its run is missing, or its run is not finished under the current
+        ValueError: ``name`` is not a valid checkpoint name, ``preset`` is a zero-shot table row (which
+            trains nothing) or no trainer preset at all, its run is missing, or its run is not finished under the current
             preset (the message says what changed).
     """
     if not isinstance(name, str) or not _NAME.match(name):
         raise ValueError(f"name must be a checkpoint name like 'grmpn-gat-maze16', got {name!r}")
-    row = find_row(preset)
-    if row.train_from is not None:
+    try:
+        row = find_row(preset)
+    except ValueError:
+        row = None  # a trainer preset of no table (e.g. the scale evaluation's): its run is where it says
+    if row is not None and row.train_from is not None:
         raise ValueError(f"preset {preset!r} is zero-shot: ship the row that trains its model, {row.train_from!r}")
-    cfg = row_config(row, quick=False, root=root, data_root="data", epochs=None, patience=None)
+    if row is None:
+        from torchrl_grmpn.trainers.config import compose
+
+        try:
+            cfg = compose([f"trainer={preset}"])
+        except Exception as err:
+            raise ValueError(f"no table row or trainer preset is named {preset!r}: {err}") from err
+        ck = pathlib.PurePosixPath(str(cfg.trainer.checkpoint_dir))  # under runs/, as the preset says
+        if ck.parts and ck.parts[0] == "runs":
+            cfg.trainer.checkpoint_dir = str(pathlib.Path(root, *ck.parts[1:]))
+        splits = ("test", *cfg.get("test_sets", {}))
+    else:
+        cfg = row_config(row, quick=False, root=root, data_root="data", epochs=None, patience=None)
+        splits = row.test_splits
     run = pathlib.Path(cfg.trainer.checkpoint_dir)
     if not (run / "metrics.json").is_file():
         raise ValueError(f"preset {preset!r} has no finished run under {str(run)!r}: run `grmpn reproduce` first")
@@ -63,12 +79,16 @@ def ship_pretrained(
         "env": cfg.env.name,
         "epochs_run": proto.get("epochs_run"),
         "test": {split: {m: round(float(res[split][m]), 4) for m in INDEX_METRICS if m in res[split]}
-                 for split in row.test_splits if isinstance(res.get(split), dict)},
+                 for split in splits if isinstance(res.get(split), dict)},
         "trained_by": f"grmpn train trainer={preset}",
-        "anytime": True,  # a loaded planner keeps its best moves: more steps never make its walk costlier
+        # a loaded planner keeps its best moves: more steps never make its walk costlier (a planner that
+        # converges, GrMPN-BF, is already so and plans faster without)
+        "anytime": not _converges(selected_checkpoint(cfg)),
     }
     if proto.get("eval_steps") is not None:
         entry["steps"] = int(proto["eval_steps"])
+    elif proto.get("steps") == "auto":
+        entry["steps"] = "auto"
     target = pathlib.Path(target)
     with atomic_path(target / f"{name}.pt") as tmp:
         shutil.copyfile(selected_checkpoint(cfg), tmp)
@@ -78,6 +98,12 @@ def ship_pretrained(
     write_json_atomic(index_path, index)  # names sorted, as every key
     log.info("shipped %s from %s: %s", name, run, entry["test"])
     return index[name]
+
+
+def _converges(path: pathlib.Path) -> bool:
+    from torchrl_grmpn.trainers.checkpoints import load_model
+
+    return bool(getattr(load_model(path).module, "converges", False))
 
 
 def main(argv: Sequence[str] | None = None) -> int:

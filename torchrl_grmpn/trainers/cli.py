@@ -82,6 +82,8 @@ def protocol(cfg, trainer, *, train_size: int, val_size: int, resumed: bool) -> 
         "train_steps": None if cfg.loss.get("train_steps") is None else [int(v) for v in cfg.loss.train_steps],
         "warmup_steps": None if cfg.loss.get("warmup_steps") is None else [int(v) for v in cfg.loss.warmup_steps],
         "target_temperature": cfg.loss.get("target_temperature"),
+        "temperature_unit": cfg.loss.get("temperature_unit", "cost"),
+        "target": cfg.loss.get("target", "expert"),
         "selection": f"best validation {t.eval_metric} ({t.eval_mode}); the test split is never used for selection",
         "best_epoch": None if trainer.validation is None else trainer.validation.best_epoch,
         "steps": cfg.model.get("steps"),

@@ -9,6 +9,7 @@ group       name                   node
 ==========  =====================  ==========================================================
 env         graph_dataset          :class:`GraphDatasetConfig` (a dataset / env preset)
 model       grmpn                  :class:`GrMPNConfig` (``grmpn_gat``, ``grmpn_gn`` presets)
+model       grmpn_bf_base          :class:`BellmanGrMPNConfig` (``grmpn_bf`` preset; ours)
 model       vin_base, gppn_base,   :class:`VINConfig`, :class:`GPPNConfig`, :class:`GVINConfig`
             gvin_base              (``vin``, ``gppn``, ``gvin`` presets)
 loss        grmpn_imitation        :class:`ImitationLossConfig`
@@ -33,6 +34,7 @@ from torchrl.trainers.algorithms.configs.trainers import TrainerConfig  # noqa: 
 __all__ = [
     "GraphDatasetConfig",
     "GrMPNConfig",
+    "BellmanGrMPNConfig",
     "VINConfig",
     "GPPNConfig",
     "GVINConfig",
@@ -98,6 +100,23 @@ class GrMPNConfig:
 
 
 @dataclass
+class BellmanGrMPNConfig:
+    """:class:`torchrl_grmpn.modules.BellmanGrMPN` (GrMPN-BF, ours): value iteration over learned edge costs."""
+
+    _target_: str = "torchrl_grmpn.modules.BellmanGrMPN"
+    hidden: int = 16
+    steps: Any = "auto"  # "auto" runs to the fixed point; or a positive int
+    layers: int = 2
+    activation: str = "relu"
+    pos_dim: int = 2
+    node_inputs: str = "goal"
+    edge_inputs: str = "cost_rel"
+    cost_range: float = 2.0
+    temperature: float = 0.5
+    cost_init: str = "given"  # "random": the cost correction starts at PyTorch's default init (an ablation)
+
+
+@dataclass
 class VINConfig:
     """:class:`torchrl_grmpn.modules.VIN` on lattice graphs (VIN's recurrence k = 40 on mazes).
 
@@ -149,6 +168,8 @@ class ImitationLossConfig:
     train_steps: Optional[List[int]] = None  # [lo, hi]: draw each batch's number of steps from lo..hi
     target_temperature: Optional[float] = None  # tau > 0: Boltzmann targets over the expert's excess costs
     warmup_steps: Optional[List[int]] = None  # [lo, hi]: steps run without gradient before the supervised ones
+    target: str = "expert"  # "optimal": the probability of any optimal move (ties cost nothing)
+    temperature_unit: str = "cost"  # "edge": target_temperature in units of each graph's mean edge cost
 
 
 @dataclass
@@ -230,6 +251,7 @@ def register_configs() -> None:
     cs = ConfigStore.instance()
     cs.store(group="env", name="graph_dataset", node=GraphDatasetConfig)
     cs.store(group="model", name="grmpn", node=GrMPNConfig)
+    cs.store(group="model", name="grmpn_bf_base", node=BellmanGrMPNConfig)
     cs.store(group="model", name="vin_base", node=VINConfig)
     cs.store(group="model", name="gppn_base", node=GPPNConfig)
     cs.store(group="model", name="gvin_base", node=GVINConfig)

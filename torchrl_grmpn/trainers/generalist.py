@@ -14,8 +14,14 @@ and ``node_inputs="direction"``, validated lower: docs/design.md), and trains ov
 minibatch runs :math:`k \sim \mathcal U\{15..30\}` steps and supervises every step at every node within
 its hop horizon. It plans with ``steps="auto"`` and ``anytime=True`` (docs/design.md, "Planning at scale").
 
-``python -m torchrl_grmpn.trainers.generalist --out runs/generalist`` trains it (resumable);
-``... --ship`` copies its selected model into the package as ``grmpn-general`` (:func:`ship_generalist`).
+``--recipe bf`` trains GrMPN-BF (ours, :mod:`torchrl_grmpn.modules.bellman`) on the same mix instead: value
+iteration over learned edge costs, run to its fixed point, with the loss of
+:data:`torchrl_grmpn.objectives.BELLMAN_LOSS` (:data:`RECIPES`). It ships as ``grmpn-bf-general``, the default
+planner for a user's graph.
+
+``python -m torchrl_grmpn.trainers.generalist --out runs/generalist [--recipe bf]`` trains it (resumable);
+``... --ship`` copies its selected model into the package as ``grmpn-general`` (``grmpn-bf-general``)
+(:func:`ship_generalist`).
 """
 from __future__ import annotations
 
@@ -23,14 +29,17 @@ import argparse
 import json
 import logging
 import pathlib
+from dataclasses import dataclass
 from typing import Any, Mapping, Sequence
 
 import numpy as np
 from tensordict import TensorDict
 
 from torchrl_grmpn.graphs import keys as K
+from torchrl_grmpn.objectives.imitation import BELLMAN_LOSS
 
 __all__ = ["TRAIN_MIX", "VAL_MIX", "GENERALIST_MODEL", "GENERALIST_LOSS", "GENERALIST_TRAINER", "SHIPPED_NAME",
+           "Recipe", "RECIPES",
            "mixed_batch", "train_generalist", "ship_generalist", "main"]
 
 log = logging.getLogger(__name__)
@@ -56,6 +65,27 @@ GENERALIST_MODEL = {"_target_": "torchrl_grmpn.modules.GrMPN", "variant": "gat",
 GENERALIST_LOSS = {"nodes": "all", "train_steps": (15, 30), "horizon_mask": True}
 GENERALIST_TRAINER = {"optimizer": "rmsprop", "lr": 3e-3, "lr_schedule": "cosine", "batch_size": 32, "epochs": 12,
                       "clip_norm": 10.0}
+
+
+@dataclass(frozen=True)
+class Recipe:
+    """What a generalist is: its model, loss and trainer settings, and the name it ships under."""
+
+    model: Mapping[str, Any]
+    loss: Mapping[str, Any]
+    trainer: Mapping[str, Any]
+    name: str
+
+
+#: the generalists: GrMPN-GAT (``"gat"``) and GrMPN-BF (``"bf"``, ours: value iteration over learned costs,
+#: run to its fixed point, so every training graph is planned to convergence and no step range is sampled)
+RECIPES: dict[str, Recipe] = {
+    "gat": Recipe(GENERALIST_MODEL, GENERALIST_LOSS, GENERALIST_TRAINER, "grmpn-general"),
+    "bf": Recipe({"_target_": "torchrl_grmpn.modules.BellmanGrMPN", "hidden": 16, "steps": "auto"},
+                 {"nodes": "all", **BELLMAN_LOSS},
+                 {"optimizer": "adam", "lr": 3e-3, "lr_schedule": "cosine", "batch_size": 32, "epochs": 6,
+                  "clip_norm": 10.0}, "grmpn-bf-general"),
+}
 
 
 def mixed_batch(mix: Sequence[tuple[str, Mapping[str, Any], int]], seed: int) -> TensorDict:
@@ -99,13 +129,21 @@ def _cached(path: pathlib.Path, mix, seed: int) -> TensorDict:
     return TensorDict.load_memmap(path)
 
 
+def _recipe(recipe: str) -> Recipe:
+    if recipe not in RECIPES:
+        raise ValueError(f"recipe must be one of {sorted(RECIPES)}, got {recipe!r}")
+    return RECIPES[recipe]
+
+
 def train_generalist(out: str | pathlib.Path = "runs/generalist", *, seed: int = 0, epochs: int | None = None,
                      train_mix=TRAIN_MIX, val_mix=VAL_MIX, progress_bar: bool = True,
-                     model: Mapping[str, Any] | None = None):
-    """Train the generalist into ``out`` (resuming from its checkpoints); return the trainer.
+                     model: Mapping[str, Any] | None = None, recipe: str = "gat"):
+    """Train the generalist of ``recipe`` (:data:`RECIPES`) into ``out`` (resuming from its checkpoints);
+    return the trainer.
 
-    ``model`` overrides entries of :data:`GENERALIST_MODEL` (an ablation).
+    ``model`` overrides entries of the recipe's model (an ablation).
     """
+    chosen = _recipe(recipe)
     from torchrl_grmpn.objectives import GrMPNImitationLoss
     from torchrl_grmpn.trainers.checkpoints import build_model
     from torchrl_grmpn.trainers.imitation import ImitationTrainer, seed_everything
@@ -115,11 +153,11 @@ def train_generalist(out: str | pathlib.Path = "runs/generalist", *, seed: int =
     log.info("generalist: %d training graphs (N = %d, K = %d), %d validation graphs", train.batch_size[0],
              *train.get(K.NBR).shape[1:], val.batch_size[0])
     seed_everything(seed)
-    spec = {**GENERALIST_MODEL, **dict(model or {})}
+    spec = {**chosen.model, **dict(model or {})}
     net = build_model(spec)
-    kw = {**GENERALIST_TRAINER, **({} if epochs is None else {"epochs": int(epochs)})}
+    kw = {**chosen.trainer, **({} if epochs is None else {"epochs": int(epochs)})}
     trainer = ImitationTrainer(
-        GrMPNImitationLoss(net, **GENERALIST_LOSS), train, val,
+        GrMPNImitationLoss(net, **chosen.loss), train, val,
         eval_kwargs={"steps": "auto", "anytime": True, "threshold": 0.1}, logger="csv",
         log_dir=out / "logs", exp_name="generalist", checkpoint_dir=out, model_spec=spec, seed=seed,
         progress_bar=progress_bar, **kw)
@@ -129,12 +167,13 @@ def train_generalist(out: str | pathlib.Path = "runs/generalist", *, seed: int =
 
 
 #: the name the generalist ships under
-SHIPPED_NAME = "grmpn-general"
+SHIPPED_NAME = RECIPES["gat"].name
 
 
 def ship_generalist(run: str | pathlib.Path = "runs/generalist", scale: str | pathlib.Path | None = "docs/scale.json",
-                    target: str | pathlib.Path | None = None) -> dict:
-    """Copy the run's ``best.pt`` into the pretrained directory as :data:`SHIPPED_NAME`; return its index entry.
+                    target: str | pathlib.Path | None = None, recipe: str = "gat") -> dict:
+    """Copy the run's ``best.pt`` into the pretrained directory under its recipe's name (:data:`SHIPPED_NAME`
+    for ``"gat"``); return its index entry.
 
     The entry records the selection (best validation epoch and its metrics), that the planner loads with
     ``steps="auto"`` and ``anytime=True``, and, when ``scale`` holds its results
@@ -146,23 +185,24 @@ def ship_generalist(run: str | pathlib.Path = "runs/generalist", scale: str | pa
     from torchrl_grmpn.pretrained import PRETRAINED_DIR
     from torchrl_grmpn.trainers.checkpoints import read_model_file
 
+    name = _recipe(recipe).name
     best = pathlib.Path(run) / "best.pt"
     meta = read_model_file(best)["meta"]
-    entry = {"anytime": True, "steps": "auto", "env": "mix: " + ", ".join(f"{g} {dict(p)}" for g, p, _ in TRAIN_MIX),
+    entry = {"anytime": recipe != "bf", "steps": "auto",  # GrMPN-BF converges: anytime would only slow it "env": "mix: " + ", ".join(f"{g} {dict(p)}" for g, p, _ in TRAIN_MIX),
              "best_val_epoch": int(meta["epoch"]), "validation": {k[4:]: round(float(meta[k]), 4) for k in
                                                                ("val_acc", "val_succ", "val_diff_grmpn")},
-             "trained_by": "python -m torchrl_grmpn.trainers.generalist"}
+             "trained_by": f"python -m torchrl_grmpn.trainers.generalist --recipe {recipe}"}
     results = json.loads(pathlib.Path(scale).read_text()) if scale and pathlib.Path(scale).is_file() else {}
-    sets = results.get(SHIPPED_NAME, {}).get("sets", {})
+    sets = results.get(name, {}).get("sets", {})
     if sets:
         entry["test"] = {name: {m: round(float(r["auto_anytime"][m]), 4) for m in ("acc", "succ", "diff_grmpn")}
                          for name, r in sets.items()}
     target = pathlib.Path(PRETRAINED_DIR if target is None else target)
-    with atomic_path(target / f"{SHIPPED_NAME}.pt") as tmp:
+    with atomic_path(target / f"{name}.pt") as tmp:
         shutil.copyfile(best, tmp)
     index_path = target / "index.json"
     index = json.loads(index_path.read_text()) if index_path.is_file() else {}
-    index[SHIPPED_NAME] = entry
+    index[name] = entry
     write_json_atomic(index_path, index)
     return entry
 
@@ -174,14 +214,16 @@ def main(argv: Sequence[str] | None = None) -> int:
     p.add_argument("--epochs", type=int, default=None)
     p.add_argument("--model", type=json.loads, default=None, metavar="JSON",
                    help='overrides of the model, e.g. \'{"length_scale": "none"}\' (an ablation)')
+    p.add_argument("--recipe", choices=sorted(RECIPES), default="gat",
+                   help="gat: GrMPN-GAT (grmpn-general); bf: GrMPN-BF, ours (grmpn-bf-general)")
     p.add_argument("--ship", action="store_true",
-                   help=f"train nothing: ship OUT/best.pt as {SHIPPED_NAME} (with its docs/scale.json results)")
+                   help="train nothing: ship OUT/best.pt under the recipe's name (with its docs/scale.json results)")
     a = p.parse_args(argv)
     logging.basicConfig(level=logging.INFO, format="%(message)s")
     if a.ship:
-        print(json.dumps(ship_generalist(a.out), indent=1))
+        print(json.dumps(ship_generalist(a.out, recipe=a.recipe), indent=1))
     else:
-        train_generalist(a.out, seed=a.seed, epochs=a.epochs, model=a.model)
+        train_generalist(a.out, seed=a.seed, epochs=a.epochs, model=a.model, recipe=a.recipe)
     return 0
 
 

@@ -85,7 +85,7 @@ def evaluate_test_sets(net, cfg: Any, *, generate: bool = True, workers: int = 1
         gb = as_graph_batch(load_splits(spec["env"], (spec["split"],), generate=generate, workers=workers)
                             [spec["split"]], f"test_sets.{name}")
         steps = spec["steps"]
-        if steps == "auto":
+        if steps == "auto" and getattr(net, "steps", None) != "auto":  # a model whose k is "auto" picks its own
             from torchrl_grmpn.modules.steps import suggest_steps
 
             steps = suggest_steps(gb, minimum=int(getattr(net, "steps", 1)))  # never below the trained k
@@ -95,7 +95,7 @@ def evaluate_test_sets(net, cfg: Any, *, generate: bool = True, workers: int = 1
                 kw[key] = spec[key]
         log.info("test set %s: %d graphs, k=%s", name, gb.batch_size[0], steps)
         m = evaluate_planner(net, gb, **kw)
-        m["steps"] = float(steps) if steps is not None else float("nan")
+        m["steps"] = float(steps) if isinstance(steps, int) else float("nan")  # None, or "auto" left to the model
         m["num_graphs"] = float(gb.batch_size[0])
         results[name] = m
     return results

@@ -1,0 +1,219 @@
+r"""GrMPN-BF (ours): a GrMPN whose processing step is the Bellman backup itself, over learned edge costs.
+
+The encoders learn a positive cost for every edge; the processor is value iteration on those costs,
+with the max over out-neighbours that the Bellman equation has, and no learned update in the loop:
+
+.. math::
+    h_i &= f_h(u_i), \qquad
+    \hat c_{ij} = \frac{c_{ij}}{\bar c}\, \exp\!\big(\rho \tanh f_c([\,w_{ij},\, h_i,\, h_j\,])\big) \\
+    V^{(0)}_i &= -M\ (i \ne g), \qquad V^{(t)}_g = 0, \qquad
+    V^{(t)}_i = \max\Big(-M,\ \max_{j \in \mathcal N(i)} \big(V^{(t-1)}_j - \hat c_{ij}\big)\Big) \\
+    \ell^{(t)}_{ij} &= \big(V^{(t-1)}_j - \hat c_{ij}\big) / \tau
+
+:math:`u` are the node inputs and :math:`w` the edge inputs (:mod:`~torchrl_grmpn.modules.inputs`), both in
+units of the graph's mean edge cost :math:`\bar c` (:func:`~torchrl_grmpn.modules.grmpn.edge_length_units`),
+so nothing the network sees grows with the graph; ``node_inputs="config"`` and ``"position"`` see the raw
+configurations, where where a node is matters (a joint angle, a region of the plane). :math:`\rho` bounds how far a learned cost may stray
+from the given one (a factor :math:`e^{\pm\rho}`), :math:`\tau` is a learned temperature, and
+:math:`M = n\,\max \hat c + 1` (``n`` real nodes, no gradient) is below the value of any simple path, so
+:math:`V_i = -M` means "no path found yet" and a node with a found path always prefers it.
+
+Why this shape. Every :math:`\hat c > 0`, and :math:`V^{(0)}` is below the fixed point, so the values
+rise monotonically and reach the exact fixed point :math:`V^*` (the negated shortest-path cost under
+:math:`\hat c`) after as many steps as the longest of those paths has hops, at most :math:`n - 1`; after
+that no step changes anything. More steps never make this planner worse, on a graph of any size, and
+``steps="auto"`` runs it exactly to its fixed point (:attr:`PlannerCore.converges`). What is learned is
+the cost model: imitation (cross-entropy of the expert's move under :math:`\ell`) fits :math:`\hat c`
+so that the shortest paths under it are the expert's, which is learning to plan as inverse optimal
+control. Where the expert's cost is the given edge cost, the best it can do is recover Dijkstra
+(:math:`f_c` constant); where the expert's cost depends on what the nodes and edges look like, it has to
+learn that dependence, and then plans on larger graphs with it.
+"""
+from __future__ import annotations
+
+import math
+
+import torch
+from torch import nn
+
+from torchrl_grmpn.modules.base import PlannerCore, PlannerModule
+from torchrl_grmpn.modules.grmpn import edge_length_units
+from torchrl_grmpn.modules.inputs import edge_input_dim, edge_inputs, node_input_dim, node_inputs
+from torchrl_grmpn.modules.mlp import MLP
+from torchrl_grmpn.modules.ops import flat_index, gather_nodes
+
+__all__ = ["BellmanGrMPN", "BellmanGrMPNCore", "learned_edge_costs", "COST_INITS"]
+
+#: how the cost correction starts: zero (``"given"``: the given costs, Dijkstra's plan) or PyTorch's default
+#: initialisation (``"random"``: costs off by random factors, an ablation of what imitation recovers)
+COST_INITS = ("given", "random")
+
+#: node inputs that see the raw configurations, not positions in units of the mean edge cost
+_RAW_INPUTS = ("config", "position")
+
+
+def _positive(name: str, value, kind=float) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not value > 0 or not math.isfinite(value):
+        raise ValueError(f"{name} must be a positive {kind.__name__}, got {value!r}")
+    return kind(value)
+
+
+class BellmanGrMPNCore(PlannerCore):
+    """The GrMPN-BF network on graph tensors (see :class:`BellmanGrMPN` for the arguments).
+
+    Shapes:
+        - **pos** ``[B, N, D]``, **node_mask** ``[B, N]``, **nbr**, **nbr_mask**, **edge_cost**
+          ``[B, N, K]``, **goal** ``[B]`` (any extra leading batch dimensions are flattened)
+        - **output**: ``value [B, N]`` (minus the learned cost-to-go, in the graph's units),
+          ``values [B, k, N]``, ``logits [B, N, K]``, ``step_logits [B, k, N, K]``
+    """
+
+    converges = True
+
+    def __init__(
+        self,
+        hidden: int = 16,
+        steps: int | str = "auto",
+        layers: int = 2,
+        activation: str = "relu",
+        pos_dim: int = 2,
+        node_inputs: str = "goal",
+        edge_inputs: str = "cost_rel",
+        cost_range: float = 2.0,
+        temperature: float = 0.5,
+        cost_init: str = "given",
+    ) -> None:
+        super().__init__(steps)
+        if cost_init not in COST_INITS:
+            raise ValueError(f"cost_init must be one of {COST_INITS}, got {cost_init!r}")
+        if isinstance(hidden, bool) or not isinstance(hidden, int) or hidden < 1:
+            raise ValueError(f"hidden must be a positive int, got {hidden!r}")
+        if isinstance(pos_dim, bool) or not isinstance(pos_dim, int) or pos_dim < 0:
+            raise ValueError(f"pos_dim must be a non-negative int, got {pos_dim!r}")
+        self.pos_dim, self.node_mode, self.edge_mode = pos_dim, node_inputs, edge_inputs
+        self.cost_range = _positive("cost_range", cost_range)
+        self.encode_node = MLP(node_input_dim(node_inputs, pos_dim), hidden, hidden, layers, activation)
+        self.edge_cost_net = MLP(edge_input_dim(edge_inputs, pos_dim) + 2 * hidden, 1, hidden, layers, activation)
+        if cost_init == "given":  # learning starts from the given costs: Dijkstra's plan
+            nn.init.zeros_(self.edge_cost_net[-1].weight)
+            nn.init.zeros_(self.edge_cost_net[-1].bias)
+        self.log_temperature = nn.Parameter(torch.tensor(math.log(_positive("temperature", temperature))))
+
+    def edge_costs(self, pos, node_mask, nbr, nbr_mask, edge_cost, goal) -> tuple[torch.Tensor, torch.Tensor]:
+        """The learned costs :math:`\\hat c` ``[B, N, K]`` (in units of :math:`\\bar c`) and :math:`\\bar c` ``[B]``."""
+        if pos.shape[-1] != self.pos_dim:
+            raise ValueError(f"('graph', 'pos') has {pos.shape[-1]} coordinates but the model was built with pos_dim={self.pos_dim}")
+        pos = pos if pos.is_floating_point() else pos.float()
+        real = nbr_mask.to(pos.dtype)
+        unit = (edge_cost.to(pos.dtype) * real).sum((1, 2)) / real.sum((1, 2)).clamp_min(1.0)
+        unit = torch.where(unit > 0, unit, torch.ones_like(unit))
+        raw = pos
+        pos, cost = edge_length_units(pos, edge_cost, nbr_mask)
+        index = flat_index(nbr)
+        h = self.encode_node(node_inputs(self.node_mode, raw if self.node_mode in _RAW_INPUTS else pos, goal))
+        # f_c runs on the real slots only, its first layer split as W [w, h_i, h_j] = W_w w + W_i h_i + W_j h_j:
+        # the node terms are computed per node (N rows, not N K) and gathered
+        first, H = self.edge_cost_net[0], h.shape[-1]
+        w = edge_inputs(self.edge_mode, pos, cost, index)
+        F = w.shape[-1]
+        b, i, k = nbr_mask.nonzero(as_tuple=True)
+        j = nbr[b, i, k]
+        node_i = nn.functional.linear(h, first.weight[:, F:F + H], first.bias)
+        node_j = nn.functional.linear(h, first.weight[:, F + H:])
+        z = nn.functional.linear(w[b, i, k], first.weight[:, :F]) + node_i[b, i] + node_j[b, j]
+        for layer in list(self.edge_cost_net)[1:]:
+            z = layer(z)
+        factor = torch.exp(self.cost_range * torch.tanh(z.squeeze(-1)))
+        costs = torch.zeros_like(cost)
+        costs[b, i, k] = cost[b, i, k].clamp_min(0) * factor
+        return costs, unit
+
+    def _iterate(self, pos, node_mask, nbr, nbr_mask, edge_cost, goal):
+        B, N, K = nbr.shape
+        costs, unit = self.edge_costs(pos, node_mask, nbr, nbr_mask, edge_cost, goal)
+        index = flat_index(nbr)
+        with torch.no_grad():  # below the value of every simple path of the graph
+            floor = -(node_mask.sum(1).to(costs.dtype) * costs.flatten(1).amax(1) + 1.0)
+        floor = floor.view(B, 1)
+        is_goal = torch.nn.functional.one_hot(goal, N).bool()
+        scale = unit.view(B, 1) * node_mask.to(costs.dtype)
+        temperature = self.log_temperature.exp()
+
+        def iterate():
+            v = torch.where(is_goal, torch.zeros_like(floor), floor).expand(B, N)
+            while True:
+                q = gather_nodes(v, index, nbr.shape) - costs  # finite on empty slots too: no NaN gradient
+                best = q.masked_fill(~nbr_mask, float("-inf")).amax(-1)
+                v = torch.where(is_goal, torch.zeros_like(floor), torch.maximum(floor, best))
+                yield v * scale, (q / temperature).masked_fill(~nbr_mask, float("-inf"))
+
+        return iterate()
+
+
+def learned_edge_costs(net: "BellmanGrMPN", gb) -> torch.Tensor:
+    """The edge costs a trained GrMPN-BF plans with, in the graph's units, ``[B, N, K]`` (0 on empty slots).
+
+    Examples:
+        >>> import torchrl_grmpn as tg
+        >>> g = tg.graphs.from_edge_list([[0, 1], [1, 2]], cost=[1.0, 3.0], goal=2, pos=[[0, 0], [1, 0], [4, 0]])
+        >>> learned_edge_costs(BellmanGrMPN(), g).shape
+        torch.Size([1, 3, 1])
+    """
+    core = net.module
+    tensors = [gb.get(key) for key in net.in_keys]
+    lead = tensors[5].shape
+    flat = [t.reshape(lead.numel(), *t.shape[t.dim() - n:]) for t, n in zip(tensors, core._trailing)]
+    costs, unit = core.edge_costs(*flat)
+    return (costs * unit.view(-1, 1, 1)).reshape(*lead, *costs.shape[1:])
+
+
+class BellmanGrMPN(PlannerModule):
+    """GrMPN-BF (ours): value iteration over learned edge costs, as a :class:`~tensordict.nn.TensorDictModule`.
+
+    Reads the graph keys of a graph batch and writes ``"value"`` ``[B, N]``, ``"values"`` ``[B, k, N]``,
+    ``"logits"`` ``[B, N, K]`` and ``"step_logits"`` ``[B, k, N, K]``, like every planner of the package;
+    the update rule is in :mod:`~torchrl_grmpn.modules.bellman`.
+
+    Args:
+        hidden: width of the node encoding and of the cost MLP.
+        steps: default number of processing steps: ``"auto"`` (run to the fixed point, at most one step
+            per node) or a positive int.
+        layers, activation: of the MLPs.
+        pos_dim: width ``D`` of ``("graph", "pos")``.
+        node_inputs: what the node encoder sees (:mod:`~torchrl_grmpn.modules.inputs`); ``"goal"``
+            (the goal flag) keeps the costs free of where the goal is.
+        edge_inputs: what the cost MLP sees of an edge, besides both nodes' encodings.
+        cost_range: :math:`\\rho`, a learned cost lies within :math:`e^{\\pm\\rho}` of the given one.
+        temperature: initial :math:`\\tau` of the slot logits.
+        cost_init: ``"given"`` (the cost correction starts at zero: the planner starts as Dijkstra on the
+            given costs) or ``"random"`` (default initialisation: an ablation).
+
+    Examples:
+        >>> import torchrl_grmpn as tg
+        >>> path = tg.graphs.from_edge_list([[i, i + 1] for i in range(9)], cost=[1.0] * 9, goal=9, directed=False)
+        >>> net = BellmanGrMPN(pos_dim=0, edge_inputs="cost")   # a graph without coordinates
+        >>> out = net(path)   # steps="auto": to the fixed point
+        >>> net.last_steps    # 9 hops carry the goal's value to node 0; one more step changes nothing
+        10
+        >>> moves = path["graph", "nbr"].gather(-1, out["logits"].argmax(-1, keepdim=True)).squeeze(-1)
+        >>> moves[0, :9].tolist()   # from every node, on to the next one: the only way to 9
+        [1, 2, 3, 4, 5, 6, 7, 8, 9]
+        >>> torch.equal(net(path, steps=40)["value"], out["value"])   # past the fixed point nothing changes
+        True
+    """
+
+    def __init__(
+        self,
+        hidden: int = 16,
+        steps: int | str = "auto",
+        layers: int = 2,
+        activation: str = "relu",
+        pos_dim: int = 2,
+        node_inputs: str = "goal",
+        edge_inputs: str = "cost_rel",
+        cost_range: float = 2.0,
+        temperature: float = 0.5,
+        cost_init: str = "given",
+    ) -> None:
+        super().__init__(BellmanGrMPNCore(hidden, steps, layers, activation, pos_dim, node_inputs, edge_inputs,
+                                          cost_range, temperature, cost_init))
