@@ -1,8 +1,9 @@
-"""Tiny lattice-maze graph batches for trainer tests (networkx grids with blocked cells)."""
+"""Test helpers: tiny lattice-maze graph batches (networkx grids with blocked cells) and a training loop."""
 from __future__ import annotations
 
 import networkx as nx
 import numpy as np
+import torch
 
 import torchrl_grmpn as tg
 
@@ -30,3 +31,14 @@ def maze_batch(num: int, size: int = 5, seed: int = 0, demo: bool = True):
             __import__("torch").rand(gb.get(tg.graphs.keys.NODE_MASK).shape,
                                      generator=__import__("torch").Generator().manual_seed(seed)) < 0.5))
     return gb
+
+
+def fit(loss_fn, train, updates: int, batch: int, lr: float = 3e-3) -> None:
+    """``updates`` Adam steps of ``loss_fn`` on minibatches of ``batch`` graphs of ``train``, drawn from seed 0."""
+    opt = torch.optim.Adam(loss_fn.parameters(), lr=lr)
+    g = torch.Generator().manual_seed(0)
+    for _ in range(updates):
+        loss = loss_fn(train[torch.randint(0, train.batch_size[0], (batch,), generator=g)])["loss_imitation"]
+        opt.zero_grad()
+        loss.backward()
+        opt.step()

@@ -7,6 +7,7 @@ import torch
 
 import torchrl_grmpn as tg
 from torchrl_grmpn.graphs import keys as K
+from tests.helpers import fit
 from tests.modules.conftest import random_batch, random_graph
 
 
@@ -64,6 +65,7 @@ def test_learns_costs_the_inputs_do_not_give_and_plans_with_them_on_4x_larger_gr
     test = tg.graphs.stack([_swamp(rng, 60) for _ in range(8)])
     torch.manual_seed(0)
     net = tg.modules.BellmanGrMPN(hidden=16, node_inputs="position", edge_inputs="cost")
+    # any optimal move: BELLMAN_LOSS's Boltzmann targets need the true edge costs, which the batch does not hold
     loss_fn = GrMPNImitationLoss(net, nodes="all", target="optimal", deep_supervision=False)
 
     def acc(steps):  # against the stored (swamp) labels: tg.metrics would relabel from the plain costs
@@ -73,13 +75,7 @@ def test_learns_costs_the_inputs_do_not_give_and_plans_with_them_on_4x_larger_gr
         return float(hit[test.get(K.EXPERT_ACTION) >= 0].float().mean())
 
     before = acc("auto")
-    opt = torch.optim.Adam(net.parameters(), lr=3e-3)
-    g = torch.Generator().manual_seed(0)
-    for _ in range(400):
-        loss = loss_fn(train[torch.randint(0, 48, (16,), generator=g)])["loss_imitation"]
-        opt.zero_grad()
-        loss.backward()
-        opt.step()
+    fit(loss_fn, train, 400, 16)
     net.eval()
     with torch.no_grad():
         net(test)

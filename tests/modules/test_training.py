@@ -7,6 +7,8 @@ import torch
 import torchrl_grmpn as tg
 from torchrl_grmpn.graphs import keys as K
 
+from tests.helpers import fit
+
 from .conftest import random_batch
 
 
@@ -60,14 +62,7 @@ def test_scale_recipe_does_not_lose_accuracy_between_k_and_4k_steps_on_a_graph_4
     test = mixed_batch([("maze", {"size": 10}, 16)], seed=1)
     net = tg.modules.GrMPN(variant="gat", hidden=16, steps=6, heads=2, node_inputs="direction",
                            length_scale="edge", state_update="residual")
-    loss_fn = GrMPNImitationLoss(net, nodes="all", train_steps=(4, 8), horizon_mask=True)
-    opt = torch.optim.Adam(net.parameters(), lr=3e-3)
-    g = torch.Generator().manual_seed(0)
-    for _ in range(120):
-        loss = loss_fn(train[torch.randint(0, 64, (16,), generator=g)])["loss_imitation"]
-        opt.zero_grad()
-        loss.backward()
-        opt.step()
+    fit(GrMPNImitationLoss(net, nodes="all", train_steps=(4, 8), horizon_mask=True), train, 120, 16)
     ecc = tg.modules.steps.hop_eccentricity(test.get(K.NBR), test.get(K.NBR_MASK), test.get(K.NODE_MASK),
                                             test.get(K.GOAL))
     net.eval()

@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import json
 
+import pytest
 import torch
 
 import torchrl_grmpn as tg
@@ -17,17 +18,21 @@ def test_mixed_batch_pads_every_family_into_one_labelled_batch():
     assert (gb == again).all()  # seeded
 
 
-def test_a_tiny_generalist_trains_ships_and_loads_as_auto_anytime(tmp_path):
+@pytest.mark.parametrize("recipe, anytime", [("gat", True), ("bf", False)])
+def test_a_tiny_generalist_trains_ships_and_loads_at_auto(tmp_path, recipe, anytime):
     mix = (("maze", {"size": 5}, 8), ("delaunay", {"num_nodes": 20}, 8))
     trainer = generalist.train_generalist(tmp_path / "run", epochs=2, train_mix=mix, val_mix=mix[:1],
-                                          progress_bar=False)
+                                          progress_bar=False, recipe=recipe)
     assert trainer.validation.best_epoch >= 1
+    name = generalist.RECIPES[recipe].name
     target = tmp_path / "pretrained"
     scale = tmp_path / "scale.json"
-    scale.write_text(json.dumps({generalist.SHIPPED_NAME: {"sets": {"knn2000": {"auto_anytime": {
+    scale.write_text(json.dumps({name: {"sets": {"knn2000": {"auto_anytime": {
         "acc": 0.5, "succ": 0.9, "diff_grmpn": 0.01}}}}}))
-    entry = generalist.ship_generalist(tmp_path / "run", scale, target)
-    assert entry["anytime"] is True and entry["steps"] == "auto" and entry["test"]["knn2000"]["succ"] == 0.9
-    assert json.loads((target / "index.json").read_text())[generalist.SHIPPED_NAME] == entry
-    net = tg.trainers.load_model(target / f"{generalist.SHIPPED_NAME}.pt")
+    entry = generalist.ship_generalist(tmp_path / "run", scale, target, recipe=recipe)
+    assert entry["anytime"] is anytime and entry["steps"] == "auto" and entry["test"]["knn2000"]["succ"] == 0.9
+    assert json.loads((target / "index.json").read_text())[name] == entry
+    net = tg.trainers.load_model(target / f"{name}.pt")
     assert net.steps == "auto"
+    with pytest.raises(ValueError, match="recipe must be one of"):
+        generalist.train_generalist(tmp_path / "x", recipe="vin")

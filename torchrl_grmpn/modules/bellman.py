@@ -13,12 +13,14 @@ with the max over out-neighbours that the Bellman equation has, and no learned u
 :math:`u` are the node inputs and :math:`w` the edge inputs (:mod:`~torchrl_grmpn.modules.inputs`), both in
 units of the graph's mean edge cost :math:`\bar c` (:func:`~torchrl_grmpn.modules.grmpn.edge_length_units`),
 so nothing the network sees grows with the graph; ``node_inputs="config"`` and ``"position"`` see the raw
-configurations, where where a node is matters (a joint angle, a region of the plane). :math:`\rho` bounds how far a learned cost may stray
-from the given one (a factor :math:`e^{\pm\rho}`), :math:`\tau` is a learned temperature, and
+configurations, for costs that depend on where a node is (a joint angle, a region of the plane).
+:math:`\rho` bounds how far a learned cost may stray from the given one (a factor :math:`e^{\pm\rho}`),
+:math:`\tau` is a learned temperature, and
 :math:`M = n\,\max \hat c + 1` (``n`` real nodes, no gradient) is below the value of any simple path, so
 :math:`V_i = -M` means "no path found yet" and a node with a found path always prefers it.
 
-Why this shape. Every :math:`\hat c > 0`, and :math:`V^{(0)}` is below the fixed point, so the values
+Why this shape. Every :math:`\hat c \ge 0` (zero only where the given cost is), and :math:`V^{(0)}` is
+below the fixed point, so the values
 rise monotonically and reach the exact fixed point :math:`V^*` (the negated shortest-path cost under
 :math:`\hat c`) after as many steps as the longest of those paths has hops, at most :math:`n - 1`; after
 that no step changes anything. More steps never make this planner worse, on a graph of any size, and
@@ -27,7 +29,9 @@ the cost model: imitation (cross-entropy of the expert's move under :math:`\ell`
 so that the shortest paths under it are the expert's, which is learning to plan as inverse optimal
 control. Where the expert's cost is the given edge cost, the best it can do is recover Dijkstra
 (:math:`f_c` constant); where the expert's cost depends on what the nodes and edges look like, it has to
-learn that dependence, and then plans on larger graphs with it.
+learn that dependence, and then plans on larger graphs with it. It trains on its fixed point alone, with
+Boltzmann targets over the expert's excess costs (:data:`torchrl_grmpn.objectives.BELLMAN_LOSS`), which the
+true costs fit exactly; one-hot targets would reward distorting the costs to break the expert's ties.
 """
 from __future__ import annotations
 
@@ -40,7 +44,7 @@ from torchrl_grmpn.modules.base import PlannerCore, PlannerModule
 from torchrl_grmpn.modules.grmpn import edge_length_units
 from torchrl_grmpn.modules.inputs import edge_input_dim, edge_inputs, node_input_dim, node_inputs
 from torchrl_grmpn.modules.mlp import MLP
-from torchrl_grmpn.modules.ops import flat_index, gather_nodes
+from torchrl_grmpn.modules.ops import flat_index, gather_nodes, mean_edge_cost
 
 __all__ = ["BellmanGrMPN", "BellmanGrMPNCore", "learned_edge_costs", "COST_INITS"]
 
@@ -52,10 +56,10 @@ COST_INITS = ("given", "random")
 _RAW_INPUTS = ("config", "position")
 
 
-def _positive(name: str, value, kind=float) -> float:
+def _positive(name: str, value) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float)) or not value > 0 or not math.isfinite(value):
-        raise ValueError(f"{name} must be a positive {kind.__name__}, got {value!r}")
-    return kind(value)
+        raise ValueError(f"{name} must be a positive finite number, got {value!r}")
+    return float(value)
 
 
 class BellmanGrMPNCore(PlannerCore):
@@ -104,9 +108,7 @@ class BellmanGrMPNCore(PlannerCore):
         if pos.shape[-1] != self.pos_dim:
             raise ValueError(f"('graph', 'pos') has {pos.shape[-1]} coordinates but the model was built with pos_dim={self.pos_dim}")
         pos = pos if pos.is_floating_point() else pos.float()
-        real = nbr_mask.to(pos.dtype)
-        unit = (edge_cost.to(pos.dtype) * real).sum((1, 2)) / real.sum((1, 2)).clamp_min(1.0)
-        unit = torch.where(unit > 0, unit, torch.ones_like(unit))
+        unit = mean_edge_cost(edge_cost, nbr_mask).to(pos.dtype)
         raw = pos
         pos, cost = edge_length_units(pos, edge_cost, nbr_mask)
         index = flat_index(nbr)

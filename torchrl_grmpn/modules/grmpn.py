@@ -37,7 +37,7 @@ from torchrl_grmpn.modules.gat import GATStep
 from torchrl_grmpn.modules.gn import GNStep
 from torchrl_grmpn.modules.inputs import edge_input_dim, edge_inputs, node_input_dim, node_inputs
 from torchrl_grmpn.modules.mlp import MLP
-from torchrl_grmpn.modules.ops import flat_index, gather_goal, goal_flag, slot_logits
+from torchrl_grmpn.modules.ops import flat_index, gather_goal, goal_flag, mean_edge_cost, slot_logits
 
 __all__ = ["GrMPNCore", "GrMPN", "STATE_UPDATES", "LENGTH_SCALES", "edge_length_units"]
 
@@ -67,11 +67,8 @@ def edge_length_units(pos: torch.Tensor, edge_cost: torch.Tensor, nbr_mask: torc
         >>> p[0, 1].tolist(), c[0, 0].tolist()
         ([0.0, 1.0], [1.0])
     """
-    m = nbr_mask.to(pos.dtype)
-    cost = edge_cost.to(pos.dtype)
-    mean = (cost * m).sum((1, 2)) / m.sum((1, 2)).clamp_min(1.0)
-    unit = torch.where(mean > 0, mean, torch.ones_like(mean))
-    return pos / unit.view(-1, 1, 1), cost / unit.view(-1, 1, 1)
+    unit = mean_edge_cost(edge_cost, nbr_mask).to(pos.dtype).view(-1, 1, 1)
+    return pos / unit, edge_cost.to(pos.dtype) / unit
 
 
 class GrMPNCore(PlannerCore):

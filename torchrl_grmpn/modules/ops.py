@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import torch
 
-__all__ = ["flat_index", "gather_nodes", "masked_softmax", "slot_logits", "goal_flag", "gather_goal"]
+__all__ = ["flat_index", "gather_nodes", "masked_softmax", "slot_logits", "goal_flag", "gather_goal", "mean_edge_cost"]
 
 
 def flat_index(nbr: torch.Tensor) -> torch.Tensor:
@@ -108,3 +108,18 @@ def gather_goal(x: torch.Tensor, goal: torch.Tensor) -> torch.Tensor:
         [[[2.0, 3.0]]]
     """
     return x.gather(1, goal.view(-1, 1, 1).expand(-1, 1, x.shape[-1]))
+
+
+def mean_edge_cost(edge_cost: torch.Tensor, nbr_mask: torch.Tensor) -> torch.Tensor:
+    r"""Each graph's mean edge cost over its real slots, :math:`\bar c_b`, ``[B]`` (1 where it is not positive).
+
+    The length unit of a graph drawn at any scale (``length_scale="edge"``, GrMPN-BF, soft targets in
+    ``temperature_unit="edge"``).
+
+    Examples:
+        >>> mean_edge_cost(torch.tensor([[[2.0, 9.0], [4.0, 0.0]]]), torch.tensor([[[True, False], [True, False]]]))
+        tensor([3.])
+    """
+    real = nbr_mask.to(edge_cost.dtype if edge_cost.is_floating_point() else torch.float32)
+    mean = (edge_cost.to(real.dtype) * real).sum((-2, -1)) / real.sum((-2, -1)).clamp_min(1.0)
+    return torch.where(mean > 0, mean, torch.ones_like(mean))

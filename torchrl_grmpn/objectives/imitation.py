@@ -14,6 +14,7 @@ from torchrl_grmpn.graphs import keys as K
 from torchrl_grmpn.graphs.expert import cost_through_slots
 from torchrl_grmpn.graphs.hops import expert_hops
 from torchrl_grmpn.modules.base import PlannerModule
+from torchrl_grmpn.modules.ops import mean_edge_cost
 
 __all__ = ["GrMPNImitationLoss", "masked_slot_nll", "any_optimal_nll", "BELLMAN_LOSS"]
 
@@ -361,10 +362,8 @@ class GrMPNImitationLoss(LossModule):
         excess = torch.where(ok, through - dist.unsqueeze(-1), torch.zeros_like(through))
         tau = torch.as_tensor(self.target_temperature, dtype=excess.dtype, device=excess.device)
         if self.temperature_unit == "edge":  # in units of each graph's mean edge cost
-            real = get(self.tensor_keys.nbr_mask).to(excess.dtype)
-            cost = get(self.tensor_keys.edge_cost).to(excess.dtype) * real
-            mean = cost.flatten(-3).sum(-1) / real.flatten(-3).sum(-1).clamp_min(1.0)
-            tau = tau * torch.where(mean > 0, mean, torch.ones_like(mean))[..., None, None]
+            mean = mean_edge_cost(get(self.tensor_keys.edge_cost), get(self.tensor_keys.nbr_mask))
+            tau = tau * mean.to(excess.dtype)[..., None, None]
         score = (-excess.clamp_min(0) / tau).masked_fill(~ok, float("-inf"))
         p = torch.softmax(score, -1)
         return torch.where(ok, p, torch.zeros_like(p))

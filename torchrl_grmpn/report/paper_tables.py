@@ -39,7 +39,7 @@ from typing import NamedTuple
 from torchrl_grmpn.objectives.imitation import BELLMAN_LOSS as _BELLMAN_LOSS
 
 __all__ = ["Row", "TABLES", "GRMPN_RECIPE", "WEIGHTED_GRAPH_RECIPE", "BASELINE_TRAINER", "BASELINE_LOSS",
-           "BAXTER_TRAINER", "BAXTER_BUDGET", "BAXTER_STEPS", "BAXTER_LOSS", "FULL_POLICY", "BELLMAN_ROW", "BELLMAN_LOSS", "T1_BUDGET",
+           "BAXTER_TRAINER", "BAXTER_BUDGET", "BAXTER_STEPS", "BAXTER_LOSS", "FULL_POLICY", "BELLMAN_ROW", "BELLMAN_LABEL", "BELLMAN_LOSS", "T1_BUDGET",
            "STEPS_RANGE_FACTOR", "NODES_BEYOND_K", "MIN_NODES_BEYOND_K", "Roadmap", "ROADMAPS", "rows", "write_presets", "preset_text", "columns", "steps_range_recipe"]
 
 #: our training recipe for every GrMPN row: preset entries of the model (``"gn"``: GrMPN-GN only) and trainer
@@ -232,6 +232,8 @@ _T5_FULL_POLICY = ("MLP-GrMPN-GAT", "MLP-GrMPN-GN")
 #: Table 5's GrMPN-BF row (ours: value iteration over learned edge costs, :mod:`torchrl_grmpn.modules.bellman`),
 #: full policy, run to its fixed point; its paper cells are those of the paper's row with the best Succ
 BELLMAN_ROW = "GrMPN-BF" + FULL_POLICY
+#: the label of GrMPN-BF's rows in the tables whose GrMPN rows all supervise every node (Tables 2, 3 and 7)
+BELLMAN_LABEL = "GrMPN-BF (ours)"
 #: GrMPN-BF's loss (:data:`torchrl_grmpn.objectives.BELLMAN_LOSS`)
 BELLMAN_LOSS = dict(_BELLMAN_LOSS)
 
@@ -295,7 +297,25 @@ def _build() -> dict[str, list[Row]]:
               200 if label == "GVIN" else 20, 16, 0.1, "all", {"Tree-like (150 nodes)": dict(zip(("acc", "succ", "diff"), c))},
               **_steps_range(_MODEL[label], "treelike50", 20))
           for label, c in _T7.items()]
+    t2.append(_bellman_row("t2_grmpn_bf_dense100", "dense100", _T2, 100, ("test", "test150"),
+                           ("Dense (100 nodes)", "Dense (150 nodes)")))
+    t3.append(_bellman_row("t3_grmpn_bf_sparse100", "sparse100", {k: {100: [v[100]]} for k, v in _T3.items()}, 100,
+                           ("test",),
+                           ("Sparse (100 nodes)",)))
+    t7.append(_bellman_row("t7_grmpn_bf_treelike", "treelike50", {k: {None: [v]} for k, v in _T7.items()}, None,
+                           ("test",),
+                           ("Tree-like (150 nodes)",)))
     return {"table1": t1, "table2": t2, "table3": t3, "table4": _table4(), "table5": _table5(), "table7": t7}
+
+
+def _bellman_row(preset: str, env: str, paper: dict, n: int | None, splits: tuple, columns: tuple) -> Row:
+    """GrMPN-BF's row of ours in an irregular-graph table, its paper cells those of the paper's GrMPN row with the
+    best Succ on the first column (``paper``: label -> {n: [(acc, succ, diff) per column]})."""
+    grmpn = {label: by_n[n] for label, by_n in paper.items() if label.startswith("GrMPN")}
+    best = max(grmpn, key=lambda label: grmpn[label][0][1])
+    table = f"table{preset[1]}"
+    return Row(table, BELLMAN_LABEL if n is None else f"GrMPN-BF-{n} (ours)", preset, env, "grmpn_bf", "auto", 16, 0.1, "all",
+               {col: dict(zip(_MET, c)) for col, c in zip(columns, grmpn[best])}, splits, loss_params=BELLMAN_LOSS)
 
 
 TABLES: dict[str, list[Row]] = _build()
@@ -306,7 +326,7 @@ def rows(table: str) -> list[Row]:
 
     Examples:
         >>> [len(rows(t)) for t in ("table1", "table2", "table3", "table4", "table5", "table7")]
-        [45, 6, 6, 12, 9, 3]
+        [45, 7, 7, 12, 9, 4]
         >>> r = rows("table4")[1]; r.preset, r.train_from, r.test_sets["prm2d_500"]["steps"]
         ('t4_grmpn_gat_t', 't7_grmpn_gat_treelike', 40)
         >>> r = rows("table1")[-1]; r.preset, r.steps, r.hidden, r.epochs, r.patience
