@@ -58,6 +58,20 @@ def test_drop_is_the_succ_lost_past_the_eccentricity():
     assert scale.drop(row) == 0.0
 
 
+def test_targets_judge_each_checkpoint_as_it_is_shipped(monkeypatch):
+    def row(raw, anytime):  # Succ at 0.5x, 1x, 2x, 4x
+        at = lambda v: {str(m): {"succ": x} for m, x in zip((0.5, 1.0, 2.0, 4.0), v)}
+        return {"raw": at(raw), "anytime": at(anytime), "auto_anytime": {"succ": raw[-1]}}
+
+    results = {"drifts": {"sets": {"knn2000": row((0.5, 0.9, 0.6, 0.5), (0.5, 0.9, 0.9, 0.95))}},
+               "converges": {"sets": {"knn2000": row((0.5, 1.0, 1.0, 1.0), (0.5, 1.0, 1.0, 1.0))}}}
+    monkeypatch.setattr(scale, "_shipped_modes", lambda: {"drifts": "anytime", "converges": "raw"})
+    lines = scale.targets_markdown(results).splitlines()
+    assert "as the planner is: largest drop 40.0 (`drifts`" in lines[-3] and lines[-3].endswith("missed by 39.5 points.")
+    assert "anytime: largest drop 0.0" in lines[-2] and lines[-2].endswith("met.")
+    assert "as shipped" in lines[-1] and "largest drop 0.0" in lines[-1] and lines[-1].endswith("met.")
+
+
 def test_write_section_replaces_only_its_block(tmp_path):
     results = {"m": {"trained_on": "x", "sets": {}}}
     md = tmp_path / "results.md"

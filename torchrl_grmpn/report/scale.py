@@ -272,6 +272,15 @@ TARGETS = (
 )
 
 
+def _shipped_modes() -> dict[str, str]:
+    """``{checkpoint: "anytime" | "raw"}``: how each shipped checkpoint loads (its index entry's ``anytime``)."""
+    from torchrl_grmpn.pretrained import PRETRAINED_DIR
+
+    index = PRETRAINED_DIR / "index.json"
+    entries = json.loads(index.read_text()) if index.is_file() else {}
+    return {name: "anytime" if entry.get("anytime") else "raw" for name, entry in entries.items()}
+
+
 def targets_markdown(results: Mapping[str, Any]) -> str:
     """One line per target: the best planner's Succ (at ``steps="auto"``, anytime) against it, and the drop rule."""
     lines = []
@@ -288,9 +297,11 @@ def targets_markdown(results: Mapping[str, Any]) -> str:
             continue
         verdict = "met" if best[0] >= least else f"missed by {least - best[0]:.1f} points"
         lines.append(f"- {what} ≥ {least:g}: {best[0]:.1f} (`{best[1]}`, auto + anytime), {verdict}.")
-    for mode, label in (("raw", "as the planner is"), ("anytime", "anytime")):
-        worst = max(((drop(r, mode), name, set_name) for name, e in results.items() for set_name, r in e["sets"].items()),
-                    default=None)
+    shipped = _shipped_modes()
+    for mode, label in (("raw", "as the planner is"), ("anytime", "anytime"),
+                        (None, "as shipped (each checkpoint with the `anytime` its index entry loads it with)")):
+        worst = max(((drop(r, mode or shipped.get(name, "raw")), name, set_name)
+                     for name, e in results.items() for set_name, r in e["sets"].items()), default=None)
         if worst is not None:
             ok = "met" if worst[0] <= 0.5 else f"missed by {worst[0] - 0.5:.1f} points"
             lines.append(f"- Succ at 2× and 4× the hop eccentricity at most 0.5 below 1×, {label}: largest drop "
