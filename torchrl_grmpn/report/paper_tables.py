@@ -20,8 +20,9 @@ along the optimal path (:data:`NODES_BEYOND_K`: Table 1's mazes, Table 7's Tree-
 train with k drawn from k..2k and validate and test at 2k (:data:`STEPS_RANGE_FACTOR`); Table 5's train at lr 1e-3,
 clipped, at batch 8 for 30 epochs with k = 12 and horizon-masked steps (:data:`BAXTER_TRAINER`,
 :data:`BAXTER_BUDGET`, :data:`BAXTER_STEPS`), and two rows of ours beside them supervise every node of the
-training roadmaps (labels ending in :data:`FULL_POLICY`), one of them GrMPN-BF (:data:`BELLMAN_ROW`). Each row carries its epoch budget and patience (:data:`T1_BUDGET`
-and its neighbours: the paper states none). The baselines keep their papers' settings,
+training roadmaps (labels ending in :data:`FULL_POLICY`), one of them GrMPN-BF (:data:`BELLMAN_ROW`); Tables 2, 3
+and 7 have a GrMPN-BF row of ours too (:data:`BELLMAN_LABEL`, :data:`BELLMAN_LOSS`). Each row carries its epoch
+budget and patience (:data:`T1_BUDGET` and its neighbours: the paper states none). The baselines keep their papers' settings,
 except that GVIN and VIN clip their gradients and VIN trains at lr 5e-3 on its final step's output
 (:data:`BASELINE_TRAINER`, :data:`BASELINE_LOSS`): without that both stall near their first epochs'
 accuracy.
@@ -36,10 +37,11 @@ import pathlib
 from dataclasses import dataclass, field
 from typing import NamedTuple
 
-from torchrl_grmpn.objectives.imitation import BELLMAN_LOSS as _BELLMAN_LOSS
+from torchrl_grmpn.objectives.imitation import BELLMAN_LOSS
 
 __all__ = ["Row", "TABLES", "GRMPN_RECIPE", "WEIGHTED_GRAPH_RECIPE", "BASELINE_TRAINER", "BASELINE_LOSS",
-           "BAXTER_TRAINER", "BAXTER_BUDGET", "BAXTER_STEPS", "BAXTER_LOSS", "FULL_POLICY", "BELLMAN_ROW", "BELLMAN_LABEL", "BELLMAN_LOSS", "T1_BUDGET",
+           "BAXTER_TRAINER", "BAXTER_BUDGET", "BAXTER_STEPS", "BAXTER_LOSS", "FULL_POLICY", "BELLMAN_ROW",
+           "BELLMAN_LABEL", "BELLMAN_LOSS", "T1_BUDGET",
            "STEPS_RANGE_FACTOR", "NODES_BEYOND_K", "MIN_NODES_BEYOND_K", "Roadmap", "ROADMAPS", "rows", "write_presets", "preset_text", "columns", "steps_range_recipe"]
 
 #: our training recipe for every GrMPN row: preset entries of the model (``"gn"``: GrMPN-GN only) and trainer
@@ -234,8 +236,6 @@ _T5_FULL_POLICY = ("MLP-GrMPN-GAT", "MLP-GrMPN-GN")
 BELLMAN_ROW = "GrMPN-BF" + FULL_POLICY
 #: the label of GrMPN-BF's rows in the tables whose GrMPN rows all supervise every node (Tables 2, 3 and 7)
 BELLMAN_LABEL = "GrMPN-BF (ours)"
-#: GrMPN-BF's loss (:data:`torchrl_grmpn.objectives.BELLMAN_LOSS`)
-BELLMAN_LOSS = dict(_BELLMAN_LOSS)
 
 
 def _slug(label: str) -> str:
@@ -300,11 +300,9 @@ def _build() -> dict[str, list[Row]]:
     t2.append(_bellman_row("t2_grmpn_bf_dense100", "dense100", _T2, 100, ("test", "test150"),
                            ("Dense (100 nodes)", "Dense (150 nodes)")))
     t3.append(_bellman_row("t3_grmpn_bf_sparse100", "sparse100", {k: {100: [v[100]]} for k, v in _T3.items()}, 100,
-                           ("test",),
-                           ("Sparse (100 nodes)",)))
+                           ("test",), ("Sparse (100 nodes)",)))
     t7.append(_bellman_row("t7_grmpn_bf_treelike", "treelike50", {k: {None: [v]} for k, v in _T7.items()}, None,
-                           ("test",),
-                           ("Tree-like (150 nodes)",)))
+                           ("test",), ("Tree-like (150 nodes)",)))
     return {"table1": t1, "table2": t2, "table3": t3, "table4": _table4(), "table5": _table5(), "table7": t7}
 
 
@@ -313,8 +311,8 @@ def _bellman_row(preset: str, env: str, paper: dict, n: int | None, splits: tupl
     best Succ on the first column (``paper``: label -> {n: [(acc, succ, diff) per column]})."""
     grmpn = {label: by_n[n] for label, by_n in paper.items() if label.startswith("GrMPN")}
     best = max(grmpn, key=lambda label: grmpn[label][0][1])
-    table = f"table{preset[1]}"
-    return Row(table, BELLMAN_LABEL if n is None else f"GrMPN-BF-{n} (ours)", preset, env, "grmpn_bf", "auto", 16, 0.1, "all",
+    label = BELLMAN_LABEL if n is None else f"GrMPN-BF-{n} (ours)"
+    return Row(f"table{preset[1]}", label, preset, env, "grmpn_bf", "auto", 16, 0.1, "all",
                {col: dict(zip(_MET, c)) for col, c in zip(columns, grmpn[best])}, splits, loss_params=BELLMAN_LOSS)
 
 

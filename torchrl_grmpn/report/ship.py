@@ -10,7 +10,8 @@ selected checkpoint (``best.pt``, else ``final.pt``) is copied to ``torchrl_grmp
 and the entry ``<name>`` of ``pretrained/index.json`` is rewritten from the run's metrics.json: the
 env, epochs run, best validation epoch, the test metrics of the paper's columns, the preset that
 trained it and, for a row validated at another k than it was built with, that k (the loaded
-planner's default). Both files are written atomically.
+planner's default). Both files are written atomically. A trainer preset of no table (the scale
+evaluation's ``scale_*``) ships the same way from the run directory the preset names under ``<root>``.
 """
 from __future__ import annotations
 
@@ -41,8 +42,8 @@ def ship_pretrained(
 
     Raises:
         ValueError: ``name`` is not a valid checkpoint name, ``preset`` is a zero-shot table row (which
-            trains nothing) or no trainer preset at all, its run is missing, or its run is not finished under the current
-            preset (the message says what changed).
+            trains nothing) or no trainer preset at all, its run is missing, or its run is not finished
+            under the current preset (the message says what changed).
     """
     if not isinstance(name, str) or not _NAME.match(name):
         raise ValueError(f"name must be a checkpoint name like 'grmpn-gat-maze16', got {name!r}")
