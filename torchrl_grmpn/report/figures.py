@@ -230,16 +230,13 @@ def learning_curves(log_dir: str | os.PathLike, path: str | os.PathLike,
         True
     """
     plt = _plt()
-    files = {k: sorted(pathlib.Path(log_dir).rglob(f"scalars/{k}.csv")) for k in keys}
-    found = {k: f[-1] for k, f in files.items() if f}
+    found = {k: series for k in keys if (series := _scalars(pathlib.Path(log_dir), k)) is not None}
     if not found:
         raise FileNotFoundError(f"no CSV scalars {list(keys)} under {str(log_dir)!r}")
     fig, axes = plt.subplots(1, len(found), figsize=(4 * len(found), 3))
     axes = np.atleast_1d(axes)
-    for ax, (k, f) in zip(axes, found.items()):
-        with open(f) as fh:
-            rows = [(float(a), float(b)) for a, b in csv.reader(fh)]
-        ax.plot([r[0] for r in rows], [r[1] for r in rows], marker="o" if len(rows) < 30 else None, ms=3)
+    for ax, (k, series) in zip(axes, found.items()):
+        ax.plot(list(series), list(series.values()), marker="o" if len(series) < 30 else None, ms=3)
         ax.set_title(_CURVE_TITLES.get(k, k))
         ax.set_xlabel("training graphs seen")
         ax.grid(alpha=0.3)
@@ -248,6 +245,7 @@ def learning_curves(log_dir: str | os.PathLike, path: str | os.PathLike,
 
 
 def _scalars(log_dir: pathlib.Path, key: str) -> dict[float, float] | None:
+    """``{x: value}`` of the last CSV-logger file of scalar ``key`` under ``log_dir``, or ``None``."""
     files = sorted(pathlib.Path(log_dir).rglob(f"scalars/{key}.csv"))
     if not files:
         return None

@@ -20,8 +20,8 @@ along the optimal path (:data:`NODES_BEYOND_K`: Table 1's mazes, Table 7's Tree-
 train with k drawn from k..2k and validate and test at 2k (:data:`STEPS_RANGE_FACTOR`); Table 5's train at lr 1e-3,
 clipped, at batch 8 for 30 epochs with k = 12 and horizon-masked steps (:data:`BAXTER_TRAINER`,
 :data:`BAXTER_BUDGET`, :data:`BAXTER_STEPS`), and two rows of ours beside them supervise every node of the
-training roadmaps (labels ending in :data:`FULL_POLICY`), one of them GrMPN-BF (:data:`BELLMAN_ROW`); Tables 2, 3
-and 7 have a GrMPN-BF row of ours too (:data:`BELLMAN_LABEL`, :data:`BELLMAN_LOSS`). Each row carries its epoch
+training roadmaps (labels ending in :data:`FULL_POLICY`), one of them GrMPN-BF (:data:`BELLMAN_ROW`); Tables 2, 3,
+4 and 7 have a GrMPN-BF row of ours too (:data:`BELLMAN_LABEL`, :data:`BELLMAN_LOSS`). Each row carries its epoch
 budget and patience (:data:`T1_BUDGET` and its neighbours: the paper states none). The baselines keep their papers' settings,
 except that GVIN and VIN clip their gradients and VIN trains at lr 5e-3 on its final step's output
 (:data:`BASELINE_TRAINER`, :data:`BASELINE_LOSS`): without that both stall near their first epochs'
@@ -175,7 +175,25 @@ ROADMAPS = (Roadmap("", "", "_prm2d", "_t", value_ranks_moves=False),
 
 
 def _table4() -> list[Row]:
-    return [_table4_row(label, c200, c500, roadmap) for roadmap in ROADMAPS for label, (c200, c500) in _T4.items()]
+    rows_ = [_table4_row(label, c200, c500, roadmap) for roadmap in ROADMAPS for label, (c200, c500) in _T4.items()]
+    return rows_ + [_table4_bellman()]
+
+
+def _table4_bellman() -> Row:
+    """GrMPN-BF (ours) on PRM* roadmaps, the paper's protocol (one demonstration per training roadmap), every test
+    set at ``steps="auto"`` (its fixed point); its paper cells those of the paper's trained row with the best Succ."""
+    best = max((label for label in _T4 if label.startswith("GrMPN") and not label.endswith("-T")),
+               key=lambda label: _T4[label][0][1])
+    c200, c500 = _T4[best]
+    path = {"nodes": "demo", "starts": "demo"}
+    sets = {f"prm2d_{n}{suffix}": {"env": f"prm2d_{n}", "split": "test", "steps": "auto", **extra}
+            for n in (200, 500) for suffix, extra in (("", {}), ("_path", path))}
+    return Row("table4", BELLMAN_LABEL, "t4_grmpn_bf_prm2d", "prm2d_200", "grmpn_bf", "auto", 16, 0.1, "demo",
+               {"200 configurations": dict(zip(_MET, c200)), "500 configurations": dict(zip(_MET, c500))},
+               ("prm2d_200", "prm2d_500"), test_sets=sets, loss_params=BELLMAN_LOSS,
+               extra=(("200 configurations, expert-path nodes", "prm2d_200_path"),
+                      ("500 configurations, expert-path nodes", "prm2d_500_path")),
+               epochs=ROADMAP_BUDGET[0], patience=ROADMAP_BUDGET[1])
 
 
 def _table4_row(label: str, c200: tuple, c500: tuple | None, roadmap: Roadmap) -> Row:
@@ -324,7 +342,7 @@ def rows(table: str) -> list[Row]:
 
     Examples:
         >>> [len(rows(t)) for t in ("table1", "table2", "table3", "table4", "table5", "table7")]
-        [45, 7, 7, 12, 9, 4]
+        [45, 7, 7, 13, 9, 4]
         >>> r = rows("table4")[1]; r.preset, r.train_from, r.test_sets["prm2d_500"]["steps"]
         ('t4_grmpn_gat_t', 't7_grmpn_gat_treelike', 40)
         >>> r = rows("table1")[-1]; r.preset, r.steps, r.hidden, r.epochs, r.patience
