@@ -67,3 +67,17 @@ def test_baxter_checkpoints_plan_on_fresh_roadmaps(name):
     with torch.no_grad():
         metrics = tg.metrics.evaluate(tg.load_pretrained(name), gb, threshold=0.1)
     assert metrics["acc"] > 0.75 and metrics["succ"] > 0.8  # 0.84 / 0.88 on the 80 test roadmaps of ~1200 nodes
+
+
+def test_the_default_planner_plans_like_dijkstra_on_a_directed_weighted_graph_without_coordinates():
+    """``grmpn-bf-general`` reads edge costs only: a graph of the user's with no positions at all plans."""
+    import networkx as nx
+
+    G = nx.gnm_random_graph(300, 900, seed=0, directed=True)
+    for u, v in G.edges:
+        G[u][v]["weight"] = 1.0 + (7 * u + v) % 5
+    g = tg.graphs.with_expert(tg.graphs.from_networkx(G, goal=3, weight="weight"))
+    assert g["graph", "pos"].shape[-1] == 0
+    net = tg.load_pretrained("grmpn-bf-general")
+    m = tg.metrics.evaluate(net, g, threshold=0.1)
+    assert m["succ"] == 1.0 and m["acc"] > 0.99 and net.last_steps < G.number_of_nodes()

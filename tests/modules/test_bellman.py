@@ -3,6 +3,7 @@ and learns costs that the edge inputs do not give, on graphs 4x larger than its 
 from __future__ import annotations
 
 import numpy as np
+import pytest
 import torch
 
 import torchrl_grmpn as tg
@@ -83,3 +84,19 @@ def test_learns_costs_the_inputs_do_not_give_and_plans_with_them_on_4x_larger_gr
     after = {s: acc(s) for s in (k, 4 * k)}
     assert after[k] > before + 0.04, (before, after)  # it learned the swamp, on graphs 4x larger ...
     assert after[4 * k] == after[k]  # ... and more steps change nothing
+
+
+def test_a_model_that_reads_no_positions_plans_on_graphs_with_any_or_no_coordinates():
+    torch.manual_seed(0)
+    blind = tg.modules.BellmanGrMPN(edge_inputs="cost", cost_init="random")  # goal flag and edge cost only
+    gb = random_batch(3, 2, n=12)
+    bare = gb.clone()
+    bare.set(K.POS, gb.get(K.POS)[..., :0])  # the same graphs without coordinates
+    lifted = gb.clone()
+    lifted.set(K.POS, torch.cat([gb.get(K.POS), torch.zeros_like(gb.get(K.POS))], -1))  # in 4-D
+    with torch.no_grad():
+        ref = blind(gb.clone())["logits"]
+        for other in (bare, lifted):
+            torch.testing.assert_close(blind(other)["logits"], ref)
+    with pytest.raises(ValueError, match="pos_dim=2"):
+        tg.modules.BellmanGrMPN()(bare)  # edge_inputs="cost_rel" reads the positions

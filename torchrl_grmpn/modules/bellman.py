@@ -103,9 +103,15 @@ class BellmanGrMPNCore(PlannerCore):
             nn.init.zeros_(self.edge_cost_net[-1].bias)
         self.log_temperature = nn.Parameter(torch.tensor(math.log(_positive("temperature", temperature))))
 
+    @property
+    def uses_positions(self) -> bool:
+        """Whether the inputs read ``("graph", "pos")``; a model that does not plans on graphs with or without
+        coordinates, of any dimension (``node_inputs="goal"`` with ``edge_inputs="cost"`` or ``"ones"``)."""
+        return self.node_mode != "goal" or self.edge_mode not in ("cost", "ones")
+
     def edge_costs(self, pos, node_mask, nbr, nbr_mask, edge_cost, goal) -> tuple[torch.Tensor, torch.Tensor]:
         """The learned costs :math:`\\hat c` ``[B, N, K]`` (in units of :math:`\\bar c`) and :math:`\\bar c` ``[B]``."""
-        if pos.shape[-1] != self.pos_dim:
+        if pos.shape[-1] != self.pos_dim and self.uses_positions:
             raise ValueError(f"('graph', 'pos') has {pos.shape[-1]} coordinates but the model was built with pos_dim={self.pos_dim}")
         pos = pos if pos.is_floating_point() else pos.float()
         unit = mean_edge_cost(edge_cost, nbr_mask).to(pos.dtype)

@@ -81,7 +81,8 @@ class Recipe:
 #: run to its fixed point, so every training graph is planned to convergence and no step range is sampled)
 RECIPES: dict[str, Recipe] = {
     "gat": Recipe(GENERALIST_MODEL, GENERALIST_LOSS, GENERALIST_TRAINER, "grmpn-general"),
-    "bf": Recipe({"_target_": "torchrl_grmpn.modules.BellmanGrMPN", "hidden": 16, "steps": "auto"},
+    "bf": Recipe({"_target_": "torchrl_grmpn.modules.BellmanGrMPN", "hidden": 16, "steps": "auto",
+                  "edge_inputs": "cost"},  # reads no positions: plans on graphs with or without coordinates
                  {"nodes": "all", **BELLMAN_LOSS},
                  {"optimizer": "adam", "lr": 3e-3, "lr_schedule": "cosine", "batch_size": 32, "epochs": 6,
                   "clip_norm": 10.0}, "grmpn-bf-general"),
