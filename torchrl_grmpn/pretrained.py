@@ -29,7 +29,7 @@ import re
 
 from torch import nn
 
-__all__ = ["list_pretrained", "load_pretrained", "PRETRAINED_DIR"]
+__all__ = ["list_pretrained", "load_pretrained", "pretrained_index", "PRETRAINED_DIR"]
 
 #: where shipped checkpoints live (package data)
 PRETRAINED_DIR = pathlib.Path(__file__).resolve().parent / "pretrained"
@@ -46,6 +46,27 @@ def list_pretrained() -> list[str]:
     if not PRETRAINED_DIR.is_dir():
         return []
     return sorted(p.stem for p in PRETRAINED_DIR.glob("*.pt"))
+
+
+def pretrained_index() -> dict[str, dict]:
+    """The shipped ``pretrained/index.json``: each checkpoint's provenance, test numbers and load defaults.
+
+    Raises:
+        ValueError: the index is not a JSON object of entries (reinstall the package).
+
+    Examples:
+        >>> isinstance(pretrained_index(), dict)
+        True
+    """
+    index = PRETRAINED_DIR / "index.json"
+    try:
+        entries = json.loads(index.read_text()) if index.is_file() else {}
+    except json.JSONDecodeError as err:
+        raise ValueError(f"{str(index)!r} is not a valid pretrained index (reinstall the package): {err}") from err
+    if not isinstance(entries, dict) or not all(isinstance(e, dict) for e in entries.values()):
+        raise ValueError(f"{str(index)!r} is not a valid pretrained index (reinstall the package): "
+                         "not an object of entries")
+    return entries
 
 
 def load_pretrained(name: str) -> nn.Module:
@@ -69,12 +90,8 @@ def load_pretrained(name: str) -> nn.Module:
     from torchrl_grmpn.trainers.checkpoints import load_model
 
     net = load_model(PRETRAINED_DIR / f"{name}.pt")
-    index = PRETRAINED_DIR / "index.json"
-    try:
-        entry = json.loads(index.read_text()).get(name, {}) if index.is_file() else {}
-        steps, anytime = entry.get("steps"), entry.get("anytime")
-    except (json.JSONDecodeError, AttributeError) as err:
-        raise ValueError(f"{str(index)!r} is not a valid pretrained index (reinstall the package): {err}") from err
+    entry = pretrained_index().get(name, {})
+    steps, anytime = entry.get("steps"), entry.get("anytime")
     if steps is not None:
         net.steps = steps if steps == "auto" else int(steps)
     if anytime is not None:

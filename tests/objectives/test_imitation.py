@@ -4,7 +4,7 @@ from tensordict.nn import TensorDictModule
 
 import torchrl_grmpn as tg
 from torchrl_grmpn.graphs import keys as K
-from torchrl_grmpn.objectives import GrMPNImitationLoss
+from torchrl_grmpn.objectives import GrMPNImitationLoss, any_optimal_nll
 
 from tests.helpers import maze_batch
 
@@ -248,7 +248,7 @@ def test_optimal_target_is_the_probability_of_any_optimal_slot():
     opt = gb[K.EXPERT_OPTIMAL]
     want = -torch.logsumexp(logp.masked_fill(~opt, float("-inf")), -1)[mask].mean()
     assert torch.allclose(loss(gb)["loss_imitation"], want, atol=1e-6)
-    assert torch.allclose(want.new_tensor(0.0), -torch.logsumexp(logp[0, 0][gb[K.NBR_MASK][0, 0]], -1), atol=1e-6)
+    assert any_optimal_nll(logits, opt)[0, 0].abs() < 1e-6  # every move optimal: nothing to learn at node 0
     assert K.EXPERT_OPTIMAL in loss.in_keys
     with pytest.raises(ValueError, match="target must be"):
         GrMPNImitationLoss(net, target="best")

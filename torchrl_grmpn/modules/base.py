@@ -118,13 +118,17 @@ class PlannerCore(nn.Module):
         for i, t in enumerate(tensors):
             if t is None:
                 raise KeyError(f"{type(self).__name__}: input {i} of the graph batch is missing")
-        lead = tensors[5].shape  # the goal: one per graph
-        graphs = lead.numel()  # also right for tensors without elements (no positions: pos_dim=0)
-        flat = [t.reshape(graphs, *t.shape[t.dim() - n :]) for t, n in zip(tensors, self._trailing)]
+        lead, flat = self.flatten_graphs(tensors)
         outs = self._drive(self._iterate(*flat), flat, steps, history, warmup, anytime)
         if len(lead) == 1:
             return outs
         return tuple(o.reshape(*lead, *o.shape[1:]) for o in outs)
+
+    def flatten_graphs(self, tensors) -> tuple[torch.Size, list[torch.Tensor]]:
+        """The leading batch shape (the goal's) and the graph tensors with it flattened to one dimension."""
+        lead = tensors[5].shape  # the goal: one per graph
+        graphs = lead.numel()  # also right for tensors without elements (no positions: pos_dim=0)
+        return lead, [t.reshape(graphs, *t.shape[t.dim() - n :]) for t, n in zip(tensors, self._trailing)]
 
     @staticmethod
     def _check_history(history, steps: Steps) -> bool | frozenset:

@@ -11,7 +11,7 @@ with the max over out-neighbours that the Bellman equation has, and no learned u
     \ell^{(t)}_{ij} &= \big(V^{(t-1)}_j - \hat c_{ij}\big) / \tau
 
 :math:`u` are the node inputs and :math:`w` the edge inputs (:mod:`~torchrl_grmpn.modules.inputs`), both in
-units of the graph's mean edge cost :math:`\bar c` (:func:`~torchrl_grmpn.modules.grmpn.edge_length_units`),
+units of the graph's mean edge cost :math:`\bar c` (:func:`~torchrl_grmpn.modules.ops.mean_edge_cost`),
 so nothing the network sees grows with the graph; ``node_inputs="config"`` and ``"position"`` see the raw
 configurations, for costs that depend on where a node is (a joint angle, a region of the plane).
 :math:`\rho` bounds how far a learned cost may stray from the given one (a factor :math:`e^{\pm\rho}`),
@@ -41,7 +41,6 @@ import torch
 from torch import nn
 
 from torchrl_grmpn.modules.base import PlannerCore, PlannerModule
-from torchrl_grmpn.modules.grmpn import edge_length_units
 from torchrl_grmpn.modules.inputs import edge_input_dim, edge_inputs, node_input_dim, node_inputs
 from torchrl_grmpn.modules.mlp import MLP
 from torchrl_grmpn.modules.ops import flat_index, gather_nodes, mean_edge_cost
@@ -112,17 +111,17 @@ class BellmanGrMPNCore(PlannerCore):
     def edge_costs(self, pos, node_mask, nbr, nbr_mask, edge_cost, goal) -> tuple[torch.Tensor, torch.Tensor]:
         """The learned costs :math:`\\hat c` ``[B, N, K]`` (in units of :math:`\\bar c`) and :math:`\\bar c` ``[B]``."""
         if pos.shape[-1] != self.pos_dim and self.uses_positions:
-            raise ValueError(f"('graph', 'pos') has {pos.shape[-1]} coordinates but the model was built with pos_dim={self.pos_dim}")
+            raise ValueError(f"('graph', 'pos') has {pos.shape[-1]} coordinates but the model was built with "
+                             f"pos_dim={self.pos_dim}")
         pos = pos if pos.is_floating_point() else pos.float()
         unit = mean_edge_cost(edge_cost, nbr_mask).to(pos.dtype)
-        raw = pos
-        pos, cost = edge_length_units(pos, edge_cost, nbr_mask)
+        scaled, cost = pos / unit.view(-1, 1, 1), edge_cost.to(pos.dtype) / unit.view(-1, 1, 1)
         index = flat_index(nbr)
-        h = self.encode_node(node_inputs(self.node_mode, raw if self.node_mode in _RAW_INPUTS else pos, goal))
+        h = self.encode_node(node_inputs(self.node_mode, pos if self.node_mode in _RAW_INPUTS else scaled, goal))
         # f_c runs on the real slots only, its first layer split as W [w, h_i, h_j] = W_w w + W_i h_i + W_j h_j:
         # the node terms are computed per node (N rows, not N K) and gathered
         first, H = self.edge_cost_net[0], h.shape[-1]
-        w = edge_inputs(self.edge_mode, pos, cost, index)
+        w = edge_inputs(self.edge_mode, scaled, cost, index)
         F = w.shape[-1]
         b, i, k = nbr_mask.nonzero(as_tuple=True)
         j = nbr[b, i, k]
@@ -147,12 +146,14 @@ class BellmanGrMPNCore(PlannerCore):
         scale = unit.view(B, 1) * node_mask.to(costs.dtype)
         temperature = self.log_temperature.exp()
 
+        zero = torch.zeros_like(floor)
+
         def iterate():
-            v = torch.where(is_goal, torch.zeros_like(floor), floor).expand(B, N)
+            v = torch.where(is_goal, zero, floor).expand(B, N)
             while True:
                 q = gather_nodes(v, index, nbr.shape) - costs  # finite on empty slots too: no NaN gradient
                 best = q.masked_fill(~nbr_mask, float("-inf")).amax(-1)
-                v = torch.where(is_goal, torch.zeros_like(floor), torch.maximum(floor, best))
+                v = torch.where(is_goal, zero, torch.maximum(floor, best))
                 yield v * scale, (q / temperature).masked_fill(~nbr_mask, float("-inf"))
 
         return iterate()
@@ -167,11 +168,8 @@ def learned_edge_costs(net: "BellmanGrMPN", gb) -> torch.Tensor:
         >>> learned_edge_costs(BellmanGrMPN(), g).shape
         torch.Size([1, 3, 1])
     """
-    core = net.module
-    tensors = [gb.get(key) for key in net.in_keys]
-    lead = tensors[5].shape
-    flat = [t.reshape(lead.numel(), *t.shape[t.dim() - n:]) for t, n in zip(tensors, core._trailing)]
-    costs, unit = core.edge_costs(*flat)
+    lead, flat = net.module.flatten_graphs([gb.get(key) for key in net.in_keys])
+    costs, unit = net.module.edge_costs(*flat)
     return (costs * unit.view(-1, 1, 1)).reshape(*lead, *costs.shape[1:])
 
 

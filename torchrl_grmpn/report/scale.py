@@ -274,11 +274,9 @@ TARGETS = (
 
 def _shipped_modes() -> dict[str, str]:
     """``{checkpoint: "anytime" | "raw"}``: how each shipped checkpoint loads (its index entry's ``anytime``)."""
-    from torchrl_grmpn.pretrained import PRETRAINED_DIR
+    from torchrl_grmpn.pretrained import pretrained_index
 
-    index = PRETRAINED_DIR / "index.json"
-    entries = json.loads(index.read_text()) if index.is_file() else {}
-    return {name: "anytime" if entry.get("anytime") else "raw" for name, entry in entries.items()}
+    return {name: "anytime" if entry.get("anytime") else "raw" for name, entry in pretrained_index().items()}
 
 
 def targets_markdown(results: Mapping[str, Any]) -> str:
