@@ -409,16 +409,22 @@ def _paper_beside_ours(section: str) -> tuple[list[str], list[list[str]]]:
     return head, body
 
 
-def _best(head: list[str], body: list[list[str]], line: SummaryLine, who: str) -> tuple[str, str, str] | None:
-    """(label, Acc, Succ) of the GrMPN row with the highest Acc of ``who`` ("paper" / "ours") in the line's column."""
+#: the label prefix of GrMPN-BF's rows of ours: they get their own summary columns, not the paper architecture's
+_BELLMAN_PREFIX = "GrMPN-BF"
+
+
+def _best(head: list[str], body: list[list[str]], line: SummaryLine, who: str,
+          bellman: bool = False) -> tuple[str, str, str] | None:
+    """(label, Acc, Succ) of the GrMPN row with the highest Acc of ``who`` ("paper" / "ours") in the line's column,
+    among the paper's architectures (GrMPN-GAT, GrMPN-GN) or, with ``bellman``, among the GrMPN-BF rows."""
     import re
 
     acc, succ = (head.index(f"{line.column} {m} ({who})") for m in ("Acc", "Succ"))
     best = None
     for cells in body:
         label = cells[0]
-        if "GrMPN" not in label or (line.include and not re.search(line.include, label)) or (
-                line.exclude and re.search(line.exclude, label)):
+        if "GrMPN" not in label or label.startswith(_BELLMAN_PREFIX) != bellman or (
+                line.include and not re.search(line.include, label)) or (line.exclude and re.search(line.exclude, label)):
             continue
         try:
             value = float(cells[acc])
@@ -433,22 +439,25 @@ def summary_markdown(results_text: str) -> str:
     """The summary table of README.md and docs/results.md, from the sections of the results file.
 
     One line per :data:`SUMMARY` entry: the paper's best GrMPN row (highest Acc) in that column beside
-    ours, both read from the paper-beside-ours table that ``grmpn reproduce`` wrote into the table's
-    section, so that no number is typed in by hand.
+    our best of the same architectures (GrMPN-GAT, GrMPN-GN) and our GrMPN-BF row, all read from the
+    paper-beside-ours table that ``grmpn reproduce`` wrote into the table's section, so that no number is
+    typed in by hand.
 
     Examples:
         >>> section = results_markdown("table7", {"t7_grmpn_gn_treelike": {"test": {"acc": 0.9, "succ": 0.95}}})
         >>> text = "<!-- table7 -->\\n" + section + "\\n<!-- table7 -->\\n"
         >>> summary_markdown(text).splitlines()[-1]
-        '| [Table 7](#table7) | Tree-like graphs, 150 nodes (trained on 50) | GrMPN-GAT | 88.2 | 98.25 | GrMPN-GN | 90.00 | 95.00 |'
+        '| [Table 7](#table7) | Tree-like graphs, 150 nodes (trained on 50) | GrMPN-GAT | 88.2 | 98.25 | GrMPN-GN | 90.00 | 95.00 | - | - |'
     """
     lines = ["Rates in %. Acc: the planner's move is optimal, over every reachable node of every test graph. "
              "Succ: its greedy walk reaches the goal within the excess-cost threshold. Per table of the paper, "
-             "the best GrMPN row (highest Acc) in one column, the paper's beside ours; Table 4 twice, our two "
-             "roadmap kinds, each against the paper's one. Written by `grmpn reproduce --collect` from the "
+             "the best GrMPN row (highest Acc) in one column, the paper's beside ours of the same architectures "
+             "(GrMPN-GAT, GrMPN-GN), then GrMPN-BF (ours: value iteration over learned edge costs); Table 4 twice, "
+             "our two roadmap kinds, each against the paper's one. Written by `grmpn reproduce --collect` from the "
              "tables of docs/results.md.", "",
-             "| paper | task (test graphs) | paper's best GrMPN | Acc | Succ | our best GrMPN | Acc | Succ |",
-             "|---|---|---|---|---|---|---|---|"]
+             "| paper | task (test graphs) | paper's best GrMPN | Acc | Succ | our best GrMPN | Acc | Succ "
+             "| GrMPN-BF (ours) Acc | Succ |",
+             "|---|---|---|---|---|---|---|---|---|---|"]
     for line in SUMMARY:
         try:
             section = _section(results_text, line.table)
@@ -460,8 +469,10 @@ def summary_markdown(results_text: str) -> str:
             continue
         name = paper[0].replace(line.paper_label, "") if line.paper_label else paper[0]
         ours = ours or ("not run", "-", "-")
+        bf = _best(head, body, line, "ours", bellman=True)
+        bf = bf[1:] if bf else ("-", "-")  # no GrMPN-BF row in this table (or not run yet)
         lines.append(f"| [Table {line.table[5:]}](#{line.table}) | {line.task} | {name} | {paper[1]} | {paper[2]} | "
-                     f"{ours[0]} | {ours[1]} | {ours[2]} |")
+                     f"{ours[0]} | {ours[1]} | {ours[2]} | {bf[0]} | {bf[1]} |")
     return "\n".join(lines)
 
 
