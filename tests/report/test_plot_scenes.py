@@ -13,7 +13,7 @@ def _png(path):
 def test_plot_roadmap_with_a_planner(tmp_path):
     tg.data.generate("prm2d", str(tmp_path / "prm"), num=2, seed=0, num_nodes=40, progress=False)
     net = tg.modules.GrMPN(variant="gat", steps=3)
-    from torchrl_grmpn.trainers.checkpoints import save_model
+    from torchrl_grmpn.checkpoints import save_model
 
     save_model(tmp_path / "net.pt", net, {"_target_": "torchrl_grmpn.modules.GrMPN", "variant": "gat", "steps": 3})
     out = tmp_path / "roadmap.png"

@@ -91,7 +91,7 @@ def test_a_done_row_gains_the_test_sets_added_to_its_preset_without_retraining(t
     # the Tree-like row is retrained (here: its selected checkpoint changes): the zero-shot row follows it
     import torch
 
-    from torchrl_grmpn.trainers.checkpoints import content_digest
+    from torchrl_grmpn.checkpoints import content_digest
 
     best = trained.parent / "best.pt"
     ck = torch.load(best, weights_only=True)

@@ -7,7 +7,7 @@ from omegaconf import OmegaConf
 from torchrl_grmpn.report.row_runs import find_row, row_config
 from torchrl_grmpn.report.ship import ship_pretrained
 from torchrl_grmpn.trainers import build_model
-from torchrl_grmpn.trainers.checkpoints import load_model, save_model
+from torchrl_grmpn.checkpoints import load_model, save_model
 
 
 def _finished_run(root, preset="t7_grmpn_gat_treelike"):

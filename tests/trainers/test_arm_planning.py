@@ -321,7 +321,7 @@ def test_arm_gif_is_a_valid_animation(query, oracle_plan, tmp_path):
 # ------------------------------------------------------------------------------------------------ the CLI
 @pytest.fixture(scope="module")
 def checkpoint(tmp_path_factory):
-    from torchrl_grmpn.trainers.checkpoints import build_model, save_model
+    from torchrl_grmpn.checkpoints import build_model, save_model
 
     spec = {"_target_": "torchrl_grmpn.modules.GrMPN", "variant": "gat", "hidden": 8, "steps": 3, "pos_dim": 7,
             "node_inputs": "config", "node_encoder": "mlp"}

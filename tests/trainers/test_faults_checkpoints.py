@@ -16,8 +16,8 @@ from hypothesis import strategies as st
 
 import torchrl_grmpn as tg
 from torchrl_grmpn.pretrained import PRETRAINED_DIR
-from torchrl_grmpn.trainers import checkpoints
-from torchrl_grmpn.trainers.checkpoints import CheckpointError, content_digest, load_model, read_model_file, save_model
+from torchrl_grmpn import checkpoints
+from torchrl_grmpn.checkpoints import CheckpointError, content_digest, load_model, read_model_file, save_model
 from tests.fuzzing import fuzz_settings, runs
 
 LINEAR = {"_target_": "torch.nn.Linear", "in_features": 3, "out_features": 2}

@@ -254,7 +254,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     gb = as_graph_batch(split[: min(a.graphs, len(split))], a.split)
     net = None
     if a.checkpoint is not None:
-        from torchrl_grmpn.trainers.checkpoints import load_model
+        from torchrl_grmpn.checkpoints import load_model
 
         net = load_model(a.checkpoint).eval()
     if a.what == "hops":  # without a checkpoint, how far the nodes are from their goal (labels only)

@@ -197,6 +197,6 @@ def selected_checkpoint(cfg: DictConfig) -> pathlib.Path:
 
 def selected_model(cfg: DictConfig) -> torch.nn.Module:
     """The planner of :func:`selected_checkpoint`, loaded with ``weights_only=True``."""
-    from torchrl_grmpn.trainers.checkpoints import load_model
+    from torchrl_grmpn.checkpoints import load_model
 
     return load_model(selected_checkpoint(cfg))

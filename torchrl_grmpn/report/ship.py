@@ -20,11 +20,10 @@ import json
 import logging
 import os
 import pathlib
-import shutil
 from typing import Sequence
 
-from torchrl_grmpn.data.atomic import atomic_path, write_json_atomic
-from torchrl_grmpn.pretrained import _NAME, PRETRAINED_DIR
+from torchrl_grmpn.checkpoints import load_model
+from torchrl_grmpn.pretrained import PRETRAINED_DIR, check_name, publish
 from torchrl_grmpn.report.row_runs import find_row, row_config, run_changes, selected_checkpoint
 
 __all__ = ["ship_pretrained", "main"]
@@ -45,8 +44,7 @@ def ship_pretrained(
             trains nothing) or no trainer preset at all, its run is missing, or its run is not finished
             under the current preset (the message says what changed).
     """
-    if not isinstance(name, str) or not _NAME.match(name):
-        raise ValueError(f"name must be a checkpoint name like 'grmpn-gat-maze16', got {name!r}")
+    check_name(name)
     try:
         row = find_row(preset)
     except ValueError:
@@ -90,20 +88,12 @@ def ship_pretrained(
         entry["steps"] = int(proto["eval_steps"])
     elif proto.get("steps") == "auto":
         entry["steps"] = "auto"
-    target = pathlib.Path(target)
-    with atomic_path(target / f"{name}.pt") as tmp:
-        shutil.copyfile(selected_checkpoint(cfg), tmp)
-    index_path = target / "index.json"
-    index = json.loads(index_path.read_text()) if index_path.is_file() else {}
-    index[name] = entry
-    write_json_atomic(index_path, index)  # names sorted, as every key
+    published = publish(selected_checkpoint(cfg), name, entry, target=target)
     log.info("shipped %s from %s: %s", name, run, entry["test"])
-    return index[name]
+    return published
 
 
 def _converges(path: pathlib.Path) -> bool:
-    from torchrl_grmpn.trainers.checkpoints import load_model
-
     return bool(getattr(load_model(path).module, "converges", False))
 
 

@@ -14,7 +14,7 @@ A Baxter arm motion with a trained planner, beside Dijkstra and OMPL PRM*:
 :func:`~torchrl_grmpn.trainers.arm_planning.plan_arm_motion` (``grmpn plan-arm``).
 """
 from torchrl_grmpn.trainers.arm_planning import ArmPlan, plan_arm_motion, random_free_configuration
-from torchrl_grmpn.trainers.checkpoints import build_model, load_model, read_model_file, save_model
+from torchrl_grmpn.checkpoints import build_model, load_model, read_model_file, save_model
 from torchrl_grmpn.trainers.evaluation import evaluate_planner, planner_logits
 from torchrl_grmpn.trainers.hooks import LRSchedulerHook, MinibatchSampler, TrainingClock, ValidationHook
 from torchrl_grmpn.trainers.imitation import ImitationTrainer, as_graph_batch, make_logger, seed_everything

@@ -157,7 +157,7 @@ def run_training(cfg, *, evaluate_test: bool = True, workers: int = 1) -> dict[s
     from omegaconf import OmegaConf
 
     from torchrl_grmpn.trainers.build import build_trainer, eval_kwargs, load_splits
-    from torchrl_grmpn.trainers.checkpoints import load_model
+    from torchrl_grmpn.checkpoints import load_model
     from torchrl_grmpn.trainers.evaluation import evaluate_planner
     from torchrl_grmpn.trainers.imitation import as_graph_batch
     from torchrl_grmpn.trainers.testsets import evaluate_test_sets
@@ -352,7 +352,7 @@ def _load_net(name: str):
 
     path = pathlib.Path(name)
     if path.is_file():
-        from torchrl_grmpn.trainers.checkpoints import load_model
+        from torchrl_grmpn.checkpoints import load_model
 
         try:
             return load_model(path)

@@ -35,7 +35,9 @@ from typing import Any, Mapping, Sequence
 import numpy as np
 from tensordict import TensorDict
 
+from torchrl_grmpn.checkpoints import read_model_file
 from torchrl_grmpn.graphs import keys as K
+from torchrl_grmpn.pretrained import PRETRAINED_DIR, publish
 from torchrl_grmpn.objectives.imitation import BELLMAN_LOSS
 
 __all__ = ["TRAIN_MIX", "VAL_MIX", "GENERALIST_MODEL", "GENERALIST_LOSS", "GENERALIST_TRAINER", "SHIPPED_NAME",
@@ -146,7 +148,7 @@ def train_generalist(out: str | pathlib.Path = "runs/generalist", *, seed: int =
     """
     chosen = _recipe(recipe)
     from torchrl_grmpn.objectives import GrMPNImitationLoss
-    from torchrl_grmpn.trainers.checkpoints import build_model
+    from torchrl_grmpn.checkpoints import build_model
     from torchrl_grmpn.trainers.imitation import ImitationTrainer, seed_everything
 
     out = pathlib.Path(out)
@@ -180,16 +182,11 @@ def ship_generalist(run: str | pathlib.Path = "runs/generalist", scale: str | pa
     ``steps="auto"`` and ``anytime=True``, and, when ``scale`` holds its results
     (:mod:`torchrl_grmpn.report.scale`), its Acc / Succ / Diff at ``"auto"`` on every scale test set.
     """
-    import shutil
-
-    from torchrl_grmpn.data.atomic import atomic_path, write_json_atomic
-    from torchrl_grmpn.pretrained import PRETRAINED_DIR
-    from torchrl_grmpn.trainers.checkpoints import read_model_file
-
     name = _recipe(recipe).name
     best = pathlib.Path(run) / "best.pt"
     meta = read_model_file(best)["meta"]
-    entry = {"anytime": recipe != "bf", "steps": "auto",  # GrMPN-BF converges: anytime would only slow it "env": "mix: " + ", ".join(f"{g} {dict(p)}" for g, p, _ in TRAIN_MIX),
+    entry = {"anytime": recipe != "bf", "steps": "auto",  # GrMPN-BF converges: anytime would only slow it
+             "env": "mix: " + ", ".join(f"{g} {dict(p)}" for g, p, _ in TRAIN_MIX),
              "best_val_epoch": int(meta["epoch"]), "validation": {k[4:]: round(float(meta[k]), 4) for k in
                                                                ("val_acc", "val_succ", "val_diff_grmpn")},
              "trained_by": f"python -m torchrl_grmpn.trainers.generalist --recipe {recipe}"}
@@ -198,14 +195,7 @@ def ship_generalist(run: str | pathlib.Path = "runs/generalist", scale: str | pa
     if sets:
         entry["test"] = {name: {m: round(float(r["auto_anytime"][m]), 4) for m in ("acc", "succ", "diff_grmpn")}
                          for name, r in sets.items()}
-    target = pathlib.Path(PRETRAINED_DIR if target is None else target)
-    with atomic_path(target / f"{name}.pt") as tmp:
-        shutil.copyfile(best, tmp)
-    index_path = target / "index.json"
-    index = json.loads(index_path.read_text()) if index_path.is_file() else {}
-    index[name] = entry
-    write_json_atomic(index_path, index)
-    return entry
+    return publish(best, name, entry, target=PRETRAINED_DIR if target is None else target)
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -13,7 +13,7 @@ from tensordict import TensorDictBase
 from torchrl.data import LazyTensorStorage, SamplerWithoutReplacement, TensorDictReplayBuffer
 from torchrl.trainers import TrainerHookBase
 
-from torchrl_grmpn.trainers.checkpoints import save_model
+from torchrl_grmpn.checkpoints import save_model
 from torchrl_grmpn.trainers.evaluation import evaluate_planner
 
 __all__ = ["MinibatchSampler", "ValidationHook", "LRSchedulerHook", "TrainingClock", "ProgressHook"]
@@ -105,7 +105,7 @@ class ValidationHook(TrainerHookBase):
     """Evaluate on the validation split after every ``every`` epochs; early stop; keep the best model.
 
     Model selection uses the validation split only: the best ``metric`` (``mode="max"`` or ``"min"``)
-    so far is saved to ``best_path`` (a :func:`~torchrl_grmpn.trainers.checkpoints.save_model` file).
+    so far is saved to ``best_path`` (a :func:`~torchrl_grmpn.checkpoints.save_model` file).
     Training stops when the metric has not improved by more than ``min_delta`` for ``patience``
     evaluations, or as soon as it reaches ``target``. Every metric is logged to the trainer's logger as
     ``val/<name>``; the console shows :class:`ProgressHook`'s short line instead.

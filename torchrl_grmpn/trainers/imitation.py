@@ -19,7 +19,7 @@ from torchrl.trainers import Trainer
 
 from torchrl_grmpn.graphs.validation import check_graph_batch
 from torchrl_grmpn.objectives.imitation import GrMPNImitationLoss
-from torchrl_grmpn.trainers.checkpoints import save_model
+from torchrl_grmpn.checkpoints import save_model
 from torchrl_grmpn.trainers.evaluation import evaluate_planner
 from torchrl_grmpn.trainers.hooks import (LRSchedulerHook, MinibatchSampler, ProgressHook, TrainingClock,
                                           ValidationHook)
@@ -142,7 +142,7 @@ class ImitationTrainer(Trainer):
         replay_buffer: an empty replay buffer to hold the training graphs (default: a
             ``TensorDictReplayBuffer`` over a ``LazyTensorStorage``).
         model_spec: the planner's config (``_target_`` + kwargs), stored in ``best.pt`` so that
-            ``grmpn eval`` and :func:`~torchrl_grmpn.trainers.checkpoints.load_model` rebuild it.
+            ``grmpn eval`` and :func:`~torchrl_grmpn.checkpoints.load_model` rebuild it.
         seed: seeds Python/NumPy/torch and the minibatch generator. deterministic: torch
             deterministic algorithms. The planner exists before the trainer, so its initial weights
             are not covered: call :func:`seed_everything` with the same seed before building it, as
