@@ -3,7 +3,7 @@ Baxter: a scene, a roadmap, a planned motion
 ============================================
 
 The paper's 7-DoF domain: Baxter's right arm (the real URDF of ``example-robot-data``) among random
-tables and objects. :func:`~torchrl_grmpn.trainers.arm_planning.plan_arm_motion` answers one query
+tables and objects. :func:`~torchrl_grmpn.planning.plan_arm_motion` answers one query
 ``start -> goal`` end to end:
 
 1. a batched PRM* roadmap in joint space holds the start (node 0) and the goal (node 1); collision
@@ -34,7 +34,7 @@ import numpy as np
 import torchrl_grmpn as tg
 from torchrl_grmpn.domains.baxter import random_scene
 from torchrl_grmpn.report.baxter_plot import plot_arm_motion
-from torchrl_grmpn.trainers.arm_planning import format_arm_plan, plan_arm_motion, random_free_configuration
+from torchrl_grmpn.planning import format_arm_plan, plan_arm_motion, random_free_configuration
 
 TINY = os.environ.get("GRMPN_TUTORIAL_SCALE", "full") == "tiny"
 rng = np.random.default_rng(0)

@@ -36,7 +36,7 @@ import torchrl_grmpn as tg
 from torchrl_grmpn.domains.prm2d import prm2d
 from torchrl_grmpn.report.analysis import neighbour_gaps, value_readout_ceiling
 from torchrl_grmpn.report.prm2d_plot import plot_prm2d
-from torchrl_grmpn.trainers.planning import greedy_path
+from torchrl_grmpn.planning import greedy_path
 
 TINY = os.environ.get("GRMPN_TUTORIAL_SCALE", "full") == "tiny"
 n = 80 if TINY else 200

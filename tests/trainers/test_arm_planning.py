@@ -15,8 +15,10 @@ from torchrl_grmpn.domains.baxter.fcl_checker import FCLChecker
 from torchrl_grmpn.domains.baxter.prm import motion_states
 from torchrl_grmpn.domains.baxter.scene import random_scene
 from torchrl_grmpn.graphs import keys as K
-from torchrl_grmpn.trainers.arm_planning import (ArmPlan, format_arm_plan, load_scene, path_is_collision_free,
-                                                 plan_arm_motion, random_free_configuration, save_scene)
+from torchrl_grmpn.domains.baxter.scene_file import load_scene, save_scene
+from torchrl_grmpn.planning import (ArmPlan, format_arm_plan, path_is_collision_free, plan_arm_motion,
+                                    random_free_configuration)
+from torchrl_grmpn.planning.arm import roadmap
 
 NODES = 100
 
@@ -146,7 +148,7 @@ def test_a_planned_motion_through_an_obstacle_is_reported(query, colliding, monk
         edges = np.concatenate([pairs, pairs[:, ::-1]])
         return pos, edges, np.linalg.norm(pos[edges[:, 1]] - pos[edges[:, 0]], axis=1)
 
-    monkeypatch.setattr(prm, "batched_prm", through_bad)
+    monkeypatch.setattr(roadmap, "batched_prm", through_bad)
     r = plan_arm_motion(Oracle(), scene, start, goal, num_nodes=3, ompl=False)
     assert r.nodes == [0, 2, 1] and r.reached and not r.collision_free and not r.success
     r = plan_arm_motion(Oracle(), scene, start, goal, num_nodes=3, ompl=False, fallback="dijkstra")
@@ -258,10 +260,10 @@ def test_a_net_that_writes_no_logits_is_named(query):
 
 def test_a_start_only_the_torch_checker_calls_colliding_gets_a_hint(query, fcl):
     """FCL-free but within the torch checker's margin: if the roadmap cannot connect it, the error says why."""
-    from torchrl_grmpn.domains.baxter.generator import _torch_checker
+    from torchrl_grmpn.domains.baxter.checkers import torch_checker
 
     scene, _, goal = query
-    chk = _torch_checker("cpu")
+    chk = torch_checker("cpu")
     chk.set_scene(scene)
     q = fcl.arm.sample(300, np.random.default_rng(0))
     odd = q[~fcl.check(q) & chk.check(torch.from_numpy(q)).numpy()][0]

@@ -72,11 +72,11 @@ def plot_arm_motion(scene, path: np.ndarray, ax=None, arm=None, title: Optional[
     from matplotlib.cm import ScalarMappable
     from matplotlib.colors import Normalize
 
-    from torchrl_grmpn.domains.baxter.fcl_checker import _default_arm
+    from torchrl_grmpn.domains.baxter.fcl_checker import default_arm
     from torchrl_grmpn.report.figures import STYLE
 
     path = np.asarray(path, dtype=np.float64).reshape(-1, 7)
-    arm = arm if arm is not None else _default_arm()  # built once per process
+    arm = arm if arm is not None else default_arm()  # built once per process
     if ax is None:
         ax = plt.figure(figsize=(6.5, 6)).add_subplot(projection="3d")
     _draw_scene(ax, scene)
@@ -146,12 +146,12 @@ def write_arm_gif(scene, path: np.ndarray, out: str | os.PathLike, *, frames: in
     from matplotlib.animation import PillowWriter
 
     from torchrl_grmpn.data.atomic import atomic_path
-    from torchrl_grmpn.domains.baxter.fcl_checker import _default_arm
+    from torchrl_grmpn.domains.baxter.fcl_checker import default_arm
     from torchrl_grmpn.report.figures import STYLE
 
     if isinstance(fps, bool) or not isinstance(fps, (int, np.integer)) or fps < 1:
         raise ValueError(f"fps must be a positive int, got {fps!r}")
-    arm = arm if arm is not None else _default_arm()  # built once per process
+    arm = arm if arm is not None else default_arm()  # built once per process
     q = resample_path(path, frames)
     pts = arm.fk_numpy(q)[:, :, :3, 3]  # [frames, F, 3]
     fig = plt.figure(figsize=(5.5, 5))

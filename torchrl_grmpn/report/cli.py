@@ -91,7 +91,7 @@ def main(argv: Sequence[str]) -> int:
 
     from torchrl_grmpn.graphs import keys as K
     from torchrl_grmpn.graphs.expert import shortest_path
-    from torchrl_grmpn.trainers.planning import greedy_path
+    from torchrl_grmpn.planning import greedy_path
 
     start = _start_node(graph, a.start)
     with torch.no_grad():
@@ -124,7 +124,7 @@ def _plot_scene(a, graph) -> int:
     predicted, values = None, None
     if a.checkpoint is not None:
         from torchrl_grmpn.trainers.cli import _load_net
-        from torchrl_grmpn.trainers.planning import greedy_path
+        from torchrl_grmpn.planning import greedy_path
 
         net = _load_net(a.checkpoint)
         kwargs = {} if a.steps is None else {"steps": a.steps}

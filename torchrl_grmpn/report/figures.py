@@ -110,7 +110,7 @@ def value_maps(net, graph: TensorDictBase, path: str | os.PathLike | None, *, st
     from matplotlib.colors import Normalize
 
     from torchrl_grmpn.graphs.expert import shortest_path
-    from torchrl_grmpn.trainers.planning import greedy_path
+    from torchrl_grmpn.planning import greedy_path
 
     plt = _plt()
     g = graph[:1].copy()

@@ -10,10 +10,9 @@ gloo on CPU, NCCL on CUDA)::
 Extra test datasets (e.g. Table 4's 500-node roadmaps, with ``steps: auto``) are a config's
 ``test_sets`` (:mod:`torchrl_grmpn.trainers.testsets`).
 
-A Baxter arm motion with a trained planner, beside Dijkstra and OMPL PRM*:
-:func:`~torchrl_grmpn.trainers.arm_planning.plan_arm_motion` (``grmpn plan-arm``).
+What a user does with a trained planner (plan on a graph, plan a Baxter arm motion) lives in
+:mod:`torchrl_grmpn.planning`; the run logic of ``grmpn train`` in :mod:`torchrl_grmpn.trainers.run`.
 """
-from torchrl_grmpn.trainers.arm_planning import ArmPlan, plan_arm_motion, random_free_configuration
 from torchrl_grmpn.checkpoints import build_model, load_model, read_model_file, save_model
 from torchrl_grmpn.trainers.evaluation import evaluate_planner, planner_logits
 from torchrl_grmpn.trainers.hooks import LRSchedulerHook, MinibatchSampler, TrainingClock, ValidationHook
@@ -38,7 +37,4 @@ __all__ = [
     "as_graph_batch",
     "make_logger",
     "seed_everything",
-    "plan_arm_motion",
-    "ArmPlan",
-    "random_free_configuration",
 ]

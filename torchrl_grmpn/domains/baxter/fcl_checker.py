@@ -44,7 +44,7 @@ import numpy as np
 from torchrl_grmpn.domains.baxter.robot import BaxterArm, Geom
 from torchrl_grmpn.domains.baxter.scene import Scene
 
-__all__ = ["FCLChecker"]
+__all__ = ["FCLChecker", "default_arm"]
 
 log = logging.getLogger(__name__)
 
@@ -121,7 +121,7 @@ class FCLChecker:
     """
 
     def __init__(self, scene: Scene | None = None, arm: BaxterArm | None = None, self_collision: bool = True):
-        self.arm = arm if arm is not None else _default_arm()
+        self.arm = arm if arm is not None else default_arm()
         self.self_collision = bool(self_collision)
         geoms = self.arm.arm_geoms
         self._arm_objs = [fcl.CollisionObject(_fcl_geometry(g)) for g in geoms]
@@ -270,7 +270,8 @@ class FCLChecker:
 _ARM: BaxterArm | None = None
 
 
-def _default_arm() -> BaxterArm:
+def default_arm() -> BaxterArm:
+    """The process's one :class:`~torchrl_grmpn.domains.baxter.robot.BaxterArm` (built on first use)."""
     global _ARM
     if _ARM is None:
         _ARM = BaxterArm()

@@ -18,19 +18,13 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.sparse.csgraph import connected_components
 
+from torchrl_grmpn.domains.baxter.checkers import torch_checker
+from torchrl_grmpn.domains.baxter.ompl_expert import ompl_prm_star
+from torchrl_grmpn.domains.baxter.prm import batched_prm
+from torchrl_grmpn.domains.baxter.scene import random_scene
 from torchrl_grmpn.domains.registry import GraphSample, register_generator
 
 __all__ = ["baxter_generator"]
-
-_CHECKERS: dict = {}
-
-
-def _torch_checker(device: str):
-    from torchrl_grmpn.domains.baxter.torch_checker import TorchChecker
-
-    if device not in _CHECKERS:
-        _CHECKERS[device] = TorchChecker(None, device=device)
-    return _CHECKERS[device]
 
 
 @register_generator("baxter")
@@ -57,9 +51,6 @@ def baxter_generator(
         expert: ``"torch"`` (batched PRM*) or ``"ompl"`` (OMPL PRM* with the FCL checker).
         device: device of the torch checker.
     """
-    from torchrl_grmpn.domains.baxter.prm import batched_prm
-    from torchrl_grmpn.domains.baxter.scene import random_scene
-
     if expert not in ("torch", "ompl"):
         raise ValueError(f"expert must be 'torch' or 'ompl', got {expert!r}")
     if num_nodes <= num_starts:
@@ -67,12 +58,10 @@ def baxter_generator(
     for _ in range(max_tries):
         scene = random_scene(rng, n_tables=n_tables)
         if expert == "torch":
-            chk = _torch_checker(device)
+            chk = torch_checker(device)
             chk.set_scene(scene)
             pos, edges, cost = batched_prm(chk, num_nodes, rng, k=k, resolution=resolution)
         else:
-            from torchrl_grmpn.domains.baxter.ompl_expert import ompl_prm_star
-
             pos, edges, cost = ompl_prm_star(scene, num_nodes, seed=int(rng.integers(2**31 - 1)), resolution=resolution)
         n = len(pos)
         A = sp.coo_matrix((np.ones(len(edges)), (edges[:, 0], edges[:, 1])), shape=(n, n))

@@ -10,7 +10,7 @@ resolution (a fraction of the space's maximum extent :math:`\\sqrt{\\sum_j r_j^2
 ``PlannerData`` has no edge-weight accessor, so edge costs are recomputed as joint-space lengths.
 
 :func:`ompl_prm_star_solve` answers one start-goal query with PRM* in a wall-time budget (the baseline of
-:func:`~torchrl_grmpn.trainers.arm_planning.plan_arm_motion`).
+:func:`~torchrl_grmpn.planning.plan_arm_motion`).
 
 Examples:
     >>> import numpy as np
