@@ -26,7 +26,7 @@ if __name__ == "__main__":
     import torch
 
     import torchrl_grmpn as tg
-    from torchrl_grmpn.report.paper_tables import GRMPN_RECIPE, steps_range_recipe
+    from torchrl_grmpn.report.paper.recipes import GRMPN_RECIPE, steps_range_recipe
     from torchrl_grmpn.objectives import GrMPNImitationLoss
     from torchrl_grmpn.trainers import ImitationTrainer, seed_everything
 

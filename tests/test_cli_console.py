@@ -3,7 +3,7 @@ import logging
 
 import torchrl_grmpn as tg
 from torchrl_grmpn.objectives import GrMPNImitationLoss
-from torchrl_grmpn.report.figures import value_maps
+from torchrl_grmpn.report.plots.figures import value_maps
 from torchrl_grmpn.trainers import ImitationTrainer
 
 
@@ -36,7 +36,7 @@ def test_one_short_info_line_per_epoch_and_every_metric_in_the_csv_log(tmp_path,
 
     from omegaconf import OmegaConf
 
-    from torchrl_grmpn.trainers.cli import write_learning_curves
+    from torchrl_grmpn.report.plots.figures import write_learning_curves
 
     cfg = OmegaConf.create({"log_dir": str(tmp_path / "logs"), "exp_name": "run"})
     assert write_learning_curves(cfg, tmp_path / "ckpt" / "curves.png").stat().st_size > 5000

@@ -28,11 +28,12 @@ import json
 import logging
 import os
 import pathlib
-import zipfile
 from typing import Any, Mapping
+import zipfile
 
-import torch
+from hydra.utils import instantiate
 from torch import nn
+import torch
 
 from torchrl_grmpn.data.atomic import atomic_path
 
@@ -228,7 +229,6 @@ def upgrade_model_file(path: str | os.PathLike, out: str | os.PathLike | None = 
 
 def build_model(model: Mapping[str, Any]) -> nn.Module:
     """Instantiate a model from its config (``_target_`` + keyword arguments) with Hydra."""
-    from hydra.utils import instantiate
 
     if not isinstance(model, Mapping):
         raise TypeError(f"model must be a mapping (a model config), got {type(model).__name__}")

@@ -15,9 +15,16 @@ from __future__ import annotations
 import logging
 import pathlib
 import time
-from typing import Sequence
 
-__all__ = ["main", "run_demo"]
+from torchrl_grmpn import data
+from torchrl_grmpn.objectives import GrMPNImitationLoss
+from torchrl_grmpn.report.paper.recipes import GRMPN_RECIPE, steps_range_recipe
+from torchrl_grmpn.report.plots.figures import learning_curves
+from torchrl_grmpn.report.plots.figures import value_maps
+from torchrl_grmpn.trainers import ImitationTrainer, build_model, load_model, seed_everything
+from torchrl_grmpn.trainers.run import evaluate_with_progress
+
+__all__ = ["run_demo"]
 
 log = logging.getLogger(__name__)
 
@@ -30,13 +37,6 @@ def run_demo(out: str | pathlib.Path = "demo_out", *, train: int = 300, val: int
     ``progress`` (default: whether this module logs at INFO) shows the generation, training and
     evaluation bars.
     """
-    from torchrl_grmpn import data
-    from torchrl_grmpn.objectives import GrMPNImitationLoss
-    from torchrl_grmpn.report.figures import value_maps
-    from torchrl_grmpn.report.paper_tables import GRMPN_RECIPE, steps_range_recipe
-    from torchrl_grmpn.trainers import ImitationTrainer, build_model, load_model, seed_everything
-    from torchrl_grmpn.trainers.cli import evaluate_with_progress
-    from torchrl_grmpn.report.figures import learning_curves
 
     t0 = time.time()
     progress = log.isEnabledFor(logging.INFO) if progress is None else bool(progress)
@@ -69,29 +69,3 @@ def run_demo(out: str | pathlib.Path = "demo_out", *, train: int = 300, val: int
     curves = learning_curves(out / "logs" / "demo", out / "curves.png")
     return {"metrics": metrics, "figure": fig, "curves": curves, "checkpoint": out / "checkpoints" / "best.pt",
             "seconds": time.time() - t0}
-
-
-def main(argv: Sequence[str] = ()) -> int:
-    from torchrl_grmpn.cli import command_parser
-
-    p = command_parser("grmpn demo", "Generate a small set of 16x16 mazes, train GrMPN-GAT on it, evaluate it on "
-                       "the test mazes, and write a metrics table, learning curves and a value-map figure "
-                       "(a few minutes on 2 CPU cores; a second run resumes).",
-                       ["grmpn demo", "grmpn demo --out /tmp/demo --train 100 --epochs 5"])
-    p.add_argument("--out", default="demo_out", help="output directory (a second run resumes there)")
-    p.add_argument("--train", type=int, default=300, help="training mazes")
-    p.add_argument("--epochs", type=int, default=20)
-    p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--workers", type=int, default=1, help="processes for maze generation")
-    a = p.parse_args(list(argv))
-    from torchrl_grmpn.data.atomic import write_text_atomic
-    from torchrl_grmpn.trainers.cli import format_metrics
-
-    r = run_demo(a.out, train=a.train, epochs=a.epochs, seed=a.seed, workers=a.workers)
-    table = format_metrics({"GrMPN-GAT (maze 16x16, test)": r["metrics"]})
-    table_path = pathlib.Path(a.out) / "metrics.md"
-    write_text_atomic(table_path, table + "\n")
-    print(f"\n{table}\n")
-    print(f"best model: {r['checkpoint']} ({r['seconds']:.0f} s in all)\ntable: {table_path}\n"
-          f"learning curves: {r['curves']}\nvalue maps: {r['figure']}")
-    return 0

@@ -81,12 +81,12 @@ with torch.no_grad():
 # Value maps per processing step
 # ------------------------------
 # ``"values"`` holds the decoded value of every node after every step (``[B, k, N]``).
-# :func:`torchrl_grmpn.report.figures.value_maps` draws them, as ``grmpn plot values`` and ``make demo``
+# :func:`torchrl_grmpn.report.plots.figures.value_maps` draws them, as ``grmpn plot values`` and ``make demo``
 # do: nodes sit at their ``(row, col)`` cell, obstacle cells stay blank, one colour bar; the last panel
 # adds the greedy path of the planner beside Dijkstra's from the farthest reachable cell. The value
 # spreads out from the goal one neighbourhood per step, as value iteration would.
 
-from torchrl_grmpn.report.figures import value_maps
+from torchrl_grmpn.report.plots.figures import value_maps
 
 fig = value_maps(best, test[:1], None, title="GrMPN-GAT on a test maze")
 

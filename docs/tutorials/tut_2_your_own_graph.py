@@ -127,12 +127,12 @@ m = tg.metrics.evaluate(net, g, threshold=0.1, steps=steps)
 print({k: round(m[k], 3) for k in ("acc", "succ", "diff_gvin", "gppn_succ")}, f"over {m['num_starts']} starts")
 
 # %%
-# The value map and both paths, drawn by :func:`torchrl_grmpn.report.figures.value_maps` (as
+# The value map and both paths, drawn by :func:`torchrl_grmpn.report.plots.figures.value_maps` (as
 # ``grmpn plot values`` draws them): the values after a few processing steps on the colour scale of
 # the final ones (a node the goal's value has not reached yet shows the lowest colour), then the
 # planner's greedy path beside Dijkstra's from the same start.
 
-from torchrl_grmpn.report.figures import value_maps
+from torchrl_grmpn.report.plots.figures import value_maps
 
 fig = value_maps(net, g, None, steps=steps, start=s, title="GrMPN-BF on your own graph (zero-shot)")
 plt.show()

@@ -33,7 +33,7 @@ import numpy as np
 
 import torchrl_grmpn as tg
 from torchrl_grmpn.domains.baxter import random_scene
-from torchrl_grmpn.report.baxter_plot import plot_arm_motion
+from torchrl_grmpn.report.plots.baxter_plot import plot_arm_motion
 from torchrl_grmpn.planning import format_arm_plan, plan_arm_motion, random_free_configuration
 
 TINY = os.environ.get("GRMPN_TUTORIAL_SCALE", "full") == "tiny"

@@ -34,8 +34,8 @@ import torch
 
 import torchrl_grmpn as tg
 from torchrl_grmpn.domains.prm2d import prm2d
-from torchrl_grmpn.report.analysis import neighbour_gaps, value_readout_ceiling
-from torchrl_grmpn.report.prm2d_plot import plot_prm2d
+from torchrl_grmpn.report.experiments.analysis import neighbour_gaps, value_readout_ceiling
+from torchrl_grmpn.report.plots.prm2d_plot import plot_prm2d
 from torchrl_grmpn.planning import greedy_path
 
 TINY = os.environ.get("GRMPN_TUTORIAL_SCALE", "full") == "tiny"

@@ -1,7 +1,7 @@
 import yaml
 
 import torchrl_grmpn as tg
-from torchrl_grmpn.data.cli import main
+from torchrl_grmpn.cli.generate import main
 from torchrl_grmpn.data.presets import PRESET_FIELDS, preset_dir
 
 

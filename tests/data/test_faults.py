@@ -94,7 +94,7 @@ def test_a_disk_full_during_generation_leaves_the_old_dataset_or_nothing(tmp_pat
 
 @pytest.mark.parametrize("fault", ["half write", "fsync"])
 def test_a_failed_results_file_write_leaves_the_previous_file(tmp_path, monkeypatch, fault):
-    from torchrl_grmpn.report.results_markdown import write_results  # the results file's writer
+    from torchrl_grmpn.report.paper.merge import write_results  # the results file's writer
 
     path = tmp_path / "results.md"
     atomic.write_text_atomic(path, "# Results\n\nold, valid\n")

@@ -3,7 +3,7 @@ import pathlib
 import re
 import shutil
 
-from torchrl_grmpn.report.results_markdown import SUMMARY_MARKER, read_summary_block, summary_block
+from torchrl_grmpn.report.paper.summary import SUMMARY_MARKER, read_summary_block, summary_block
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 README, RESULTS = ROOT / "README.md", ROOT / "docs" / "results.md"
@@ -42,7 +42,7 @@ def test_summary_blocks_are_generated_from_the_results_tables():
 
 def test_collect_writes_the_readme_table(tmp_path):
     """`grmpn reproduce table7 --collect` on a copy of the repository's files leaves the README's table as it is."""
-    from torchrl_grmpn.report.reproduce import main
+    from torchrl_grmpn.cli.reproduce import main
 
     (tmp_path / "docs").mkdir()
     shutil.copy(RESULTS, tmp_path / "docs" / "results.md")

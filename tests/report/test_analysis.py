@@ -5,7 +5,7 @@ import pytest
 import torch
 
 import torchrl_grmpn as tg
-from torchrl_grmpn.report.analysis import (accuracy_by_gap, accuracy_by_hops, accuracy_under_scaling, hop_profile,
+from torchrl_grmpn.report.experiments.analysis import (accuracy_by_gap, accuracy_by_hops, accuracy_under_scaling, hop_profile,
                                           neighbour_gaps)
 
 
@@ -47,7 +47,7 @@ def _graphs(kind, num_nodes, n=4):
 def test_value_readout_ceiling_is_one_on_unit_costs_and_below_one_on_dense_euclidean_graphs():
     from torchrl_grmpn.graphs.expert import cost_to_go
     from torchrl_grmpn.metrics import optimal_moves
-    from torchrl_grmpn.report.analysis import value_readout_ceiling
+    from torchrl_grmpn.report.experiments.analysis import value_readout_ceiling
 
     assert value_readout_ceiling(_path(6)) == 1.0
     dense = _graphs("dense", 60)

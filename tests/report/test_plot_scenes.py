@@ -2,7 +2,7 @@
 import pytest
 
 import torchrl_grmpn as tg
-from torchrl_grmpn.report.cli import main
+from torchrl_grmpn.cli.plot import main
 
 
 def _png(path):

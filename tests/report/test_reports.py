@@ -1,9 +1,10 @@
 import pytest
 
 import torchrl_grmpn as tg
-from torchrl_grmpn.report.figures import value_maps
-from torchrl_grmpn.report.paper_tables import (BASELINE_LOSS, BASELINE_TRAINER, GRMPN_RECIPE, WEIGHTED_GRAPH_RECIPE,
-                                              preset_text, rows)
+from torchrl_grmpn.report.plots.figures import value_maps
+from torchrl_grmpn.report.paper.presets import preset_text
+from torchrl_grmpn.report.paper.recipes import BASELINE_LOSS, BASELINE_TRAINER, GRMPN_RECIPE, WEIGHTED_GRAPH_RECIPE
+from torchrl_grmpn.report.paper.tables import rows
 from torchrl_grmpn.trainers.config import CONFIG_DIR, compose
 
 

@@ -3,8 +3,9 @@ import json
 
 import pytest
 
-from torchrl_grmpn.report.paper_tables import rows
-from torchrl_grmpn.report.reproduce import main, select_rows
+from torchrl_grmpn.report.paper.tables import rows
+from torchrl_grmpn.cli.reproduce import main
+from torchrl_grmpn.report.paper.reproduce import select_rows
 
 
 def test_quick_table1_writes_every_row_with_paper_beside_ours(tmp_path, capsys):

@@ -1,6 +1,7 @@
 """The results section's markdown: paper beside ours, kept rows, the status and recipe columns."""
-from torchrl_grmpn.report.paper_tables import columns, rows
-from torchrl_grmpn.report.results_markdown import _recipe, results_markdown, write_results
+from torchrl_grmpn.report.paper.merge import write_results
+from torchrl_grmpn.report.paper.results import _recipe, results_markdown
+from torchrl_grmpn.report.paper.tables import columns, rows
 
 
 def test_results_markdown_both_diff_conventions_and_missing_rows():

@@ -6,8 +6,8 @@ import json
 import torch
 
 import torchrl_grmpn as tg
-from torchrl_grmpn.report import scale
-from torchrl_grmpn.report.scale import STEP_MULTIPLES, ScaleSet
+from torchrl_grmpn.report.experiments import scale
+from torchrl_grmpn.report.experiments.scale import STEP_MULTIPLES, ScaleSet
 
 TINY = {"tiny_delaunay": ScaleSet("Delaunay, 40 nodes", "delaunay", {"num_nodes": 40}, 2, 0.1, 0),
         "tiny_streets": ScaleSet("streets 5×5", "streets", {"size": 5}, 2, 0.1, 1)}

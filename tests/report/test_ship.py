@@ -4,8 +4,8 @@ import json
 import pytest
 from omegaconf import OmegaConf
 
-from torchrl_grmpn.report.row_runs import find_row, row_config
-from torchrl_grmpn.report.ship import ship_pretrained
+from torchrl_grmpn.report.paper.runs import find_row, row_config
+from torchrl_grmpn.report.paper.ship import ship_pretrained
 from torchrl_grmpn.trainers import build_model
 from torchrl_grmpn.checkpoints import load_model, save_model
 

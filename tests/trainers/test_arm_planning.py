@@ -308,7 +308,7 @@ def _gif(path, frames=None):
 
 
 def test_arm_gif_is_a_valid_animation(query, oracle_plan, tmp_path):
-    from torchrl_grmpn.report.baxter_plot import resample_path, write_arm_gif
+    from torchrl_grmpn.report.plots.baxter_plot import resample_path, write_arm_gif
 
     out = tmp_path / "arm.gif"
     out.write_bytes(b"old")

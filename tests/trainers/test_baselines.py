@@ -8,7 +8,7 @@ from omegaconf import OmegaConf
 import torchrl_grmpn as tg
 from torchrl_grmpn.trainers import load_model, read_model_file
 from torchrl_grmpn.trainers.build import build_trainer, load_splits
-from torchrl_grmpn.trainers.cli import run_training
+from torchrl_grmpn.trainers.run import run_training
 from torchrl_grmpn.trainers.config import compose
 
 

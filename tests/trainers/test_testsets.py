@@ -7,7 +7,7 @@ from omegaconf import OmegaConf
 import torchrl_grmpn as tg
 from torchrl_grmpn.modules.steps import suggest_steps
 from torchrl_grmpn.trainers.build import load_splits
-from torchrl_grmpn.trainers.cli import run_training
+from torchrl_grmpn.trainers.run import run_training
 from torchrl_grmpn.trainers.config import compose
 from torchrl_grmpn.trainers.imitation import as_graph_batch
 from torchrl_grmpn.trainers.testsets import collect_test_sets, evaluate_test_sets

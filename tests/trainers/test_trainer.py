@@ -8,7 +8,7 @@ import torchrl_grmpn as tg
 from torchrl_grmpn.graphs import keys as K
 from torchrl_grmpn.objectives import GrMPNImitationLoss
 from torchrl_grmpn.trainers import ImitationTrainer, load_model, read_model_file
-from torchrl_grmpn.trainers.cli import plan_main
+from torchrl_grmpn.cli.plan import main as plan_main
 from torchrl_grmpn.trainers.config import compose
 from torchrl_grmpn.trainers.build import build_trainer
 
@@ -137,7 +137,7 @@ def test_resume_from_a_checkpoint_without_the_clock_marks_the_wall_time_incomple
 def test_a_checkpoint_without_the_clock_takes_the_earlier_time_from_its_runs_metrics(tmp_path, monkeypatch):
     import json
 
-    from torchrl_grmpn.trainers.cli import carry_recorded_wall_time
+    from torchrl_grmpn.trainers.run import carry_recorded_wall_time
 
     trainer = _legacy_run(tmp_path, monkeypatch)
     metrics = tmp_path / "metrics.json"

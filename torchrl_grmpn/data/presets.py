@@ -17,11 +17,13 @@ Examples:
 """
 from __future__ import annotations
 
-import os
 from importlib import resources
+import os
 from pathlib import Path
 
 import yaml
+
+from torchrl_grmpn.data.writer import generate
 
 __all__ = ["PRESET_FIELDS", "preset_dir", "list_presets", "load_preset", "generate_preset"]
 
@@ -68,7 +70,6 @@ def generate_preset(
     name: str, *, out: str | os.PathLike | None = None, workers: int = 1, progress: bool = True, overwrite: bool = False
 ) -> Path:
     """Generate the dataset of preset ``name`` into ``out`` (default: the preset's ``root``)."""
-    from torchrl_grmpn.data.writer import generate
 
     p = load_preset(name)
     return generate(

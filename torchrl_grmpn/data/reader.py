@@ -19,12 +19,13 @@ import os
 from pathlib import Path
 from typing import Iterator
 
-import torch
 from tensordict import TensorDict, TensorDictBase
+import torch
 
+from torchrl_grmpn.data.manifest import read_manifest, verify as _verify
+from torchrl_grmpn.data.samplers import size_buckets
 from torchrl_grmpn.graphs import keys as K
 from torchrl_grmpn.graphs.batching import trim as _trim
-from torchrl_grmpn.data.manifest import read_manifest, verify as _verify
 
 __all__ = ["load", "GraphDataset", "GraphSplit", "WASTE_THRESHOLD"]
 
@@ -121,7 +122,6 @@ class GraphSplit:
             ...     [b.batch_size[0] for b in sp.batches(2)]
             [2, 2, 1]
         """
-        from torchrl_grmpn.data.samplers import size_buckets
 
         if not isinstance(batch_size, int) or batch_size < 1:
             raise ValueError(f"batch_size must be an int >= 1, got {batch_size!r}")

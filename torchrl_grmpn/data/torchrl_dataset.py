@@ -26,10 +26,11 @@ from torchrl.data.datasets import register_dataset
 from torchrl.data.datasets.common import BaseDatasetExperienceReplay
 from torchrl.data.replay_buffers import ImmutableDatasetWriter, Sampler, TensorStorage
 
-from torchrl_grmpn.graphs.batching import trim as _trim
 from torchrl_grmpn.data.manifest import MANIFEST
+from torchrl_grmpn.data.presets import generate_preset, list_presets, load_preset
 from torchrl_grmpn.data.reader import WASTE_THRESHOLD, load
 from torchrl_grmpn.data.samplers import BucketSampler, DemoSampler, GraphSampler
+from torchrl_grmpn.graphs.batching import trim as _trim
 
 __all__ = ["GrMPNExperienceReplay", "replay_buffer"]
 
@@ -40,7 +41,6 @@ def _resolve(dataset_id: str, root: str | None, download: bool, workers: int) ->
     path = Path(dataset_id) if root is None else Path(root) / dataset_id
     if (path / MANIFEST).is_file():
         return path
-    from torchrl_grmpn.data.presets import generate_preset, list_presets, load_preset
 
     if dataset_id in list_presets():
         preset = load_preset(dataset_id)

@@ -16,21 +16,20 @@ which is not a dataset and is removed by the next run.
 """
 from __future__ import annotations
 
+from contextlib import contextmanager
 import hashlib
 import inspect
 import json
 import logging
 import multiprocessing as mp
 import os
+from pathlib import Path
 import shutil
 import tempfile
-from contextlib import contextmanager
-from pathlib import Path
 from typing import Any, Iterable, Iterator, Mapping
 
 import numpy as np
 
-from torchrl_grmpn.domains.registry import GraphSample, get_generator
 from torchrl_grmpn.data.collate import collate, sizes
 from torchrl_grmpn.data.manifest import (
     FORMAT,
@@ -41,6 +40,7 @@ from torchrl_grmpn.data.manifest import (
     read_manifest,
     write_json_atomic,
 )
+from torchrl_grmpn.domains.registry import GraphSample, get_generator
 
 __all__ = ["generate", "item_rng", "structure_hash"]
 
@@ -222,7 +222,7 @@ def generate(
         seed: base seed; each item is seeded by ``(seed, split, index)``.
         workers: generator processes (``fork`` where available; workers run numpy only).
         split_params: per-split overrides of ``params``, e.g. ``{"test": {"num_nodes": 100}}``.
-        progress: show a tqdm progress bar.
+        progress: show a progress bar (on a terminal only).
         chunk_size: graphs labelled per :func:`~torchrl_grmpn.graphs.with_expert` call (bounds memory).
         **params: generator keyword arguments (JSON values), e.g. ``size=16``.
 
@@ -271,7 +271,7 @@ def generate(
 
 def _generate_locked(out, config, counts, per_split, generator, seed, workers, start_method, chunk_size,
                      progress, overwrite) -> Path:
-    from tqdm.auto import tqdm
+    from torchrl_grmpn.progress import progress_bar
 
     if out.exists():
         try:
@@ -289,7 +289,7 @@ def _generate_locked(out, config, counts, per_split, generator, seed, workers, s
     tmp = Path(tempfile.mkdtemp(dir=out.parent, prefix=f".{out.name}.tmp-{os.getpid()}-"))
     try:
         total = sum(counts.values())
-        bar = tqdm(total=total, desc=f"generate {generator}", disable=not progress, unit="graph")
+        bar = progress_bar(total=total, desc=f"generate {generator}", unit="graph", enabled=progress)
         tasks = [(generator, per_split[s], int(seed), s, i, 0) for s in counts for i in range(counts[s])]
         results = _run(tasks, workers, start_method, bar)
         by_split, at = {}, 0

@@ -26,6 +26,7 @@ from __future__ import annotations
 from typing import Sequence
 
 import numpy as np
+from scipy.ndimage import label
 
 from torchrl_grmpn.domains.registry import GraphSample, register_generator
 
@@ -229,8 +230,6 @@ def vin_gridworld(
 
 
 def _component(free: np.ndarray, cell: tuple[int, int]) -> np.ndarray:
-    from scipy.ndimage import label
-
     lab, _ = label(free, structure=np.ones((3, 3), dtype=int))
     return lab == lab[cell]
 

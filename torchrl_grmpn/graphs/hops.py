@@ -4,7 +4,7 @@ One message-passing step carries value information one hop, so a planner with :m
 steps knows nothing of the goal at a node :math:`i` with :math:`h(i) > k`. The hop counts choose
 :math:`k` at test time (:mod:`torchrl_grmpn.modules.steps`), mask the step outputs that
 cannot know the expert's move yet (:class:`~torchrl_grmpn.objectives.GrMPNImitationLoss` with
-``horizon_mask=True``) and split a planner's Acc by distance (:mod:`torchrl_grmpn.report.analysis`).
+``horizon_mask=True``) and split a planner's Acc by distance (:mod:`torchrl_grmpn.report.experiments.analysis`).
 """
 from __future__ import annotations
 
@@ -12,9 +12,9 @@ import math
 
 import numpy as np
 import scipy.sparse as sp
-import torch
 from scipy.sparse.csgraph import dijkstra
 from tensordict import TensorDictBase
+import torch
 
 from torchrl_grmpn.graphs import keys as K
 from torchrl_grmpn.graphs.validation import check_graph_batch

@@ -8,6 +8,7 @@ from typing import Any, Mapping
 from hydra.utils import instantiate
 from omegaconf import DictConfig, OmegaConf
 
+from torchrl_grmpn import data
 from torchrl_grmpn.trainers.imitation import ImitationTrainer, seed_everything
 
 __all__ = ["dataset_path", "load_splits", "build_trainer", "eval_kwargs"]
@@ -23,7 +24,6 @@ def dataset_path(env: Mapping[str, Any]) -> pathlib.Path:
 def load_splits(env: Mapping[str, Any], splits=("train", "val", "test"), *, generate: bool = True,
                 workers: int = 1) -> dict[str, Any]:
     """Load (generating first when missing) the dataset of ``env`` and return its splits."""
-    from torchrl_grmpn import data
 
     path = dataset_path(env)
     if not path.exists():

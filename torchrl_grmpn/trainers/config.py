@@ -23,11 +23,14 @@ with Hydra's compose API.
 """
 from __future__ import annotations
 
-import pathlib
 from dataclasses import dataclass, field
+import pathlib
 from typing import Any, List, Optional, Sequence
 
+from hydra import compose as hydra_compose
+from hydra import initialize_config_dir
 from hydra.core.config_store import ConfigStore
+from hydra.core.global_hydra import GlobalHydra
 from omegaconf import MISSING, DictConfig, OmegaConf
 from torchrl.trainers.algorithms.configs.trainers import TrainerConfig  # noqa: F401  (registers TorchRL's)
 
@@ -277,9 +280,6 @@ def compose(
         >>> cfg.model.variant, cfg.trainer.epochs, cfg.trainer.optimizer, cfg.trainer.lr
         ('gn', 3, 'rmsprop', 0.001)
     """
-    from hydra import compose as hydra_compose
-    from hydra import initialize_config_dir
-    from hydra.core.global_hydra import GlobalHydra
 
     register_configs()
     config_dir = pathlib.Path(config_dir or CONFIG_DIR).resolve()

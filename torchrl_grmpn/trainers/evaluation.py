@@ -1,13 +1,14 @@
 """Evaluate a planner on a graph batch: Acc / Succ / Diff through :mod:`torchrl_grmpn.metrics`."""
 from __future__ import annotations
 
-import torch
 from tensordict import TensorDictBase
 from tensordict.nn import TensorDictModuleBase
+import torch
 
 from torchrl_grmpn import metrics
 from torchrl_grmpn.graphs import keys as K
 from torchrl_grmpn.modules.base import PlannerModule
+from torchrl_grmpn.progress import progress_bar
 
 __all__ = ["planner_logits", "evaluate_planner"]
 
@@ -15,7 +16,7 @@ __all__ = ["planner_logits", "evaluate_planner"]
 @torch.no_grad()
 def planner_logits(
     net: TensorDictModuleBase, graphs: TensorDictBase, *, batch_size: int = 64, steps: int | str | None = None,
-    anytime: bool | None = None,
+    anytime: bool | None = None, progress: str | None = None,
 ) -> torch.Tensor:
     """Final slot logits ``[B, N, K]`` of ``net`` on ``graphs``, computed ``batch_size`` graphs at a time.
 
@@ -27,6 +28,8 @@ def planner_logits(
             ``"auto"``, chosen per chunk), default the model's own.
         anytime: keep the best move any step found at every node (:mod:`~torchrl_grmpn.modules.anytime`);
             ``None``: the planner's default.
+        progress: the label of a progress bar over the graphs (:func:`~torchrl_grmpn.progress.progress_bar`:
+            on a terminal only), or ``None`` for none.
 
     Examples:
         >>> import torch
@@ -50,12 +53,15 @@ def planner_logits(
     was_training = getattr(net, "training", False)
     if hasattr(net, "eval"):
         net.eval()
+    n = graphs.batch_size[0]
     try:
-        outs = []
-        for start in range(0, graphs.batch_size[0], batch_size):
-            chunk = graphs[start : start + batch_size].copy()
-            td = net(chunk, **call)
-            outs.append(td.get(K.LOGITS))
+        with progress_bar(total=n, desc=progress, unit="graph", enabled=progress is not None) as bar:
+            outs = []
+            for start in range(0, n, batch_size):
+                chunk = graphs[start : start + batch_size].copy()
+                td = net(chunk, **call)
+                outs.append(td.get(K.LOGITS))
+                bar.update(chunk.batch_size[0])
         return torch.cat(outs, 0)
     finally:
         if was_training and hasattr(net, "train"):
@@ -73,12 +79,13 @@ def evaluate_planner(
     threshold: float = 3.0,
     nodes: str = "all",
     starts: str = "all",
+    progress: str | None = None,
 ) -> dict[str, float]:
     """Metrics of ``net`` on ``graphs``, pooled over every node of the batch.
 
     The logits come from :func:`planner_logits`, the numbers from :func:`torchrl_grmpn.metrics.evaluate`
     (Acc on ``nodes``, Succ / Diff under both conventions / %Opt from ``starts``). Rates are fractions
-    in ``[0, 1]``.
+    in ``[0, 1]``. ``progress`` labels a bar over the forward passes (on a terminal only).
 
     Examples:
         >>> import torch
@@ -93,6 +100,6 @@ def evaluate_planner(
     for name, value in (("nodes", nodes), ("starts", starts)):
         if value not in ("all", "demo"):
             raise ValueError(f"{name} must be 'all' or 'demo', got {value!r}")
-    logits = planner_logits(net, graphs, batch_size=batch_size, steps=steps, anytime=anytime)
+    logits = planner_logits(net, graphs, batch_size=batch_size, steps=steps, anytime=anytime, progress=progress)
     out = metrics.evaluate(logits, graphs, convention=convention, threshold=threshold, nodes=nodes, starts=starts)
     return {k: float(v) for k, v in out.items()}

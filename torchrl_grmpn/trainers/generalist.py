@@ -4,7 +4,7 @@ The training mix (:data:`TRAIN_MIX`) holds small graphs (at most 200 nodes) of s
 16x16 mazes, Sparse and Tree-like irregular graphs, PRM roadmaps (8 nearest neighbours, which keeps the
 slot count low; the PRM* roadmaps of the scale evaluation join about 25) and Delaunay triangulations. The
 street grids, k-nearest-neighbour and random geometric graphs of :mod:`torchrl_grmpn.domains.families`
-are held out: the scale evaluation (:mod:`torchrl_grmpn.report.scale`) tests on them zero-shot.
+are held out: the scale evaluation (:mod:`torchrl_grmpn.report.experiments.scale`) tests on them zero-shot.
 Validation (:data:`VAL_MIX`) uses larger graphs of the training families, at ``steps="auto"`` with
 ``anytime=True``, as the planner is used (the raw policy of a long run says little about what it plans).
 
@@ -19,30 +19,37 @@ iteration over learned edge costs, run to its fixed point, with the loss of
 :data:`torchrl_grmpn.objectives.BELLMAN_LOSS` (:data:`RECIPES`). It ships as ``grmpn-bf-general``, the default
 planner for a user's graph.
 
-``python -m torchrl_grmpn.trainers.generalist --out runs/generalist [--recipe bf]`` trains it (resumable);
+``grmpn generalist --out runs/generalist [--recipe bf]`` trains it (resumable);
 ``... --ship`` copies its selected model into the package as ``grmpn-general`` (``grmpn-bf-general``)
 (:func:`ship_generalist`).
 """
 from __future__ import annotations
 
-import argparse
+from dataclasses import dataclass
 import json
 import logging
 import pathlib
-from dataclasses import dataclass
+import shutil
+import tempfile
 from typing import Any, Mapping, Sequence
 
 import numpy as np
 from tensordict import TensorDict
 
+from torchrl_grmpn.checkpoints import build_model
 from torchrl_grmpn.checkpoints import read_model_file
+from torchrl_grmpn.data.collate import collate
+from torchrl_grmpn.domains import get_generator
 from torchrl_grmpn.graphs import keys as K
-from torchrl_grmpn.pretrained import PRETRAINED_DIR, publish
+from torchrl_grmpn.graphs import stack
+from torchrl_grmpn.objectives import GrMPNImitationLoss
 from torchrl_grmpn.objectives.imitation import BELLMAN_LOSS
+from torchrl_grmpn.pretrained import PRETRAINED_DIR, publish
+from torchrl_grmpn.trainers.imitation import ImitationTrainer, seed_everything
 
 __all__ = ["TRAIN_MIX", "VAL_MIX", "GENERALIST_MODEL", "GENERALIST_LOSS", "GENERALIST_TRAINER", "SHIPPED_NAME",
            "Recipe", "RECIPES",
-           "mixed_batch", "train_generalist", "ship_generalist", "main"]
+           "mixed_batch", "train_generalist", "ship_generalist", ]
 
 log = logging.getLogger(__name__)
 
@@ -99,9 +106,6 @@ def mixed_batch(mix: Sequence[tuple[str, Mapping[str, Any], int]], seed: int) ->
         >>> gb.batch_size, sorted(gb.keys())
         (torch.Size([3]), ['demo', 'expert', 'goal', 'graph'])
     """
-    from torchrl_grmpn.data.collate import collate
-    from torchrl_grmpn.domains import get_generator
-    from torchrl_grmpn.graphs import stack
 
     parts = []
     for i, (name, params, num) in enumerate(mix):
@@ -115,8 +119,6 @@ def mixed_batch(mix: Sequence[tuple[str, Mapping[str, Any], int]], seed: int) ->
 def _cached(path: pathlib.Path, mix, seed: int) -> TensorDict:
     """:func:`mixed_batch`, memmapped under ``path`` on the first call (written to a temporary directory, then
     renamed, so that an interrupted write leaves nothing that loads) and loaded from there afterwards."""
-    import shutil
-    import tempfile
 
     if path.is_dir():
         return TensorDict.load_memmap(path)
@@ -147,9 +149,6 @@ def train_generalist(out: str | pathlib.Path = "runs/generalist", *, seed: int =
     ``model`` overrides entries of the recipe's model (an ablation).
     """
     chosen = _recipe(recipe)
-    from torchrl_grmpn.objectives import GrMPNImitationLoss
-    from torchrl_grmpn.checkpoints import build_model
-    from torchrl_grmpn.trainers.imitation import ImitationTrainer, seed_everything
 
     out = pathlib.Path(out)
     train, val = _cached(out / "data" / "train", train_mix, seed), _cached(out / "data" / "val", val_mix, seed + 1)
@@ -180,7 +179,7 @@ def ship_generalist(run: str | pathlib.Path = "runs/generalist", scale: str | pa
 
     The entry records the selection (best validation epoch and its metrics), that the planner loads with
     ``steps="auto"`` and ``anytime=True``, and, when ``scale`` holds its results
-    (:mod:`torchrl_grmpn.report.scale`), its Acc / Succ / Diff at ``"auto"`` on every scale test set.
+    (:mod:`torchrl_grmpn.report.experiments.scale`), its Acc / Succ / Diff at ``"auto"`` on every scale test set.
     """
     name = _recipe(recipe).name
     best = pathlib.Path(run) / "best.pt"
@@ -189,34 +188,10 @@ def ship_generalist(run: str | pathlib.Path = "runs/generalist", scale: str | pa
              "env": "mix: " + ", ".join(f"{g} {dict(p)}" for g, p, _ in TRAIN_MIX),
              "best_val_epoch": int(meta["epoch"]), "validation": {k[4:]: round(float(meta[k]), 4) for k in
                                                                ("val_acc", "val_succ", "val_diff_grmpn")},
-             "trained_by": f"python -m torchrl_grmpn.trainers.generalist --recipe {recipe}"}
+             "trained_by": f"grmpn generalist --recipe {recipe}"}
     results = json.loads(pathlib.Path(scale).read_text()) if scale and pathlib.Path(scale).is_file() else {}
     sets = results.get(name, {}).get("sets", {})
     if sets:
         entry["test"] = {name: {m: round(float(r["auto_anytime"][m]), 4) for m in ("acc", "succ", "diff_grmpn")}
                          for name, r in sets.items()}
     return publish(best, name, entry, target=PRETRAINED_DIR if target is None else target)
-
-
-def main(argv: Sequence[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="python -m torchrl_grmpn.trainers.generalist", description=__doc__.splitlines()[0])
-    p.add_argument("--out", default="runs/generalist")
-    p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--epochs", type=int, default=None)
-    p.add_argument("--model", type=json.loads, default=None, metavar="JSON",
-                   help='overrides of the model, e.g. \'{"length_scale": "none"}\' (an ablation)')
-    p.add_argument("--recipe", choices=sorted(RECIPES), default="gat",
-                   help="gat: GrMPN-GAT (grmpn-general); bf: GrMPN-BF, ours (grmpn-bf-general)")
-    p.add_argument("--ship", action="store_true",
-                   help="train nothing: ship OUT/best.pt under the recipe's name (with its docs/scale.json results)")
-    a = p.parse_args(argv)
-    logging.basicConfig(level=logging.INFO, format="%(message)s")
-    if a.ship:
-        print(json.dumps(ship_generalist(a.out, recipe=a.recipe), indent=1))
-    else:
-        train_generalist(a.out, seed=a.seed, epochs=a.epochs, model=a.model, recipe=a.recipe)
-    return 0
-
-
-if __name__ == "__main__":
-    raise SystemExit(main())

@@ -8,12 +8,13 @@ import pathlib
 import time
 from typing import Any, Callable, Mapping
 
-import torch
 from tensordict import TensorDictBase
+import torch
 from torchrl.data import LazyTensorStorage, SamplerWithoutReplacement, TensorDictReplayBuffer
 from torchrl.trainers import TrainerHookBase
 
 from torchrl_grmpn.checkpoints import save_model
+from torchrl_grmpn.progress import progress_bar
 from torchrl_grmpn.trainers.evaluation import evaluate_planner
 
 __all__ = ["MinibatchSampler", "ValidationHook", "LRSchedulerHook", "TrainingClock", "ProgressHook"]
@@ -276,7 +277,7 @@ class TrainingClock(TrainerHookBase):
 
 
 class ProgressHook(TrainerHookBase):
-    """The console of a training run: one tqdm bar and one short log line an epoch.
+    """The console of a training run: one tqdm bar (on a terminal only) and one short log line an epoch.
 
     The bar counts optimisation steps over the whole run (a resumed run starts where it stopped) and
     carries a short postfix: the epoch's mean training loss and, once validation has run, the
@@ -311,11 +312,9 @@ class ProgressHook(TrainerHookBase):
     def open(self) -> None:
         if not (self.enabled and log.isEnabledFor(logging.INFO)):
             return
-        from tqdm.auto import tqdm
-
         done = self._trainer.collector.epoch * self.steps_per_epoch
-        self.bar = tqdm(total=self.steps_per_epoch * self.epochs, initial=done, desc=self.desc, unit="batch",
-                        dynamic_ncols=True, leave=True)
+        self.bar = progress_bar(total=self.steps_per_epoch * self.epochs, initial=done, desc=self.desc, unit="batch",
+                                leave=True)
 
     def step(self) -> None:
         if self.bar is not None:

@@ -9,21 +9,23 @@ import random
 from typing import Any, Mapping
 
 import numpy as np
-import torch
-import torch.distributed as dist
 from tensordict import TensorDictBase
 from torch import optim
+import torch
+import torch.distributed as dist
 from torchrl.checkpoint import Checkpoint, CheckpointRotation, resolve_checkpoint_path
 from torchrl.record.loggers import Logger
+from torchrl.record.loggers import get_logger
 from torchrl.trainers import Trainer
 
+from torchrl_grmpn.checkpoints import save_model
 from torchrl_grmpn.graphs.validation import check_graph_batch
 from torchrl_grmpn.objectives.imitation import GrMPNImitationLoss
-from torchrl_grmpn.checkpoints import save_model
 from torchrl_grmpn.trainers.evaluation import evaluate_planner
 from torchrl_grmpn.trainers.hooks import (LRSchedulerHook, MinibatchSampler, ProgressHook, TrainingClock,
                                           ValidationHook)
 from torchrl_grmpn.trainers.source import EpochSource
+from torchrl_grmpn.trainers.stepper import ImitationStepper
 
 __all__ = ["ImitationTrainer", "as_graph_batch", "make_logger", "seed_everything"]
 
@@ -58,7 +60,6 @@ def make_logger(kind: str | Logger | None, log_dir: str | os.PathLike, exp_name:
         return kind
     if kind == "none":
         return None
-    from torchrl.record.loggers import get_logger
 
     needs = {"tensorboard": "tensorboard", "wandb": "wandb"}
     if kind in needs and importlib.util.find_spec(needs[kind]) is None:
@@ -218,7 +219,6 @@ class ImitationTrainer(Trainer):
         if isinstance(seed, bool) or not isinstance(seed, int):
             raise TypeError(f"seed must be an int, got {type(seed).__name__}")
         seed_everything(seed, deterministic)
-        from torchrl_grmpn.trainers.stepper import ImitationStepper
 
         self.distributed = dist.is_available() and dist.is_initialized() and dist.get_world_size() > 1
         rank = dist.get_rank() if self.distributed else 0

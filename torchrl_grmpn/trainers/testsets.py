@@ -19,6 +19,12 @@ from typing import Any, Mapping
 
 from omegaconf import DictConfig, OmegaConf
 
+from torchrl_grmpn.data.presets import load_preset
+from torchrl_grmpn.modules.steps import suggest_steps
+from torchrl_grmpn.trainers.build import eval_kwargs, load_splits
+from torchrl_grmpn.trainers.evaluation import evaluate_planner
+from torchrl_grmpn.trainers.imitation import as_graph_batch
+
 __all__ = ["resolve_env", "collect_test_sets", "evaluate_test_sets"]
 
 log = logging.getLogger(__name__)
@@ -34,8 +40,6 @@ def resolve_env(env: Any) -> dict[str, Any]:
         'data/x'
     """
     if isinstance(env, str):
-        from torchrl_grmpn.data.presets import load_preset
-
         return load_preset(env)
     if isinstance(env, DictConfig):
         env = OmegaConf.to_container(env, resolve=True)
@@ -75,9 +79,6 @@ def evaluate_test_sets(net, cfg: Any, *, generate: bool = True, workers: int = 1
     Datasets missing on disk are generated first (``workers`` processes). Threshold, evaluation
     nodes and batch size default to those of ``cfg.trainer``.
     """
-    from torchrl_grmpn.trainers.build import eval_kwargs, load_splits
-    from torchrl_grmpn.trainers.evaluation import evaluate_planner
-    from torchrl_grmpn.trainers.imitation import as_graph_batch
 
     base = eval_kwargs(cfg.get("trainer") or {})
     results = {}
@@ -86,7 +87,6 @@ def evaluate_test_sets(net, cfg: Any, *, generate: bool = True, workers: int = 1
                             [spec["split"]], f"test_sets.{name}")
         steps = spec["steps"]
         if steps == "auto" and getattr(net, "steps", None) != "auto":  # a model whose k is "auto" picks its own
-            from torchrl_grmpn.modules.steps import suggest_steps
 
             steps = suggest_steps(gb, minimum=int(getattr(net, "steps", 1)))  # never below the trained k
         kw = {**base, "steps": steps}

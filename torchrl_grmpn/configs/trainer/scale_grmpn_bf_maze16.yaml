@@ -1,6 +1,6 @@
 # @package _global_
 # GrMPN-BF (ours) on the Table 1 16x16 maze data, every node supervised: the maze planner of the
-# scale evaluation (torchrl_grmpn.report.scale), shipped as grmpn-bf-maze16.
+# scale evaluation (torchrl_grmpn.report.experiments.scale), shipped as grmpn-bf-maze16.
 defaults:
   - /trainer/grmpn_imitation@trainer
   - override /env: maze16_1000

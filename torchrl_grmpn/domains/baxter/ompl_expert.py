@@ -21,14 +21,15 @@ Examples:
 """
 from __future__ import annotations
 
+from dataclasses import dataclass
 import logging
 import time
-from dataclasses import dataclass
 from typing import Tuple
 
 import numpy as np
 
 from torchrl_grmpn.domains.baxter.fcl_checker import FCLChecker
+from torchrl_grmpn.domains.baxter.prm import prm_star_k
 from torchrl_grmpn.domains.baxter.scene import Scene
 
 __all__ = ["ompl_prm_star", "ompl_prm_star_solve", "OMPLSolution"]
@@ -117,7 +118,6 @@ def ompl_prm_star(
             dst.append(int(w))
     if len(fixed):
         # connect the fixed states like PRM* connects a query: k nearest milestones, OMPL's motion check
-        from torchrl_grmpn.domains.baxter.prm import prm_star_k
 
         def state(q):
             return _state(space, q)

@@ -16,6 +16,7 @@ import multiprocessing
 import numpy as np
 import scipy.sparse as sp
 from scipy.sparse.csgraph import connected_components
+import torch
 
 from torchrl_grmpn.domains.prm2d.collision import single_threaded
 from torchrl_grmpn.domains.prm2d.ompl_prm import ompl_roadmap
@@ -100,8 +101,6 @@ def prm2d(
     scene = random_scene(rng, min_obstacles=min_obstacles, max_obstacles=max_obstacles,
                          box_half_extent=tuple(box_half_extent), disc_radius=tuple(disc_radius), kinds=tuple(kinds))
     if multiprocessing.parent_process() is not None:
-        import torch
-
         torch.set_num_threads(1)  # a worker of a generator pool: one thread per process
     with single_threaded():
         if planner == "ompl":

@@ -1,82 +1,26 @@
 """The markdown of a paper table's results section: the paper's numbers beside ours, and the protocol.
 
-:func:`results_markdown` renders a section from ``{preset: metrics.json}``; :func:`write_results` puts
-it between the table's markers in ``docs/results.md``, atomically, keeping (cell by cell, through
-:func:`previous_results`) what the old section showed for rows whose run directory is not on this machine.
-:func:`summary_markdown` reads those sections back into the one summary table that README.md and
-docs/results.md open with (:func:`write_summary`).
+:func:`results_markdown` renders a section from ``{preset: metrics.json}``;
+:func:`~torchrl_grmpn.report.paper.merge.write_results` puts it into ``docs/results.md``, keeping the old
+section's cells for rows not run on this machine; :mod:`~torchrl_grmpn.report.paper.summary` reads the
+sections back into the summary table of README.md.
 """
 from __future__ import annotations
 
-import pathlib
-from typing import NamedTuple
+from torchrl_grmpn.report.paper.runs import find_row, row_config, run_changes
+from torchrl_grmpn.report.paper.tables import Row, columns, rows
 
-from torchrl_grmpn.data.atomic import write_text_atomic
-from torchrl_grmpn.report.paper_tables import Row, columns, rows
-from torchrl_grmpn.report.row_runs import find_row, row_config, run_changes
-
-__all__ = ["previous_results", "results_markdown", "write_results", "summary_markdown", "summary_block",
-           "write_summary", "read_summary_block", "SUMMARY", "SUMMARY_MARKER", "SummaryLine"]
+__all__ = ["results_markdown", "table_cells", "CODE_RULE"]
 
 
-def write_results(
-    results: str | pathlib.Path, table: str, done: dict, *, quick: bool = False, only_done: bool = False,
-    root: str = "runs", keep_previous: bool = True, figure: str | None = None,
-) -> pathlib.Path:
-    """Replace (or append) ``table``'s section of the markdown file ``results``, atomically.
-
-    With ``keep_previous``, a row that has no result in ``done`` keeps the cells and protocol line that
-    the section being replaced shows for it (see :func:`previous_results`). ``figure`` (a path relative to
-    ``results``) is the rows' learning curves, shown after the protocol table.
-    """
-    path = pathlib.Path(results)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    old = path.read_text() if path.exists() else "# Results: the paper vs ours\n"
-    marker = f"<!-- {table}{'-quick' if quick else ''} -->"
-    parts = old.split(marker)
-    previous = previous_results(parts[1]) if keep_previous and len(parts) > 2 else None
-    section = results_markdown(table, done, quick=quick, only_done=only_done, root=root, previous=previous,
-                               figure=figure)
-    text = parts[0].rstrip() + "\n\n" + marker + "\n" + section + "\n" + marker + (parts[2] if len(parts) > 2 else "\n")
-    return write_text_atomic(path, text)
-
-
-def _cells(line: str) -> list[str]:
-    return [c.strip() for c in line.strip().strip("|").split("|")]
-
-
-def previous_results(section: str) -> dict[str, dict]:
-    """What a results section written earlier shows for each row: the cells of ours, and protocol lines.
-
-    Returns ``{"cells": {(column header, row label): cell}, "protocol": {preset: line}}``, the rows
-    marked "not run" left out. :func:`results_markdown` puts them back for the rows with no result.
+def table_cells(line: str) -> list[str]:
+    """The cells of a markdown table line.
 
     Examples:
-        >>> section = results_markdown("table7", {"t7_grmpn_gn_treelike": {"test": {"acc": 0.9, "succ": 0.95}}})
-        >>> kept = previous_results(section)
-        >>> kept["cells"][("Tree-like (150 nodes) Acc (ours)", "GrMPN-GN")], list(kept["protocol"])
-        ('90.00', ['t7_grmpn_gn_treelike'])
-        >>> "| GrMPN-GN | 87.1 | 90.00 |" in results_markdown("table7", {}, previous=kept)
-        True
+        >>> table_cells("| a | b |")
+        ['a', 'b']
     """
-    cells: dict[tuple[str, str], str] = {}
-    protocol: dict[str, str] = {}
-    head: list[str] | None = None
-    for line in section.splitlines():
-        if not line.startswith("|"):
-            head = None
-            continue
-        row = _cells(line)
-        if head is None:
-            head = row
-        elif set(line.strip()) <= set("|-"):
-            continue
-        elif head[:2] == ["row", "preset"]:
-            if len(row) > 2 and row[2] != "not run":
-                protocol[row[1]] = line
-        else:
-            cells.update({(h, row[0]): c for h, c in zip(head[1:], row[1:]) if c != "not run"})
-    return {"cells": cells, "protocol": protocol}
+    return [c.strip() for c in line.strip().strip("|").split("|")]
 
 
 _NAMES = {"acc": "Acc", "succ": "Succ", "diff": "Diff"}
@@ -220,10 +164,10 @@ def _below_paper(table_lines: list[str]) -> str:
         >>> _below_paper(lines[:3] + ["| GrMPN-GAT | 80.0 | not run | 0.1 | not run |"])
         'No GrMPN cell has a result yet.'
     """
-    head = _cells(table_lines[0])
+    head = table_cells(table_lines[0])
     worse, compared = [], 0
     for line in table_lines[2:]:
-        cells, row = _cells(line), []
+        cells, row = table_cells(line), []
         if "GrMPN" not in cells[0]:
             continue
         for i, name in enumerate(head):
@@ -354,169 +298,3 @@ def results_markdown(
         lines += ["", "Learning curves of the rows run on this machine (validation Acc and training loss against "
                   f"optimizer updates):", "", f"![{table} learning curves]({figure})"]
     return "\n".join(lines)
-
-
-# ---------------------------------------------------------------------------------------------- the summary
-#: the marker around the summary table in README.md and docs/results.md (``write_summary`` rewrites it)
-SUMMARY_MARKER = "<!-- summary -->"
-
-
-class SummaryLine(NamedTuple):
-    """One line of the summary: a paper table's column, and which of its rows compete."""
-
-    table: str
-    column: str  # the column of the table's paper-beside-ours table
-    task: str  # what the line is about, for a reader
-    include: str | None = None  # only rows whose label matches (re.search)
-    exclude: str | None = None  # rows whose label matches are left out
-    paper_label: str = ""  # a suffix the paper's row names lack (ours only: the roadmap kind)
-
-
-#: one line per table of the paper (Table 4 twice: our two roadmap kinds, each against the paper's one);
-#: each on the column a newcomer asks about first (the largest maze; the 100-node or 200-configuration test)
-SUMMARY = (
-    SummaryLine("table1", "20x20", "2D mazes, 20×20"),
-    SummaryLine("table2", "Dense (100 nodes)", "Dense irregular graphs, 100 nodes"),
-    SummaryLine("table3", "Sparse (100 nodes)", "Sparse irregular graphs, 100 nodes"),
-    SummaryLine("table4", "200 configurations", "2D PRM* roadmaps, 200 configurations", exclude=r"\(basic PRM\)"),
-    SummaryLine("table4", "200 configurations", "2D basic-PRM roadmaps (forests), 200 configurations",
-                include=r"\(basic PRM\)", paper_label=" (basic PRM)"),
-    SummaryLine("table5", "Baxter (~1200 configurations)", "7-DoF Baxter arm, ~1200 configurations"),
-    SummaryLine("table7", "Tree-like (150 nodes)", "Tree-like graphs, 150 nodes (trained on 50)"),
-)
-
-
-def _section(text: str, table: str) -> str:
-    parts = text.split(f"<!-- {table} -->")
-    if len(parts) < 3:
-        raise ValueError(f"the results file has no section {table!r} (run `grmpn reproduce {table} --collect`)")
-    return parts[1]
-
-
-def _paper_beside_ours(section: str) -> tuple[list[str], list[list[str]]]:
-    """The header and the rows of a section's first table (the one with the paper's numbers beside ours)."""
-    head, body = None, []
-    for line in section.splitlines():
-        if line.startswith("|"):
-            if head is None:
-                head = _cells(line)
-            elif not set(line.strip()) <= set("|-"):
-                body.append(_cells(line))
-        elif head is not None:
-            break
-    if head is None:
-        raise ValueError("the section has no table")
-    return head, body
-
-
-#: the label prefix of GrMPN-BF's rows of ours: they get their own summary columns, not the paper architecture's
-_BELLMAN_PREFIX = "GrMPN-BF"
-
-
-def _best(head: list[str], body: list[list[str]], line: SummaryLine, who: str,
-          bellman: bool = False) -> tuple[str, str, str] | None:
-    """(label, Acc, Succ) of the GrMPN row with the highest Acc of ``who`` ("paper" / "ours") in the line's column,
-    among the paper's architectures (GrMPN-GAT, GrMPN-GN) or, with ``bellman``, among the GrMPN-BF rows."""
-    import re
-
-    acc, succ = (head.index(f"{line.column} {m} ({who})") for m in ("Acc", "Succ"))
-    best = None
-    for cells in body:
-        label = cells[0]
-        if "GrMPN" not in label or label.startswith(_BELLMAN_PREFIX) != bellman or (
-                line.include and not re.search(line.include, label)) or (line.exclude and re.search(line.exclude, label)):
-            continue
-        try:
-            value = float(cells[acc])
-        except ValueError:  # not run, or not reported
-            continue
-        if best is None or value > best[0]:
-            best = (value, label, cells[acc], cells[succ])
-    return None if best is None else best[1:]
-
-
-def summary_markdown(results_text: str) -> str:
-    """The summary table of README.md and docs/results.md, from the sections of the results file.
-
-    One line per :data:`SUMMARY` entry: the paper's best GrMPN row (highest Acc) in that column beside
-    our best of the same architectures (GrMPN-GAT, GrMPN-GN) and our GrMPN-BF row, all read from the
-    paper-beside-ours table that ``grmpn reproduce`` wrote into the table's section, so that no number is
-    typed in by hand.
-
-    Examples:
-        >>> section = results_markdown("table7", {"t7_grmpn_gn_treelike": {"test": {"acc": 0.9, "succ": 0.95}}})
-        >>> text = "<!-- table7 -->\\n" + section + "\\n<!-- table7 -->\\n"
-        >>> summary_markdown(text).splitlines()[-1]
-        '| [Table 7](#table7) | Tree-like graphs, 150 nodes (trained on 50) | GrMPN-GAT | 88.2 | 98.25 | GrMPN-GN | 90.00 | 95.00 | - | - |'
-    """
-    lines = ["Rates in %. Acc: the planner's move is optimal, over every reachable node of every test graph. "
-             "Succ: its greedy walk reaches the goal within the excess-cost threshold. Per table of the paper, "
-             "the best GrMPN row (highest Acc) in one column, the paper's beside ours of the same architectures "
-             "(GrMPN-GAT, GrMPN-GN), then GrMPN-BF (ours: value iteration over learned edge costs); Table 4 twice, "
-             "our two roadmap kinds, each against the paper's one. Written by `grmpn reproduce --collect` from the "
-             "tables of docs/results.md.", "",
-             "| paper | task (test graphs) | paper's best GrMPN | Acc | Succ | our best GrMPN | Acc | Succ "
-             "| GrMPN-BF (ours) Acc | Succ |",
-             "|---|---|---|---|---|---|---|---|---|---|"]
-    for line in SUMMARY:
-        try:
-            section = _section(results_text, line.table)
-        except ValueError:
-            continue
-        head, body = _paper_beside_ours(section)
-        paper, ours = _best(head, body, line, "paper"), _best(head, body, line, "ours")
-        if paper is None:
-            continue
-        name = paper[0].replace(line.paper_label, "") if line.paper_label else paper[0]
-        ours = ours or ("not run", "-", "-")
-        bf = _best(head, body, line, "ours", bellman=True)
-        bf = bf[1:] if bf else ("-", "-")  # no GrMPN-BF row in this table (or not run yet)
-        lines.append(f"| [Table {line.table[5:]}](#{line.table}) | {line.task} | {name} | {paper[1]} | {paper[2]} | "
-                     f"{ours[0]} | {ours[1]} | {ours[2]} | {bf[0]} | {bf[1]} |")
-    return "\n".join(lines)
-
-
-def _replace_block(text: str, block: str) -> str:
-    parts = text.split(SUMMARY_MARKER)
-    if len(parts) != 3:
-        raise ValueError(f"expected two {SUMMARY_MARKER} markers, found {len(parts) - 1}")
-    return parts[0] + SUMMARY_MARKER + "\n" + block + "\n" + SUMMARY_MARKER + parts[2]
-
-
-def read_summary_block(path: str | pathlib.Path) -> str:
-    """The text a file holds between its two summary markers."""
-    parts = pathlib.Path(path).read_text().split(SUMMARY_MARKER)
-    if len(parts) != 3:
-        raise ValueError(f"{path}: expected two {SUMMARY_MARKER} markers, found {len(parts) - 1}")
-    return parts[1].strip("\n")
-
-
-def summary_block(path: str | pathlib.Path, results_text: str) -> str:
-    """The text between the summary markers that :func:`write_summary` puts into ``path``.
-
-    README.md links the tables of ``docs/results.md``; docs/results.md links its own sections.
-    """
-    summary = summary_markdown(results_text)
-    prefix = "" if pathlib.Path(path).name == "results.md" else "docs/results.md"
-    return summary.replace("](#", f"]({prefix}#") if prefix else summary
-
-
-def write_summary(results: str | pathlib.Path, *others: str | pathlib.Path) -> list[pathlib.Path]:
-    """Rewrite the summary block of ``results`` and of each of ``others`` that has the summary markers.
-
-    Returns the files written; a file without the two markers is left alone.
-    """
-    results = pathlib.Path(results)
-    text = results.read_text()
-    written = []
-    for path in (results, *map(pathlib.Path, others)):
-        if not path.is_file():
-            continue
-        old = text if path == results else path.read_text()
-        if old.count(SUMMARY_MARKER) != 2:
-            continue
-        new = _replace_block(old, summary_block(path, text))
-        if new != old:
-            write_text_atomic(path, new)
-        written.append(path)
-    return written

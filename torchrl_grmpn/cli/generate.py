@@ -13,11 +13,15 @@ Any ``--name value`` the command does not know is a generator parameter (``--num
 """
 from __future__ import annotations
 
-import argparse
 import json
 import logging
 import sys
 from typing import Sequence
+
+from torchrl_grmpn.cli.common import command_parser
+from torchrl_grmpn.data.presets import generate_preset, list_presets
+from torchrl_grmpn.data.writer import generate
+from torchrl_grmpn.domains import list_generators
 
 __all__ = ["main"]
 
@@ -74,11 +78,6 @@ def _split_params(items: list[str]) -> dict:
 
 def main(argv: Sequence[str]) -> int:
     """Entry point of ``grmpn generate``; returns the exit code."""
-    from torchrl_grmpn.data.presets import generate_preset, list_presets
-    from torchrl_grmpn.data.writer import generate
-    from torchrl_grmpn.domains import list_generators
-
-    from torchrl_grmpn.cli import command_parser
 
     p = command_parser(
         "grmpn generate",

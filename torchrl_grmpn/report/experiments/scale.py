@@ -13,31 +13,40 @@ up to :math:`m = 1` and stay put after it; the *drop* column is
 :math:`\max(\mathrm{Succ}(k_1) - \min(\mathrm{Succ}(k_2), \mathrm{Succ}(k_4)), 0)` in points, the number the
 project's target bounds at 0.5.
 
-``python -m torchrl_grmpn.report.scale`` (or ``grmpn reproduce scale``) evaluates every pair of
+``grmpn scale`` (or ``grmpn reproduce scale``) evaluates every pair of
 :data:`SCALE_MODELS` x its test sets, saving ``docs/scale.json`` after each pair (a rerun skips the pairs
 already there), then writes the results section and ``docs/figures/scale.png``. Each test set is
 generated in memory from its seed: the same seed gives the same graphs.
 """
 from __future__ import annotations
 
-import argparse
+from dataclasses import dataclass
 import json
 import logging
 import os
 import pathlib
 import time
-from dataclasses import dataclass
 from typing import Any, Mapping, Sequence
 
+import matplotlib
+from matplotlib.lines import Line2D
+import matplotlib.pyplot as plt
 import numpy as np
-import torch
 from tensordict import TensorDict
+import torch
 
+from torchrl_grmpn import metrics
+import torchrl_grmpn as tg
+from torchrl_grmpn.data.atomic import atomic_path
 from torchrl_grmpn.data.atomic import write_text_atomic
+from torchrl_grmpn.data.collate import collate
+from torchrl_grmpn.domains import get_generator
 from torchrl_grmpn.graphs import keys as K
+from torchrl_grmpn.modules.steps import hop_eccentricity
+from torchrl_grmpn.pretrained import pretrained_index
 
 __all__ = ["ScaleSet", "SCALE_SETS", "SCALE_MODELS", "STEP_MULTIPLES", "MARKER", "scale_batch", "evaluate_at_scale",
-           "run_scale", "drop", "scale_markdown", "targets_markdown", "scale_figure", "write_section", "TARGETS", "main"]
+           "run_scale", "drop", "scale_markdown", "targets_markdown", "scale_figure", "write_section", "TARGETS", ]
 
 log = logging.getLogger(__name__)
 
@@ -100,8 +109,6 @@ def scale_batch(spec: ScaleSet) -> TensorDict:
         >>> gb.batch_size, gb["graph", "pos"].shape[1]
         (torch.Size([2]), 30)
     """
-    from torchrl_grmpn.data.collate import collate
-    from torchrl_grmpn.domains import get_generator
 
     rng = np.random.default_rng(spec.seed)
     gen = get_generator(spec.generator)
@@ -118,8 +125,6 @@ def evaluate_at_scale(net, gb: TensorDict, threshold: float,
     "auto_anytime": metrics}``, each metrics dict from :func:`torchrl_grmpn.metrics.evaluate` with its
     ``"steps"`` (and ``"seconds"`` for a whole run).
     """
-    from torchrl_grmpn import metrics
-    from torchrl_grmpn.modules.steps import hop_eccentricity
 
     ecc = hop_eccentricity(gb.get(K.NBR), gb.get(K.NBR_MASK), gb.get(K.NODE_MASK), gb.get(K.GOAL))
     out: dict[str, Any] = {"eccentricity": ecc, "nodes": float(gb.get(K.NODE_MASK).sum(-1).float().mean())}
@@ -142,15 +147,11 @@ def evaluate_at_scale(net, gb: TensorDict, threshold: float,
 
 
 def _load(name: str):
-    import torchrl_grmpn as tg
-
     path = pathlib.Path(name)
     return tg.trainers.load_model(path) if path.suffix == ".pt" else tg.load_pretrained(name)
 
 
 def _available(name: str) -> bool:
-    import torchrl_grmpn as tg
-
     return pathlib.Path(name).suffix == ".pt" and pathlib.Path(name).is_file() or name in tg.list_pretrained()
 
 
@@ -213,14 +214,7 @@ def scale_markdown(results: Mapping[str, Any]) -> str:
 
 def scale_figure(results: Mapping[str, Any], path: str | pathlib.Path = "docs/figures/scale.png") -> pathlib.Path:
     """Succ against the step multiple, one panel per model, one colour per test set (dashed: anytime)."""
-    import matplotlib
 
-    matplotlib.use("Agg", force=False)
-    import matplotlib.pyplot as plt
-
-    from torchrl_grmpn.data.atomic import atomic_path
-
-    from matplotlib.lines import Line2D
 
     names = list(results)
     cols = min(3, len(names))
@@ -274,7 +268,6 @@ TARGETS = (
 
 def _shipped_modes() -> dict[str, str]:
     """``{checkpoint: "anytime" | "raw"}``: how each shipped checkpoint loads (its index entry's ``anytime``)."""
-    from torchrl_grmpn.pretrained import pretrained_index
 
     return {name: "anytime" if entry.get("anytime") else "raw" for name, entry in pretrained_index().items()}
 
@@ -320,35 +313,3 @@ def write_section(results: Mapping[str, Any], path: str | pathlib.Path, figure: 
     else:
         text = text.rstrip("\n") + "\n\n## Planning at scale\n\n" + block + "\n"
     return write_text_atomic(path, text)
-
-
-def main(argv: Sequence[str] | None = None) -> int:
-    """``grmpn reproduce scale [--only NAME ...] [--out JSON] [--results MD] [--figure PNG]``."""
-    from torchrl_grmpn.cli import command_parser
-
-    p = command_parser("grmpn reproduce scale", "Evaluate shipped planners zero-shot on graphs 4x to 64x their "
-                       "training size and on graph families no training set holds, at 0.5x to 4x the hop "
-                       "eccentricity and at steps='auto', as they are and anytime; resumes from --out and "
-                       "rewrites the scale section of --results and its figure.",
-                       ["grmpn reproduce scale", "grmpn reproduce scale --only grmpn-gat-maze16",
-                        "grmpn reproduce scale --collect     # rewrite the section from docs/scale.json only"])
-    p.add_argument("--out", default="docs/scale.json", help="results file (resumed if present)")
-    p.add_argument("--results", default="docs/results.md", help="markdown file whose scale section to rewrite")
-    p.add_argument("--figure", default="docs/figures/scale.png")
-    p.add_argument("--only", nargs="*", help="evaluate only these checkpoints")
-    p.add_argument("--collect", action="store_true", help="evaluate nothing: write the section from --out")
-    a = p.parse_args(argv)
-    if a.collect:
-        results = json.loads(pathlib.Path(a.out).read_text())
-    else:
-        results = run_scale(a.out, only=a.only)
-    scale_figure(results, a.figure)
-    if a.results:
-        write_section(results, a.results, os.path.relpath(a.figure, pathlib.Path(a.results).parent))
-    print(scale_markdown(results))
-    return 0
-
-
-if __name__ == "__main__":
-    logging.basicConfig(level=logging.INFO)
-    raise SystemExit(main())

@@ -10,92 +10,20 @@ Table 7's Tree-like models (``train_from``) evaluated zero-shot. Table 5 (Baxter
 node encoder over the 7-joint chain (MLP, GCN, GN). The paper prints "GCN-GrMPN-GAT" twice in Table 5; the second is
 the GN-core row and is labelled ``GCN-GrMPN-GN`` here.
 
-GrMPN rows train with :data:`GRMPN_RECIPE` (a residual node-state update, RMSProp at lr 3e-3 with a
-cosine schedule, and for GrMPN-GN a max instead of a sum over out-neighbours) instead of the
-paper's plain update at lr 1e-3: on the 12x12 mazes it reaches in 30 epochs a validation Acc the
-paper's recipe does not reach in 60 (docs/design.md). On graphs where a neighbour's value alone cannot rank
-the moves (all but the mazes and the basic-PRM forests) their slot logits also see the edge taken
-(:data:`WEIGHTED_GRAPH_RECIPE`). Where at least 1% of the training nodes lie more than k hops from their goal
-along the optimal path (:data:`NODES_BEYOND_K`: Table 1's mazes, Table 7's Tree-like graphs) the GrMPN rows also
-train with k drawn from k..2k and validate and test at 2k (:data:`STEPS_RANGE_FACTOR`); Table 5's train at lr 1e-3,
-clipped, at batch 8 for 30 epochs with k = 12 and horizon-masked steps (:data:`BAXTER_TRAINER`,
-:data:`BAXTER_BUDGET`, :data:`BAXTER_STEPS`), and two rows of ours beside them supervise every node of the
-training roadmaps (labels ending in :data:`FULL_POLICY`), one of them GrMPN-BF (:data:`BELLMAN_ROW`); Tables 2, 3,
-4 and 7 have a GrMPN-BF row of ours too (:data:`BELLMAN_LABEL`, :data:`BELLMAN_LOSS`). Each row carries its epoch
-budget and patience (:data:`T1_BUDGET` and its neighbours: the paper states none). The baselines keep their papers' settings,
-except that GVIN and VIN clip their gradients and VIN trains at lr 5e-3 on its final step's output
-(:data:`BASELINE_TRAINER`, :data:`BASELINE_LOSS`): without that both stall near their first epochs'
-accuracy.
-
 Each row becomes a trainer preset ``torchrl_grmpn/configs/trainer/<preset>.yaml`` (see
-:func:`write_presets`); ``grmpn reproduce`` trains them and writes ours beside the paper's.
-Rates are percentages as printed in the paper.
+:func:`~torchrl_grmpn.report.paper.presets.write_presets`); ``grmpn reproduce`` trains them and writes ours beside the paper's.
+Rates are percentages as printed in the paper. The training recipes the rows use are in
+:mod:`~torchrl_grmpn.report.paper.recipes`.
 """
 from __future__ import annotations
 
-import pathlib
 from dataclasses import dataclass, field
 from typing import NamedTuple
 
-from torchrl_grmpn.objectives.imitation import BELLMAN_LOSS
+from torchrl_grmpn.report.paper.recipes import (BAXTER_BUDGET, BAXTER_LOSS, BAXTER_STEPS, BAXTER_TRAINER, BELLMAN_LOSS,
+                                                IRREGULAR_BUDGET, ROADMAP_BUDGET, T1_BUDGET, steps_range_entries)
 
-__all__ = ["Row", "TABLES", "GRMPN_RECIPE", "WEIGHTED_GRAPH_RECIPE", "BASELINE_TRAINER", "BASELINE_LOSS",
-           "BAXTER_TRAINER", "BAXTER_BUDGET", "BAXTER_STEPS", "BAXTER_LOSS", "FULL_POLICY", "BELLMAN_ROW",
-           "BELLMAN_LABEL", "BELLMAN_LOSS", "T1_BUDGET",
-           "STEPS_RANGE_FACTOR", "NODES_BEYOND_K", "MIN_NODES_BEYOND_K", "Roadmap", "ROADMAPS", "rows", "write_presets", "preset_text", "columns", "steps_range_recipe"]
-
-#: our training recipe for every GrMPN row: preset entries of the model (``"gn"``: GrMPN-GN only) and trainer
-GRMPN_RECIPE = {"model": {"state_update": "residual"}, "gn": {"aggregate": "max"},
-                "trainer": {"lr": 0.003, "lr_schedule": "cosine"}}
-#: model entries of the GrMPN rows on graphs where a value readout cannot plan exactly (``Row.value_ranks_moves``
-#: false: every row but Table 1's unit-cost lattices and the basic-PRM forests, which have one path per pair):
-#: the slot logit also sees the edge it takes (``readout="q"``). With the value readout even the exact
-#: cost-to-go picks an optimal move on only 48% of the Dense test nodes and 42% of the PRM* roadmap nodes, and
-#: on every node of a maze or a forest (``python -m torchrl_grmpn.report.analysis readout``; docs/design.md)
-WEIGHTED_GRAPH_RECIPE = {"readout": "q"}
-#: GrMPN rows whose training graphs have nodes more than k hops from their goal (:data:`NODES_BEYOND_K`) also train
-#: with k drawn from k..2k per batch and validate and test at 2k (k the paper's: 10/15/20 by maze size, 20 on
-#: irregular graphs), so that those nodes receive value information and the shared step learns an update that
-#: keeps improving when run longer, and supervise step t only at nodes at most t hops out along the expert's
-#: path (``GrMPNImitationLoss(horizon_mask=True)``), so that the early steps are not taught to guess where no
-#: value can have arrived; docs/design.md measures the effect per row
-STEPS_RANGE_FACTOR = 2
-#: fraction of the training nodes more than k hops from their goal along the optimal path, by training set (k of
-#: its GrMPN rows; ``python -m torchrl_grmpn.report.analysis hops --data data/<set> --split train --graphs 500``,
-#: ``beyond_<k>``; the 1000- and 5000-maze sets share the 200-maze sets' generator). Rows train over a range of k
-#: where it is at least :data:`MIN_NODES_BEYOND_K`
-NODES_BEYOND_K = {"maze12": 0.156, "maze16": 0.134, "maze20": 0.089, "treelike50": 0.021, "sparse100": 0.0004,
-                  "sparse10": 0.0, "dense100": 0.0, "dense10": 0.0}
-MIN_NODES_BEYOND_K = 0.01
-#: trainer entries of the baselines' presets, by model preset
-BASELINE_TRAINER = {"gvin": {"clip_norm": 1.0}, "vin": {"lr": 0.005, "clip_norm": 1.0}}
-#: loss entries of the baselines' presets, by model preset (VIN supervises its last step, as VIN did)
-BASELINE_LOSS = {"vin": {"deep_supervision": False}}
-_PAPER_TRAINER = {"optimizer": "rmsprop", "lr": 0.001, "lr_schedule": "none", "batch_size": 32}
-#: epoch budget and early-stopping patience of Table 1's rows, by model family and training-set size: fewer
-#: epochs on more mazes (about the same number of updates), the same epochs for every model. The baselines train
-#: at a constant learning rate and stop after 10 (5000 mazes: 5) epochs without a better validation Acc; GrMPN's
-#: patience equals its budget so that early stopping never cuts its cosine schedule short (selection is on
-#: validation Acc either way)
-T1_BUDGET = {"grmpn": {200: (120, 120), 1000: (30, 30), 5000: (10, 10)},
-             "baseline": {200: (120, 10), 1000: (30, 10), 5000: (10, 5)}}
-#: budget of the irregular-graph rows (8571 training graphs; Tables 2, 3, 7) and of Table 4's roadmap rows
-#: (2000 roadmaps of 200 nodes)
-IRREGULAR_BUDGET, ROADMAP_BUDGET = (8, 8), (4, 4)
-#: Table 5's rows: 30 epochs of the 280 training roadmaps at batch 8 (1,050 optimizer updates, against 72 at the
-#: 8 epochs of batch 32 before), patience equal to the budget so that the cosine schedule runs to its end
-BAXTER_BUDGET = (30, 30)
-#: Table 5's GrMPN rows train at lr 1e-3 with gradients clipped to norm 1 (cosine schedule and residual update
-#: kept): at 3e-3 GN-GrMPN-GAT's loss stays at ln K (uniform over the ~20 slots) and its value head collapses.
-#: Batch 8 gives four times the updates per epoch at the same cost per roadmap
-BAXTER_TRAINER = {"lr": 0.001, "clip_norm": 1.0, "batch_size": 8}
-#: Table 5's k: the optimal paths of the 300-node training roadmaps take at most 8 hops and those of the ~1200-node
-#: test roadmaps at most 9 (``python -m torchrl_grmpn.report.analysis hops --data data/baxter --split test``), so
-#: 12 steps reach every node with value information, at 0.6 of the cost of the paper's 20; step t supervises only
-#: the nodes at most t expert hops from the goal (``horizon_mask``)
-BAXTER_STEPS = 12
-BAXTER_LOSS = {"horizon_mask": True}
-
+__all__ = ["Row", "TABLES", "FULL_POLICY", "BELLMAN_ROW", "BELLMAN_LABEL", "Roadmap", "ROADMAPS", "rows", "columns"]
 
 @dataclass(frozen=True)
 class Row:
@@ -260,26 +188,6 @@ def _slug(label: str) -> str:
     return label.lower().replace("grmpn-", "grmpn_").replace("-", "_")
 
 
-def steps_range_recipe(k: int) -> dict:
-    """Loss and trainer entries of training over a range of k: k drawn from k..2k, horizon-masked, tested at 2k.
-
-    Examples:
-        >>> steps_range_recipe(15)
-        {'loss': {'train_steps': [15, 30], 'horizon_mask': True}, 'trainer': {'eval_steps': 30}}
-    """
-    return {"loss": {"train_steps": [k, k * STEPS_RANGE_FACTOR], "horizon_mask": True},
-            "trainer": {"eval_steps": k * STEPS_RANGE_FACTOR}}
-
-
-def _steps_range(model: str, train_set: str, k: int) -> dict:
-    """Row entries of :func:`steps_range_recipe` for GrMPN where enough training nodes are more than k hops out
-    (:data:`NODES_BEYOND_K`), else none."""
-    if not model.startswith("grmpn") or NODES_BEYOND_K[train_set] < MIN_NODES_BEYOND_K:
-        return {}
-    recipe = steps_range_recipe(k)
-    return {"loss_params": recipe["loss"], "trainer_params": recipe["trainer"]}
-
-
 def _build() -> dict[str, list[Row]]:
     t1 = []
     for label, by_n in _T1.items():
@@ -287,7 +195,7 @@ def _build() -> dict[str, list[Row]]:
             for (acc, succ), size, k in zip(cols, (12, 16, 20), (10, 15, 20)):
                 baseline = not label.startswith("GrMPN")
                 epochs, patience = T1_BUDGET["baseline" if baseline else "grmpn"][n]
-                steps_range = _steps_range(_MODEL[label], f"maze{size}", k)
+                steps_range = steps_range_entries(_MODEL[label], f"maze{size}", k)
                 test_k = steps_range.get("trainer_params", {}).get("eval_steps", k)
                 env = f"maze{size}_{n}"
                 # ours only: Acc on the demonstration paths' nodes and rollouts from them (VIN's test samples)
@@ -305,15 +213,15 @@ def _build() -> dict[str, list[Row]]:
               200 if label == "GVIN" else 20, 16, 0.1, "all",
               {"Dense (100 nodes)": dict(zip(("acc", "succ", "diff"), c[0])),
                "Dense (150 nodes)": dict(zip(("acc", "succ", "diff"), c[1]))}, ("test", "test150"),
-              **_steps_range(_MODEL[label], f"dense{n}", 20))
+              **steps_range_entries(_MODEL[label], f"dense{n}", 20))
           for label, by_n in _T2.items() for n, c in by_n.items()]
     t3 = [Row("table3", f"{label}-{n}", f"t3_{_slug(label)}_sparse{n}", f"sparse{n}", _MODEL[label],
               200 if label == "GVIN" else 20, 16, 0.1, "all", {"Sparse (100 nodes)": dict(zip(("acc", "succ", "diff"), c))},
-              **_steps_range(_MODEL[label], f"sparse{n}", 20))
+              **steps_range_entries(_MODEL[label], f"sparse{n}", 20))
           for label, by_n in _T3.items() for n, c in by_n.items()]
     t7 = [Row("table7", label, f"t7_{_slug(label)}_treelike", "treelike50", _MODEL[label],
               200 if label == "GVIN" else 20, 16, 0.1, "all", {"Tree-like (150 nodes)": dict(zip(("acc", "succ", "diff"), c))},
-              **_steps_range(_MODEL[label], "treelike50", 20))
+              **steps_range_entries(_MODEL[label], "treelike50", 20))
           for label, c in _T7.items()]
     t2.append(_bellman_row("t2_grmpn_bf_dense100", "dense100", _T2, 100, ("test", "test150"),
                            ("Dense (100 nodes)", "Dense (150 nodes)")))
@@ -362,72 +270,3 @@ def columns(row: Row) -> list[tuple[str, str, dict]]:
     """
     out = [(col, key, nums) for (col, nums), key in zip(row.paper.items(), row.test_splits)]
     return out + [(label, key, {}) for label, key in row.extra]
-
-
-def _yaml_value(v) -> str:
-    if v is None:
-        return "null"
-    if isinstance(v, bool):
-        return "true" if v else "false"
-    if isinstance(v, (list, tuple)):
-        return f"[{', '.join(_yaml_value(x) for x in v)}]"
-    return str(v)
-
-
-def preset_text(row: Row) -> str:
-    """The YAML of a row's trainer preset (selects env and model; paper hyper-parameters)."""
-    paper = "\n".join(
-        f"    {col!r}: {{{', '.join(f'{k}: {v}' for k, v in m.items())}}}" for col, m in row.paper.items()
-    )
-    grmpn = row.model in ("grmpn_gat", "grmpn_gn")  # GrMPN-BF (ours) has none of their recipe's keys
-    model = {"steps": row.steps, **({"hidden": row.hidden} if row.model.startswith("grmpn") else {}),
-             **(GRMPN_RECIPE["model"] if grmpn else {}), **(GRMPN_RECIPE["gn"] if row.model == "grmpn_gn" else {}),
-             **(WEIGHTED_GRAPH_RECIPE if grmpn and not row.value_ranks_moves else {}), **row.model_params}
-    loss = {**BASELINE_LOSS.get(row.model, {}), **row.loss_params}
-    trainer = {**_PAPER_TRAINER,
-               **(GRMPN_RECIPE["trainer"] if row.model.startswith("grmpn") else BASELINE_TRAINER.get(row.model, {})),
-               **row.trainer_params, "epochs": row.epochs, "patience": row.patience, "threshold": row.threshold,
-               "exp_name": row.preset, "log_dir": f"runs/{row.table}/{row.preset}/logs",
-               "checkpoint_dir": f"runs/{row.table}/{row.preset}"}
-    sets = "".join(
-        f"  {name}: {{{', '.join(f'{k}: {_yaml_value(v)}' for k, v in spec.items())}}}\n"
-        for name, spec in row.test_sets.items()
-    )
-    # the paper's columns that are not test sets of their own are splits of the training env
-    own = [split for split in row.test_splits if split not in row.test_sets]
-    return (
-        "# @package _global_\n"
-        f"# {row.table}, row {row.label}: generated by torchrl_grmpn.report.paper_tables.write_presets\n"
-        "defaults:\n"
-        "  - /trainer/grmpn_imitation@trainer\n"
-        f"  - override /env: {row.env}\n"
-        f"  - override /model: {row.model}\n"
-        "  - _self_\n"
-        "model:\n"
-        + "".join(f"  {k}: {_yaml_value(v)}\n" for k, v in model.items())
-        + "loss:\n"
-        f"  nodes: {row.loss_nodes}\n"
-        + "".join(f"  {k}: {_yaml_value(v)}\n" for k, v in loss.items())
-        + "trainer:\n"
-        + "".join(f"  {k}: {_yaml_value(v)}\n" for k, v in trainer.items())
-        + (f"test_sets:\n{sets}" if sets else "")
-        + "paper:\n"
-        f"  table: {row.table}\n"
-        f"  row: {row.label}\n"
-        f"  test_splits: [{', '.join(own)}]\n"
-        + (f"  train_from: {row.train_from}\n" if row.train_from else "")
-        + "  numbers:\n" + paper + "\n"
-    )
-
-
-def write_presets(directory: str | pathlib.Path) -> list[pathlib.Path]:
-    """Write every row's preset into ``directory`` (the shipped ``configs/trainer``)."""
-    directory = pathlib.Path(directory)
-    directory.mkdir(parents=True, exist_ok=True)
-    out = []
-    for table in TABLES.values():
-        for row in table:
-            p = directory / f"{row.preset}.yaml"
-            p.write_text(preset_text(row))
-            out.append(p)
-    return out

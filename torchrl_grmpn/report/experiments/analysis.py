@@ -29,21 +29,19 @@ Four measurements quoted in docs/design.md and docs/results.md:
 
 Usage::
 
-    python -m torchrl_grmpn.report.analysis hops --checkpoint runs/table1/<preset>/best.pt --data data/maze20_200 [--steps 30]
-    python -m torchrl_grmpn.report.analysis hops --data data/treelike50 --split train --graphs 500
-    python -m torchrl_grmpn.report.analysis gaps --data data/prm2d_200 [--checkpoint <best.pt>]
-    python -m torchrl_grmpn.report.analysis readout --data data/prm2d_200
-    python -m torchrl_grmpn.report.analysis scale --checkpoint <best.pt> --data data/treelike50 --factors 1,1.3,2
+    grmpn analysis hops --checkpoint runs/table1/<preset>/best.pt --data data/maze20_200 [--steps 30]
+    grmpn analysis hops --data data/treelike50 --split train --graphs 500
+    grmpn analysis gaps --data data/prm2d_200 [--checkpoint <best.pt>]
+    grmpn analysis readout --data data/prm2d_200
+    grmpn analysis scale --checkpoint <best.pt> --data data/treelike50 --factors 1,1.3,2
 """
 from __future__ import annotations
 
-import argparse
-import json
 import math
 from typing import Any, Sequence
 
-import torch
 from tensordict import TensorDictBase
+import torch
 
 from torchrl_grmpn.graphs import keys as K
 from torchrl_grmpn.graphs.expert import cost_through_slots, cost_to_go
@@ -52,7 +50,7 @@ from torchrl_grmpn.graphs.validation import check_graph_batch
 from torchrl_grmpn.metrics import counted_nodes, optimal_moves
 
 __all__ = ["accuracy_by_hops", "hop_profile", "neighbour_gaps", "accuracy_by_gap", "value_readout_ceiling",
-           "accuracy_under_scaling", "main"]
+           "accuracy_under_scaling", ]
 
 HOP_EDGES = (10, 15, 20, 25, 30)
 
@@ -225,51 +223,3 @@ def accuracy_under_scaling(net: Any, gb: TensorDictBase, factors: Sequence[float
         hit, counted = optimal_moves(net, scaled, **({} if steps is None else {"steps": int(steps)}))
         out[c] = _pooled_acc(hit, counted)
     return out
-
-
-def main(argv: Sequence[str] | None = None) -> int:
-    """``python -m torchrl_grmpn.report.analysis hops|gaps|readout|scale ...``: print the measurement as JSON."""
-    from torchrl_grmpn import data
-    from torchrl_grmpn.trainers.imitation import as_graph_batch
-
-    p = argparse.ArgumentParser(prog="python -m torchrl_grmpn.report.analysis", description=__doc__.splitlines()[0])
-    p.add_argument("what", choices=["hops", "gaps", "readout", "scale"])
-    p.add_argument("--data", required=True, help="dataset directory")
-    p.add_argument("--split", default="test")
-    p.add_argument("--graphs", type=int, default=200, help="the first N graphs of the split")
-    p.add_argument("--checkpoint", help="model file (scale; hops: the model's Acc per hop band instead of the "
-                   "hop profile; gaps: adds the model's Acc per gap band)")
-    p.add_argument("--steps", type=int, default=None, help="processing steps at test time (with --checkpoint)")
-    p.add_argument("--factors", default="1,1.5,2", help="comma-separated length factors (scale)")
-    a = p.parse_args(argv)
-    if a.what == "scale" and a.checkpoint is None:
-        p.error(f"{a.what} needs --checkpoint")
-    factors: list[float] = []
-    if a.what == "scale":
-        try:
-            factors = [float(c) for c in a.factors.split(",")]
-        except ValueError:
-            p.error(f"--factors must be comma-separated numbers, got {a.factors!r}")
-    split = data.load(a.data).split(a.split)
-    gb = as_graph_batch(split[: min(a.graphs, len(split))], a.split)
-    net = None
-    if a.checkpoint is not None:
-        from torchrl_grmpn.checkpoints import load_model
-
-        net = load_model(a.checkpoint).eval()
-    if a.what == "hops":  # without a checkpoint, how far the nodes are from their goal (labels only)
-        result: Any = hop_profile(gb) if net is None else accuracy_by_hops(net, gb, steps=a.steps)
-    elif a.what == "scale":
-        result = {f"{c:g}": acc for c, acc in accuracy_under_scaling(net, gb, factors, steps=a.steps).items()}
-    elif a.what == "gaps":  # with a checkpoint, also the planner's Acc per gap band
-        result = neighbour_gaps(gb)
-        if net is not None:
-            result["acc_by_gap"] = accuracy_by_gap(net, gb, steps=a.steps)
-    else:
-        result = {"value_readout_ceiling": value_readout_ceiling(gb)}
-    print(json.dumps(result, indent=1))
-    return 0
-
-
-if __name__ == "__main__":
-    raise SystemExit(main())

@@ -33,7 +33,17 @@ import os
 import pathlib
 from typing import Optional
 
+import matplotlib
+from matplotlib.animation import PillowWriter
+from matplotlib.cm import ScalarMappable
+from matplotlib.colors import Normalize
+import matplotlib.pyplot as plt
+from mpl_toolkits.mplot3d.art3d import Line3DCollection
 import numpy as np
+
+from torchrl_grmpn.data.atomic import atomic_path
+from torchrl_grmpn.domains.baxter.fcl_checker import default_arm
+from torchrl_grmpn.report.plots.figures import STYLE
 
 __all__ = ["plot_arm_motion", "write_arm_gif", "resample_path"]
 
@@ -47,7 +57,6 @@ def _box_edges(c, h, yaw):
 
 def _draw_scene(ax, scene) -> None:
     """The obstacles of ``scene`` as wireframes on the 3D axes ``ax`` (two line collections)."""
-    from mpl_toolkits.mplot3d.art3d import Line3DCollection
 
     boxes = [np.stack(e) for c, h, y in zip(scene.box_center, scene.box_half, scene.box_yaw)
              for e in _box_edges(c, h, y)]
@@ -65,15 +74,9 @@ def plot_arm_motion(scene, path: np.ndarray, ax=None, arm=None, title: Optional[
 
     The arm fades from the first to the last configuration (a colour bar gives the position along the
     path). The hand's trajectory is drawn with the conventions of
-    :data:`torchrl_grmpn.report.figures.STYLE`: ``path`` as ``kind`` (``"greedy"``, a planner's motion, or
+    :data:`torchrl_grmpn.report.plots.figures.STYLE`: ``path`` as ``kind`` (``"greedy"``, a planner's motion, or
     ``"optimal"``, Dijkstra's), ``optimal [T', 7]`` (when given) beside it, the start and the goal marked.
     """
-    import matplotlib.pyplot as plt
-    from matplotlib.cm import ScalarMappable
-    from matplotlib.colors import Normalize
-
-    from torchrl_grmpn.domains.baxter.fcl_checker import default_arm
-    from torchrl_grmpn.report.figures import STYLE
 
     path = np.asarray(path, dtype=np.float64).reshape(-1, 7)
     arm = arm if arm is not None else default_arm()  # built once per process
@@ -139,15 +142,7 @@ def write_arm_gif(scene, path: np.ndarray, out: str | os.PathLike, *, frames: in
     Returns:
         The path of the GIF.
     """
-    import matplotlib
 
-    matplotlib.use("Agg", force=False)
-    import matplotlib.pyplot as plt
-    from matplotlib.animation import PillowWriter
-
-    from torchrl_grmpn.data.atomic import atomic_path
-    from torchrl_grmpn.domains.baxter.fcl_checker import default_arm
-    from torchrl_grmpn.report.figures import STYLE
 
     if isinstance(fps, bool) or not isinstance(fps, (int, np.integer)) or fps < 1:
         raise ValueError(f"fps must be a positive int, got {fps!r}")

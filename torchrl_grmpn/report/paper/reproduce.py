@@ -11,7 +11,7 @@ budget is not trained again (test sets added to its preset since are evaluated w
 model); a row interrupted mid-training resumes from its last checkpoint.
 Missing datasets are generated first (``--workers`` processes). ``--rows REGEX`` selects rows whose
 label or preset matches (``re.search``); ``--epochs`` / ``--patience`` override the presets'
-budget (each row's, from :mod:`torchrl_grmpn.report.paper_tables`: the paper gives none).
+budget (each row's, from :mod:`torchrl_grmpn.report.paper.tables`: the paper gives none).
 
 ``--collect`` trains nothing: it rewrites the section from the runs already there (and keeps what the
 file shows for the others), then the summary table that README.md and docs/results.md open with.
@@ -28,18 +28,25 @@ for one epoch, under ``<root>/quick`` and ``<data-root>/quick``; its numbers are
 """
 from __future__ import annotations
 
-import argparse
 import json
 import logging
+import os
 import pathlib
 import re
-from typing import Sequence
 
-from torchrl_grmpn.report.paper_tables import TABLES, Row, rows
-from torchrl_grmpn.report.results_markdown import results_markdown, write_results, write_summary
-from torchrl_grmpn.report.row_runs import find_row, finished_run, row_config, selected_checkpoint, selected_model
+from omegaconf import OmegaConf
 
-__all__ = ["main", "reproduce", "select_rows"]
+from torchrl_grmpn.data.manifest import sha256_file
+from torchrl_grmpn.report.paper.merge import write_results
+from torchrl_grmpn.report.paper.results import results_markdown
+from torchrl_grmpn.report.paper.runs import find_row, finished_run, row_config, selected_checkpoint, selected_model
+from torchrl_grmpn.report.paper.summary import write_summary
+from torchrl_grmpn.report.paper.tables import TABLES, Row, rows
+from torchrl_grmpn.report.plots.figures import rows_learning_curves, write_run_curves
+from torchrl_grmpn.trainers.run import run_training, write_json
+from torchrl_grmpn.trainers.testsets import evaluate_test_sets
+
+__all__ = ["reproduce", "select_rows"]
 
 log = logging.getLogger(__name__)
 
@@ -74,21 +81,16 @@ def _run_row(row: Row, *, workers: int, **kw) -> dict:
     A zero-shot row records the SHA-256 of the checkpoint it evaluated and is evaluated again once its
     source row has been retrained.
     """
-    from omegaconf import OmegaConf
-
-    from torchrl_grmpn.data.manifest import sha256_file
-    from torchrl_grmpn.trainers.cli import run_training, write_json
-    from torchrl_grmpn.trainers.testsets import evaluate_test_sets
 
     cfg = row_config(row, **kw)
     if row.train_from is None:
         res = finished_run(cfg)
         if res is None:
-            return run_training(cfg, workers=workers)
+            return run_training(cfg, workers=workers, on_written=write_run_curves)
         src_cfg = None
     else:  # zero-shot row: the model trained by another row (e.g. Table 7's Tree-like)
         src_cfg = row_config(find_row(row.train_from), **kw)
-        src = finished_run(src_cfg) or run_training(src_cfg, workers=workers)
+        src = finished_run(src_cfg) or run_training(src_cfg, workers=workers, on_written=write_run_curves)
         res = finished_run(cfg, src_cfg)  # evaluated again once the training row has been retrained
         if res is None:
             res = {"config": OmegaConf.to_container(cfg, resolve=True),
@@ -167,9 +169,6 @@ CURVES_TABLES = ("table5",)
 def _curves_figure(table: str, done: dict, kw: dict, results: str | pathlib.Path) -> str | None:
     """Draw the learning curves of ``done``'s rows that have a CSV log here; the figure's path relative to
     ``results`` (``None`` when no row has one)."""
-    import os
-
-    from torchrl_grmpn.report.figures import rows_learning_curves
 
     logs = {}
     for row in rows(table):
@@ -198,44 +197,3 @@ def default_readme(results: str | pathlib.Path) -> pathlib.Path | None:
     """
     path = pathlib.Path(results).resolve()
     return path.parent.parent / "README.md" if path.name == "results.md" and path.parent.name == "docs" else None
-
-
-def main(argv: Sequence[str]) -> int:
-    """``grmpn reproduce TABLE [--quick] [--rows REGEX] [--epochs N] [--patience N] [--workers N] [--fresh]``."""
-    from torchrl_grmpn.cli import command_parser
-
-    if list(argv)[:1] == ["scale"]:  # planning at scale: evaluations of shipped planners, no training
-        from torchrl_grmpn.report.scale import main as scale_main
-
-        return scale_main(list(argv)[1:])
-    p = command_parser("grmpn reproduce", "Train the rows of one of the paper's tables (skipping finished rows, "
-                       "resuming interrupted ones) and write its section of docs/results.md, the paper's numbers "
-                       "beside ours; --collect trains nothing and rewrites the section, and the summary table of "
-                       "README.md and docs/results.md, from the runs already there.",
-                       ["grmpn reproduce table1 --quick", "grmpn reproduce table7 --workers 2",
-                        "grmpn reproduce table1 --rows 'GrMPN-GAT-200' --epochs 20",
-                        "grmpn reproduce table4 --collect",
-                        "grmpn reproduce scale            # planning at scale: see grmpn reproduce scale --help"])
-    p.add_argument("table", choices=sorted(TABLES))
-    p.add_argument("--quick", action="store_true", help="tiny splits, one epoch, GrMPN rows only")
-    p.add_argument("--rows", default=None, metavar="REGEX", help="only rows whose label or preset matches")
-    p.add_argument("--epochs", type=int, default=None, help="override the presets' epoch budget")
-    p.add_argument("--patience", type=int, default=None, help="override the presets' early-stopping patience")
-    p.add_argument("--workers", type=int, default=1, help="processes for dataset generation")
-    p.add_argument("--collect", action="store_true", help="train nothing: write the results of the rows already run")
-    p.add_argument("--only-done", action="store_true", help="leave the rows without a result out of the tables")
-    p.add_argument("--fresh", action="store_true",
-                   help="rows without a run directory show as 'not run' (default: they keep what --results shows)")
-    p.add_argument("--root", default="runs", help="where runs (checkpoints, metrics.json) go")
-    p.add_argument("--data-root", default="data", help="datasets of --quick go under DATA_ROOT/quick")
-    p.add_argument("--results", default="docs/results.md", help="markdown file to update ('' for none)")
-    p.add_argument("--readme", default="auto",
-                   help="README whose summary table to rewrite (default: the README.md above --results' "
-                        "directory, when it has the summary markers; '' for none)")
-    a = p.parse_args(list(argv))
-    done = reproduce(a.table, quick=a.quick, root=a.root, data_root=a.data_root, results=a.results or None,
-                     rows_pattern=a.rows, epochs=a.epochs, patience=a.patience, workers=a.workers,
-                     collect_only=a.collect, only_done=a.only_done, keep_previous=not a.fresh,
-                     readme=a.readme or None)
-    print(results_markdown(a.table, done, quick=a.quick, only_done=a.only_done, root=a.root))
-    return 0

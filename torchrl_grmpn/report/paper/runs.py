@@ -1,7 +1,7 @@
 """A table row's run directory: the row's composed config, whether its finished run still stands, its model.
 
 ``grmpn reproduce`` trains a row unless :func:`finished_run` finds its ``metrics.json`` written under the
-current preset; the results' status column and :mod:`torchrl_grmpn.report.ship` ask :func:`run_changes`
+current preset; the results' status column and :mod:`torchrl_grmpn.report.paper.ship` ask :func:`run_changes`
 the same question, so that what is trained again and what the results call stale never disagree.
 
 Examples:
@@ -18,7 +18,14 @@ import logging
 import pathlib
 from typing import TYPE_CHECKING, Any
 
-from torchrl_grmpn.report.paper_tables import TABLES, Row
+from hydra.utils import get_class
+from omegaconf import OmegaConf
+
+from torchrl_grmpn.checkpoints import load_model
+from torchrl_grmpn.data.manifest import sha256_file
+from torchrl_grmpn.report.paper.tables import TABLES, Row
+from torchrl_grmpn.trainers.config import compose
+from torchrl_grmpn.trainers.testsets import resolve_env
 
 if TYPE_CHECKING:
     import torch
@@ -43,8 +50,6 @@ def find_row(preset: str) -> Row:
 
 
 def _quick_env(env: Any, data_root: str) -> dict:
-    from torchrl_grmpn.trainers.testsets import resolve_env
-
     env = resolve_env(env)
     env["splits"] = {s: QUICK_SIZE for s in env["splits"]}
     env["root"] = f"{data_root}/quick/{env['name']}"
@@ -59,9 +64,6 @@ def row_config(
     ``epochs`` / ``patience`` (when not None) override the preset's budget; ``quick`` trains one epoch on
     splits of :data:`QUICK_SIZE` graphs generated under ``<data_root>/quick``.
     """
-    from omegaconf import OmegaConf
-
-    from torchrl_grmpn.trainers.config import compose
 
     ck = f"{root}/{row.table}/{row.preset}"
     o = [f"trainer={row.preset}", f"trainer.checkpoint_dir={ck}", f"trainer.log_dir={ck}/logs",
@@ -97,7 +99,6 @@ def config_changes(res: dict, cfg: DictConfig) -> list[str]:
         >>> config_changes(ran, now)
         ['loss.horizon_mask', 'model.aggregate']
     """
-    from omegaconf import OmegaConf
 
     changed = set()
     for section in ("model", "loss"):
@@ -115,7 +116,6 @@ def config_changes(res: dict, cfg: DictConfig) -> list[str]:
 
 def _constructor_defaults(target: str) -> dict:
     """The keyword defaults of the class a config's ``_target_`` names."""
-    from hydra.utils import get_class
 
     params = inspect.signature(get_class(target)).parameters.values()
     return {p.name: p.default for p in params if p.default is not inspect.Parameter.empty}
@@ -151,7 +151,6 @@ def run_changes(res: dict, cfg: DictConfig, source_cfg: DictConfig | None = None
         >>> run_changes({"protocol": {"epochs_budget": 10, "patience": 5}}, cfg)
         {'budget': 'an earlier budget (preset: 30 epochs, patience 30)'}
     """
-    from torchrl_grmpn.data.manifest import sha256_file
 
     out: dict[str, str] = {}
     changed = config_changes(res, cfg)
@@ -197,6 +196,5 @@ def selected_checkpoint(cfg: DictConfig) -> pathlib.Path:
 
 def selected_model(cfg: DictConfig) -> torch.nn.Module:
     """The planner of :func:`selected_checkpoint`, loaded with ``weights_only=True``."""
-    from torchrl_grmpn.checkpoints import load_model
 
     return load_model(selected_checkpoint(cfg))

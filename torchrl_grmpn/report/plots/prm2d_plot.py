@@ -9,7 +9,16 @@ from __future__ import annotations
 
 from typing import Sequence
 
+from matplotlib.collections import LineCollection
+from matplotlib.patches import Circle, Rectangle
+import matplotlib.pyplot as plt
+from matplotlib.transforms import Affine2D
 import numpy as np
+
+from torchrl_grmpn.domains.prm2d.scene import DISC
+from torchrl_grmpn.graphs import keys as K
+from torchrl_grmpn.graphs.expert import shortest_path
+from torchrl_grmpn.report.plots.figures import draw_paths
 
 __all__ = ["draw_obstacles", "draw_roadmap", "draw_path", "draw_values", "plot_prm2d"]
 
@@ -30,10 +39,6 @@ def draw_obstacles(ax, params, kind, mask, robot_radius: float = 0.0, color: str
         2
         >>> plt.close(fig)
     """
-    from matplotlib.patches import Circle, Rectangle
-    from matplotlib.transforms import Affine2D
-
-    from torchrl_grmpn.domains.prm2d.scene import DISC
 
     params, kind, mask = _np(params).reshape(-1, 5), _np(kind).reshape(-1), _np(mask).reshape(-1).astype(bool)
     drawn = 0
@@ -55,7 +60,6 @@ def draw_obstacles(ax, params, kind, mask, robot_radius: float = 0.0, color: str
 
 def draw_roadmap(ax, pos, edges, color: str = "0.75", linewidth: float = 0.4, node_size: float = 4.0):
     """Draw roadmap edges ``edges [E, 2]`` (each undirected edge once) and nodes ``pos [N, 2]``."""
-    from matplotlib.collections import LineCollection
 
     pos, e = _np(pos), _np(edges).reshape(-1, 2).astype(np.int64)
     e = np.unique(np.sort(e, 1), axis=0)
@@ -88,7 +92,7 @@ def plot_prm2d(gb, index: int = 0, *, obstacles=None, start: int | None = None, 
                predicted_path: Sequence[int] | None = None, ax=None, title: str | None = None):
     """One panel: obstacles, roadmap, node values, the optimal path from ``start`` and an optional greedy one.
 
-    Drawn with the conventions of :data:`torchrl_grmpn.report.figures.STYLE` (value colour bar, start, goal,
+    Drawn with the conventions of :data:`torchrl_grmpn.report.plots.figures.STYLE` (value colour bar, start, goal,
     greedy path beside the optimal one), as the value maps are.
 
     Args:
@@ -111,11 +115,6 @@ def plot_prm2d(gb, index: int = 0, *, obstacles=None, start: int | None = None, 
         >>> ax.get_title()
         'roadmap 0'
     """
-    import matplotlib.pyplot as plt
-
-    from torchrl_grmpn.graphs import keys as K
-    from torchrl_grmpn.graphs.expert import shortest_path
-    from torchrl_grmpn.report.figures import draw_paths
 
     if ax is None:
         _, ax = plt.subplots(figsize=(5, 5))

@@ -1,7 +1,7 @@
 """The ``grmpn`` command line: ``grmpn [--quiet | --debug] <command> [args...]``.
 
-Each command lives beside the code it drives and is imported only when called, so that
-``grmpn --help`` stays fast. A command's error (an unknown checkpoint, an unreadable file, a node
+Each command is one thin file of this package (``cli/<command>.py``: parse, call the library, print),
+imported only when called, so that ``grmpn --help`` stays fast. A command's error (an unknown checkpoint, an unreadable file, a node
 that is not in the graph, a goal the start cannot reach) is one line on stderr and exit status 2;
 ``--debug`` shows the traceback instead.
 """
@@ -16,36 +16,55 @@ import pickle
 import sys
 from typing import Sequence
 
-__all__ = ["main", "COMMANDS", "command_error", "command_parser"]
+from tqdm.contrib.logging import logging_redirect_tqdm
+
+from torchrl_grmpn.cli.common import command_error
+
+__all__ = ["main", "COMMANDS", "MAINTAINER_COMMANDS", "USER_ERRORS"]
 
 #: command -> (entry point ``module:function(argv) -> int``, one-line summary, example)
 COMMANDS = {
-    "demo": ("torchrl_grmpn.demo:main", "generate 16x16 mazes, train GrMPN-GAT, evaluate, write a table and a figure",
+    "demo": ("torchrl_grmpn.cli.demo:main", "generate 16x16 mazes, train GrMPN-GAT, evaluate, write a table and a figure",
              "grmpn demo --out demo_out"),
-    "generate": ("torchrl_grmpn.data.cli:main", "generate a dataset from a generator or an env preset",
+    "generate": ("torchrl_grmpn.cli.generate:main", "generate a dataset from a generator or an env preset",
                  "grmpn generate maze --size 16 --num 1000 --out data/maze16"),
-    "train": ("torchrl_grmpn.trainers.cli:train_main", "train a planner (Hydra overrides)",
+    "train": ("torchrl_grmpn.cli.train:main", "train a planner (Hydra overrides)",
               "grmpn train env=maze16_1000 model=grmpn_gat trainer.epochs=30"),
-    "eval": ("torchrl_grmpn.trainers.cli:eval_main", "evaluate a checkpoint on a dataset split (Acc / Succ / Diff)",
+    "eval": ("torchrl_grmpn.cli.eval:main", "evaluate a checkpoint on a dataset split (Acc / Succ / Diff)",
              "grmpn eval --checkpoint grmpn-gat-maze16 --data data/maze16"),
-    "plan": ("torchrl_grmpn.trainers.cli:plan_main", "plan on a graph file, beside Dijkstra's optimal path",
+    "plan": ("torchrl_grmpn.cli.plan:main", "plan on a graph file, beside Dijkstra's optimal path",
              "grmpn plan --checkpoint grmpn-gat-irregular-dense --graph g.graphml --start 0 --goal 7"),
-    "plan-arm": ("torchrl_grmpn.trainers.cli:plan_arm_main",
+    "plan-arm": ("torchrl_grmpn.cli.plan_arm:main",
                  "plan a Baxter arm motion in a scene, beside Dijkstra and OMPL PRM*",
                  "grmpn plan-arm --checkpoint runs/baxter/best.pt --scene-seed 3 --start random --goal random"),
-    "plot": ("torchrl_grmpn.report.cli:main", "value maps, graphs with paths, roadmaps, the arm, learning curves",
+    "plot": ("torchrl_grmpn.cli.plot:main", "value maps, graphs with paths, roadmaps, the arm, learning curves",
              "grmpn plot values --checkpoint grmpn-gat-maze16 --data data/maze16"),
-    "reproduce": ("torchrl_grmpn.report.reproduce:main", "train a table of the paper and write docs/results.md",
+    "reproduce": ("torchrl_grmpn.cli.reproduce:main", "train a table of the paper and write docs/results.md",
                   "grmpn reproduce table1 --quick"),
 }
+
+#: the maintainer's commands (training the generalists, shipping checkpoints, measurements), listed apart
+MAINTAINER_COMMANDS = {
+    "generalist": ("torchrl_grmpn.cli.generalist:main", "train (or --ship) a generalist planner on a mix of families",
+                   "grmpn generalist --recipe bf --out runs/generalist_bf"),
+    "ship": ("torchrl_grmpn.cli.ship:main", "ship a reproduced row's selected model as a pretrained checkpoint",
+             "grmpn ship grmpn-gat-maze12 t1_grmpn_gat_5000_maze12"),
+    "scale": ("torchrl_grmpn.cli.scale:main", "evaluate shipped planners at scale (docs/results.md, planning at scale)",
+              "grmpn scale --only grmpn-bf-general"),
+    "analysis": ("torchrl_grmpn.cli.analysis:main", "measurements of a dataset or a planner: hops, gaps, readout, scale",
+                 "grmpn analysis hops --data data/maze16"),
+}
+_ALL = {**COMMANDS, **MAINTAINER_COMMANDS}
 
 #: the exceptions a command's bad input raises; anything else is a bug and keeps its traceback
 USER_ERRORS = (ValueError, TypeError, OSError, KeyError, IndexError, EOFError, pickle.UnpicklingError)
 
 
 def _parser() -> argparse.ArgumentParser:
-    width = max(map(len, COMMANDS))
+    width = max(map(len, _ALL))
     lines = [f"  {name:<{width}}  {summary}" for name, (_, summary, _) in COMMANDS.items()]
+    lines += ["", "maintainer commands:"]
+    lines += [f"  {name:<{width}}  {summary}" for name, (_, summary, _) in MAINTAINER_COMMANDS.items()]
     examples = [f"  {example}" for _, _, example in COMMANDS.values()]
     p = argparse.ArgumentParser(
         prog="grmpn",
@@ -58,42 +77,8 @@ def _parser() -> argparse.ArgumentParser:
     mode = p.add_mutually_exclusive_group()
     mode.add_argument("-q", "--quiet", action="store_true", help="warnings and results only: no progress bars")
     mode.add_argument("--debug", action="store_true", help="debug logging, and a traceback on errors")
-    p.add_argument("command", choices=list(COMMANDS), metavar="<command>", help=argparse.SUPPRESS)
+    p.add_argument("command", choices=list(_ALL), metavar="<command>", help=argparse.SUPPRESS)
     return p
-
-
-def command_parser(prog: str, description: str, examples: Sequence[str]) -> argparse.ArgumentParser:
-    """The parser of a ``grmpn`` command: a wrapped description and an ``examples:`` epilog.
-
-    Examples:
-        >>> p = command_parser("grmpn x", "Do x.", ["grmpn x --n 1"])
-        >>> p.format_help().splitlines()[-1]
-        '  grmpn x --n 1'
-    """
-    import textwrap
-
-    return argparse.ArgumentParser(
-        prog=prog, description=textwrap.fill(description, 100),
-        epilog="examples:\n" + "\n".join(f"  {e}" for e in examples),
-        formatter_class=argparse.RawDescriptionHelpFormatter)
-
-
-def command_error(err: BaseException) -> str:
-    """The one-line message of a command's error.
-
-    Examples:
-        >>> command_error(KeyError("split 'x'"))
-        "split 'x'"
-        >>> command_error(FileNotFoundError(2, "No such file or directory", "g.graphml"))
-        'No such file or directory: g.graphml'
-    """
-    if isinstance(err, KeyError) and err.args:
-        text = str(err.args[0])
-    elif isinstance(err, OSError) and err.strerror and err.filename:
-        text = f"{err.strerror}: {err.filename}"
-    else:
-        text = str(err) or type(err).__name__
-    return " ".join(text.split())  # one line
 
 
 def _split_global(argv: list[str]) -> tuple[list[str], list[str]]:
@@ -125,13 +110,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     name, rest = argv[0], argv[1:]
     args = parser.parse_args([*flags, name])  # an unknown command: usage, one error line, exit status 2
     _configure_logging(args.quiet, args.debug)
-    module, func = COMMANDS[name][0].split(":")
-    from tqdm.contrib.logging import logging_redirect_tqdm
-
+    module, func = _ALL[name][0].split(":")
     redirect = contextlib.nullcontext() if args.quiet else logging_redirect_tqdm()
     try:
         with redirect:  # log lines print above a progress bar instead of through it
-            return int(getattr(importlib.import_module(module), func)(rest) or 0)
+            return int(getattr(importlib.import_module(module), func)(rest) or 0)  # lazy: the command's module
     except USER_ERRORS as err:
         if args.debug:
             raise

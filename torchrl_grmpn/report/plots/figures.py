@@ -2,27 +2,30 @@
 from __future__ import annotations
 
 import csv
+import logging
 import os
 import pathlib
 from typing import Sequence
 
+import matplotlib
+from matplotlib.cm import ScalarMappable
+from matplotlib.collections import LineCollection
+from matplotlib.colors import Normalize
+import matplotlib.pyplot as plt
 import numpy as np
-import torch
 from tensordict import TensorDictBase
+import torch
 
 from torchrl_grmpn.data.atomic import atomic_path
 from torchrl_grmpn.graphs import keys as K
+from torchrl_grmpn.graphs.expert import shortest_path
+from torchrl_grmpn.graphs.expert import with_expert
+from torchrl_grmpn.planning import greedy_path
 
-__all__ = ["value_maps", "plot_graph_paths", "learning_curves", "rows_learning_curves", "save_figure", "draw_paths", "farthest_start", "STYLE"]
+__all__ = ["value_maps", "plot_graph_paths", "learning_curves", "rows_learning_curves", "save_figure", "draw_paths", "farthest_start", "STYLE",
+           "write_learning_curves", "write_run_curves"]
 
-
-def _plt():
-    import matplotlib
-
-    matplotlib.use("Agg", force=False)
-    import matplotlib.pyplot as plt
-
-    return plt
+log = logging.getLogger(__name__)
 
 
 def save_figure(fig, path: str | os.PathLike) -> pathlib.Path:
@@ -30,7 +33,7 @@ def save_figure(fig, path: str | os.PathLike) -> pathlib.Path:
     path = pathlib.Path(path)
     with atomic_path(path) as tmp:  # creates the parent directory
         fig.savefig(tmp, dpi=110, bbox_inches="tight")
-    _plt().close(fig)
+    plt.close(fig)
     return path
 
 
@@ -56,7 +59,6 @@ def farthest_start(graph: TensorDictBase, index: int = 0) -> int | None:
         >>> farthest_start(tg.graphs.from_edge_list([[0, 1], [1, 2]], cost=[1.0, 1.0], goal=2))
         0
     """
-    from torchrl_grmpn.graphs.expert import with_expert
 
     g = graph[index : index + 1]
     if K.EXPERT_DIST not in g.keys(include_nested=True):
@@ -107,12 +109,7 @@ def value_maps(net, graph: TensorDictBase, path: str | os.PathLike | None, *, st
         ...     value_maps(net, g, f"{d}/v.png").exists()
         True
     """
-    from matplotlib.colors import Normalize
 
-    from torchrl_grmpn.graphs.expert import shortest_path
-    from torchrl_grmpn.planning import greedy_path
-
-    plt = _plt()
     g = graph[:1].copy()
     if hasattr(net, "eval"):
         net.eval()
@@ -150,8 +147,6 @@ def value_maps(net, graph: TensorDictBase, path: str | os.PathLike | None, *, st
             img[rc[:, 0], rc[:, 1]] = vals[t][mask]
             ax.imshow(img, cmap=STYLE["cmap"], norm=norm, alpha=0.45 if last else 1.0)
         else:
-            from matplotlib.collections import LineCollection
-
             ax.add_collection(LineCollection(segments, colors="0.85", linewidths=0.5, zorder=0))
             ax.scatter(xy[mask, 0], xy[mask, 1], c=vals[t][mask], s=14, cmap=STYLE["cmap"], norm=norm,
                                   zorder=2, alpha=0.45 if last else 1.0)
@@ -164,7 +159,6 @@ def value_maps(net, graph: TensorDictBase, path: str | os.PathLike | None, *, st
             ax.set_title(f"V after k = {t + 1}")
         ax.set_xticks([])
         ax.set_yticks([])
-    from matplotlib.cm import ScalarMappable
 
     fig.colorbar(ScalarMappable(norm=norm, cmap=STYLE["cmap"]), ax=list(axes), fraction=0.02, pad=0.01,
                  label="value V(i)")
@@ -184,12 +178,10 @@ def plot_graph_paths(graph: TensorDictBase, paths: dict[str, Sequence[int]], pat
     :data:`STYLE`; any other name is drawn dotted under its own label. The start is the first node of
     the first path.
     """
-    plt = _plt()
     pos = graph.get(K.POS)[0].numpy()
     xy = _xy(pos, False)
     nbr, m = graph.get(K.NBR)[0].numpy(), graph.get(K.NBR_MASK)[0].numpy()
     fig, ax = plt.subplots(figsize=(5, 5))
-    from matplotlib.collections import LineCollection
 
     i, k = np.nonzero(m)
     ax.add_collection(LineCollection(np.stack([xy[i], xy[nbr[i, k]]], 1), colors="0.85", linewidths=0.5, zorder=0))
@@ -229,7 +221,6 @@ def learning_curves(log_dir: str | os.PathLike, path: str | os.PathLike,
         ...     learning_curves(d, f"{d}/curves.png").exists()
         True
     """
-    plt = _plt()
     found = {k: series for k in keys if (series := _scalars(pathlib.Path(log_dir), k)) is not None}
     if not found:
         raise FileNotFoundError(f"no CSV scalars {list(keys)} under {str(log_dir)!r}")
@@ -272,7 +263,6 @@ def rows_learning_curves(runs: dict[str, str | os.PathLike], path: str | os.Path
         ...     rows_learning_curves({"a row": d}, f"{d}/curves.png").exists()
         True
     """
-    plt = _plt()
     series = {label: {k: _scalars(pathlib.Path(d), k) for k in (*keys, "optim_steps")} for label, d in runs.items()}
     series = {label: s for label, s in series.items() if any(s[k] for k in keys)}
     if not series:
@@ -294,3 +284,25 @@ def rows_learning_curves(runs: dict[str, str | os.PathLike], path: str | os.Path
     axes[0].legend(fontsize=7, loc="lower right")
     fig.tight_layout()
     return save_figure(fig, path)
+
+
+def write_learning_curves(trainer_cfg, path: str | os.PathLike) -> pathlib.Path | None:
+    """Draw a run's learning curves (loss, validation Acc and Succ) from its CSV log into ``path``.
+
+    The log is ``<trainer_cfg.log_dir>/<trainer_cfg.exp_name>``. Returns the figure's path, or ``None``
+    (with a log line) when the run logged no CSV scalars (another logger, or ``logger=none``).
+    """
+    log_dir = pathlib.Path(str(trainer_cfg.log_dir)) / str(trainer_cfg.exp_name)
+    try:
+        out = learning_curves(log_dir, path)
+    except FileNotFoundError:
+        log.info("no CSV log under %s: no learning curves", log_dir)
+        return None
+    log.info("learning curves: %s", out)
+    return out
+
+
+def write_run_curves(cfg, run_dir: str | os.PathLike) -> pathlib.Path | None:
+    """``<run_dir>/curves.png`` of a finished run of config ``cfg``
+    (``run_training(cfg, on_written=write_run_curves)``, as ``grmpn train`` and ``grmpn reproduce`` call it)."""
+    return write_learning_curves(cfg.trainer, pathlib.Path(run_dir) / "curves.png")

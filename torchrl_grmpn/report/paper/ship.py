@@ -2,7 +2,7 @@
 
 Usage::
 
-    python -m torchrl_grmpn.report.ship grmpn-gat-maze12 t1_grmpn_gat_5000_maze12 [--root runs]
+    grmpn ship grmpn-gat-maze12 t1_grmpn_gat_5000_maze12 [--root runs]
 
 The row's run (``<root>/<table>/<preset>``, written by ``grmpn reproduce``) must be finished under
 its current preset: a run that ``grmpn reproduce`` would train or evaluate again is refused. The
@@ -15,18 +15,17 @@ evaluation's ``scale_*``) ships the same way from the run directory the preset n
 """
 from __future__ import annotations
 
-import argparse
 import json
 import logging
 import os
 import pathlib
-from typing import Sequence
 
 from torchrl_grmpn.checkpoints import load_model
 from torchrl_grmpn.pretrained import PRETRAINED_DIR, check_name, publish
-from torchrl_grmpn.report.row_runs import find_row, row_config, run_changes, selected_checkpoint
+from torchrl_grmpn.report.paper.runs import find_row, row_config, run_changes, selected_checkpoint
+from torchrl_grmpn.trainers.config import compose
 
-__all__ = ["ship_pretrained", "main"]
+__all__ = ["ship_pretrained", ]
 
 log = logging.getLogger(__name__)
 
@@ -52,8 +51,6 @@ def ship_pretrained(
     if row is not None and row.train_from is not None:
         raise ValueError(f"preset {preset!r} is zero-shot: ship the row that trains its model, {row.train_from!r}")
     if row is None:
-        from torchrl_grmpn.trainers.config import compose
-
         try:
             cfg = compose([f"trainer={preset}"])
         except Exception as err:
@@ -95,19 +92,3 @@ def ship_pretrained(
 
 def _converges(path: pathlib.Path) -> bool:
     return bool(getattr(load_model(path).module, "converges", False))
-
-
-def main(argv: Sequence[str] | None = None) -> int:
-    """``python -m torchrl_grmpn.report.ship NAME PRESET [--root runs]``."""
-    p = argparse.ArgumentParser(prog="python -m torchrl_grmpn.report.ship", description=__doc__.splitlines()[0])
-    p.add_argument("name", help="checkpoint name, e.g. grmpn-gat-maze12")
-    p.add_argument("preset", help="the table row whose run to ship, e.g. t1_grmpn_gat_5000_maze12")
-    p.add_argument("--root", default="runs", help="where grmpn reproduce wrote the runs")
-    a = p.parse_args(argv)
-    logging.basicConfig(level=logging.INFO, format="%(message)s")
-    print(json.dumps(ship_pretrained(a.name, a.preset, root=a.root), indent=1, sort_keys=True))
-    return 0
-
-
-if __name__ == "__main__":
-    raise SystemExit(main())
