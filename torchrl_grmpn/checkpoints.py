@@ -28,12 +28,12 @@ import json
 import logging
 import os
 import pathlib
-from typing import Any, Mapping
 import zipfile
+from typing import Any, Mapping
 
+import torch
 from hydra.utils import instantiate
 from torch import nn
-import torch
 
 from torchrl_grmpn.data.atomic import atomic_path
 

@@ -3,8 +3,8 @@ from __future__ import annotations
 
 import json
 import math
-from typing import Sequence
 import xml.etree.ElementTree as ET
+from typing import Sequence
 
 import networkx as nx
 

@@ -3,9 +3,9 @@ from __future__ import annotations
 
 from typing import Sequence
 
+import torch.distributed as dist
 from hydra.errors import HydraException
 from omegaconf.errors import OmegaConfBaseException
-import torch.distributed as dist
 
 from torchrl_grmpn.cli.common import command_error
 from torchrl_grmpn.report.plots.figures import write_run_curves

@@ -17,8 +17,8 @@ Examples:
 """
 from __future__ import annotations
 
-from importlib import resources
 import os
+from importlib import resources
 from pathlib import Path
 
 import yaml

@@ -19,8 +19,8 @@ import os
 from pathlib import Path
 from typing import Iterator
 
-from tensordict import TensorDict, TensorDictBase
 import torch
+from tensordict import TensorDict, TensorDictBase
 
 from torchrl_grmpn.data.manifest import read_manifest, verify as _verify
 from torchrl_grmpn.data.samplers import size_buckets
@@ -46,7 +46,6 @@ class GraphSplit:
         ...     len(sp), sp[1].batch_size, sp[torch.tensor([0, 3])].batch_size
         (4, torch.Size([1]), torch.Size([2]))
     """
-
     def __init__(self, path: str | os.PathLike, name: str, info: dict):
         self.path = Path(path)
         self.name = name
@@ -122,7 +121,6 @@ class GraphSplit:
             ...     [b.batch_size[0] for b in sp.batches(2)]
             [2, 2, 1]
         """
-
         if not isinstance(batch_size, int) or batch_size < 1:
             raise ValueError(f"batch_size must be an int >= 1, got {batch_size!r}")
         if bucket is None:
@@ -152,7 +150,6 @@ class GraphDataset:
 
     ``len(ds)`` and ``ds[i]`` refer to the default split (``"train"`` when present, else the first one).
     """
-
     def __init__(self, path: str | os.PathLike, manifest: dict):
         self.path = Path(path)
         self.manifest = manifest

@@ -68,7 +68,6 @@ class GrMPNExperienceReplay(BaseDatasetExperienceReplay):
         download: generate a missing preset.
         verify: check the manifest's sha256 digests.
     """
-
     def __init__(
         self,
         dataset_id: str,

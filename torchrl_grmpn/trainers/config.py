@@ -23,8 +23,9 @@ with Hydra's compose API.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+import inspect
 import pathlib
+from dataclasses import dataclass, field, make_dataclass
 from typing import Any, List, Optional, Sequence
 
 from hydra import compose as hydra_compose
@@ -33,6 +34,8 @@ from hydra.core.config_store import ConfigStore
 from hydra.core.global_hydra import GlobalHydra
 from omegaconf import MISSING, DictConfig, OmegaConf
 from torchrl.trainers.algorithms.configs.trainers import TrainerConfig  # noqa: F401  (registers TorchRL's)
+
+from torchrl_grmpn.modules import GPPN, GVIN, VIN, BellmanGrMPN, GrMPN
 
 __all__ = [
     "GraphDatasetConfig",
@@ -47,6 +50,7 @@ __all__ = [
     "CONFIG_DIR",
     "register_configs",
     "compose",
+    "model_config",
 ]
 
 #: the shipped YAML presets (``env/``, ``model/``, ``trainer/``)
@@ -66,7 +70,6 @@ class GraphDatasetConfig:
         seed: generation seed.
         root: the dataset directory (e.g. ``data/maze16``).
     """
-
     name: str = MISSING
     generator: str = MISSING
     params: dict = field(default_factory=dict)
@@ -76,87 +79,54 @@ class GraphDatasetConfig:
     root: str = "data/dataset"
 
 
-@dataclass
-class GrMPNConfig:
-    """:class:`torchrl_grmpn.modules.GrMPN` (paper: 16 hidden, 32 on 20x20; k = 10/15/20/20)."""
-
-    _target_: str = "torchrl_grmpn.modules.GrMPN"
-    variant: str = "gat"
-    hidden: int = 16
-    steps: Any = 20  # a positive int or "auto"
-    heads: int = 4
-    layers: int = 2
-    activation: str = "relu"
-    pos_dim: int = 2
-    node_inputs: str = "relative"
-    edge_inputs: str = "cost_rel"
-    edge_parity: bool = False
-    node_encoder: Optional[str] = None
-    gamma: float = 0.99
-    learn_gamma: bool = False
-    head_reduce: str = "sum"
-    readout: str = "value"
-    state_update: str = "mlp"
-    aggregate: str = "sum"
-    attention_scale: str = "none"
-    length_scale: str = "none"
+#: annotation parts a config field can hold (OmegaConf's primitive types); others (a module instance) are dropped
+_PRIMITIVE = {"int": int, "float": float, "str": str, "bool": bool}
 
 
-@dataclass
-class BellmanGrMPNConfig:
-    """:class:`torchrl_grmpn.modules.BellmanGrMPN` (GrMPN-BF, ours): value iteration over learned edge costs."""
-
-    _target_: str = "torchrl_grmpn.modules.BellmanGrMPN"
-    hidden: int = 16
-    steps: Any = "auto"  # "auto" runs to the fixed point; or a positive int
-    layers: int = 2
-    activation: str = "relu"
-    pos_dim: int = 2
-    node_inputs: str = "goal"
-    edge_inputs: str = "cost_rel"
-    cost_range: float = 2.0
-    temperature: float = 0.5
-    cost_init: str = "given"  # "random": the cost correction starts at PyTorch's default init (an ablation)
+def _field_type(annotation: Any) -> Any:
+    """The OmegaConf type of a constructor parameter: its primitive type, ``Optional`` of it, else ``Any``."""
+    if not isinstance(annotation, str):
+        annotation = getattr(annotation, "__name__", str(annotation))
+    parts = [t.strip() for t in annotation.split("|")]
+    kinds = [_PRIMITIVE[t] for t in parts if t in _PRIMITIVE]
+    if len(kinds) != 1:
+        return Any  # e.g. ``int | str`` (steps: an int or "auto")
+    return Optional[kinds[0]] if "None" in parts else kinds[0]
 
 
-@dataclass
-class VINConfig:
-    """:class:`torchrl_grmpn.modules.VIN` on lattice graphs (VIN's recurrence k = 40 on mazes).
+def model_config(cls: type, doc: str) -> type:
+    """The config dataclass of model class ``cls``, generated from its constructor's signature.
 
-    ``l_h`` hidden channels of the reward CNN, ``l_q`` Q channels, ``kernel`` the transition kernel.
+    Its fields are ``_target_`` (``"torchrl_grmpn.modules.<Name>"``) and every keyword parameter of
+    ``cls.__init__`` with its default, so that the module's constructor is the one source of its
+    arguments and their defaults.
+
+    Examples:
+        >>> from torchrl_grmpn.modules import VIN
+        >>> cfg = model_config(VIN, "VIN")()
+        >>> cfg._target_, cfg.steps, cfg.kernel
+        ('torchrl_grmpn.modules.VIN', 40, 3)
     """
-
-    _target_: str = "torchrl_grmpn.modules.VIN"
-    steps: int = 40
-    l_h: int = 150
-    l_q: int = 10
-    kernel: int = 3
-
-
-@dataclass
-class GPPNConfig:
-    """:class:`torchrl_grmpn.modules.GPPN` on lattice graphs (LSTM planner, kernel 7 as in GPPN)."""
-
-    _target_: str = "torchrl_grmpn.modules.GPPN"
-    steps: int = 20
-    l_h: int = 150
-    kernel: int = 7
-    l_i: int = 1
+    fields: list[tuple[str, Any, Any]] = [("_target_", str, field(default=f"torchrl_grmpn.modules.{cls.__name__}"))]
+    for name, param in inspect.signature(cls.__init__).parameters.items():
+        if name == "self" or param.kind in (param.VAR_POSITIONAL, param.VAR_KEYWORD):
+            continue
+        if param.default is inspect.Parameter.empty:
+            raise TypeError(f"{cls.__name__}.__init__ parameter {name!r} has no default: a config needs one")
+        fields.append((name, _field_type(param.annotation), field(default=param.default)))
+    return make_dataclass(f"{cls.__name__}Config", fields, namespace={"__doc__": doc, "__module__": __name__})
 
 
-@dataclass
-class GVINConfig:
-    """:class:`torchrl_grmpn.modules.GVIN` (graph VIN; k = 40 on mazes, 200 in GVIN's irregular setting)."""
-
-    _target_: str = "torchrl_grmpn.modules.GVIN"
-    steps: int = 20
-    channels: int = 8
-    hidden: int = 32
-    pos_dim: int = 2
-    gamma: float = 0.99
-    learn_gamma: bool = False
-    activation: str = "relu"
-    kernel_norm: str = "softmax"
+GrMPNConfig = model_config(GrMPN, ":class:`torchrl_grmpn.modules.GrMPN` (paper: 16 hidden, 32 on 20x20; k = 10/15/20/20).")
+BellmanGrMPNConfig = model_config(
+    BellmanGrMPN, ":class:`torchrl_grmpn.modules.BellmanGrMPN` (GrMPN-BF, ours): value iteration over learned edge "
+    "costs; ``steps=\"auto\"`` runs to the fixed point.")
+VINConfig = model_config(
+    VIN, ":class:`torchrl_grmpn.modules.VIN` on lattice graphs (VIN's recurrence k = 40 on mazes): ``l_h`` hidden "
+    "channels of the reward CNN, ``l_q`` Q channels, ``kernel`` the transition kernel.")
+GPPNConfig = model_config(GPPN, ":class:`torchrl_grmpn.modules.GPPN` on lattice graphs (LSTM planner, kernel 7 as in GPPN).")
+GVINConfig = model_config(
+    GVIN, ":class:`torchrl_grmpn.modules.GVIN` (graph VIN; k = 40 on mazes, 200 in GVIN's irregular setting).")
 
 
 @dataclass
@@ -225,7 +195,6 @@ class TrainConfig:
     (:func:`torchrl_grmpn.modules.steps.suggest_steps` of each test set); ``threshold`` / ``nodes``
     default to the trainer's. The metrics land in ``metrics.json`` under ``name``.
     """
-
     defaults: list = field(
         default_factory=lambda: ["_self_", {"env": "maze16"}, {"model": "grmpn_gat"},
                                  {"loss": "grmpn_imitation"}, {"trainer": "grmpn_imitation"}]
@@ -280,7 +249,6 @@ def compose(
         >>> cfg.model.variant, cfg.trainer.epochs, cfg.trainer.optimizer, cfg.trainer.lr
         ('gn', 3, 'rmsprop', 0.001)
     """
-
     register_configs()
     config_dir = pathlib.Path(config_dir or CONFIG_DIR).resolve()
     if not config_dir.is_dir():

@@ -1,9 +1,9 @@
 """Evaluate a planner on a graph batch: Acc / Succ / Diff through :mod:`torchrl_grmpn.metrics`."""
 from __future__ import annotations
 
+import torch
 from tensordict import TensorDictBase
 from tensordict.nn import TensorDictModuleBase
-import torch
 
 from torchrl_grmpn import metrics
 from torchrl_grmpn.graphs import keys as K

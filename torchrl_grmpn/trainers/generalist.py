@@ -25,12 +25,12 @@ planner for a user's graph.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
 import json
 import logging
 import pathlib
 import shutil
 import tempfile
+from dataclasses import dataclass
 from typing import Any, Mapping, Sequence
 
 import numpy as np
@@ -106,7 +106,6 @@ def mixed_batch(mix: Sequence[tuple[str, Mapping[str, Any], int]], seed: int) ->
         >>> gb.batch_size, sorted(gb.keys())
         (torch.Size([3]), ['demo', 'expert', 'goal', 'graph'])
     """
-
     parts = []
     for i, (name, params, num) in enumerate(mix):
         rng = np.random.default_rng([seed, i])

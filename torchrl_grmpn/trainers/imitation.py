@@ -9,10 +9,10 @@ import random
 from typing import Any, Mapping
 
 import numpy as np
-from tensordict import TensorDictBase
-from torch import optim
 import torch
 import torch.distributed as dist
+from tensordict import TensorDictBase
+from torch import optim
 from torchrl.checkpoint import Checkpoint, CheckpointRotation, resolve_checkpoint_path
 from torchrl.record.loggers import Logger
 from torchrl.record.loggers import get_logger
@@ -177,7 +177,6 @@ class ImitationTrainer(Trainer):
         ...     trainer.validation.best_epoch > 0, (pathlib.Path(d) / "best.pt").exists()
         (True, True)
     """
-
     def __init__(
         self,
         loss_module: GrMPNImitationLoss,

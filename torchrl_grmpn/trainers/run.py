@@ -13,9 +13,9 @@ import pathlib
 import time
 from typing import Any, Callable, Mapping
 
-from omegaconf import OmegaConf
 import torch
 import torch.distributed as dist
+from omegaconf import OmegaConf
 
 from torchrl_grmpn.checkpoints import load_model
 from torchrl_grmpn.data.atomic import write_json_atomic

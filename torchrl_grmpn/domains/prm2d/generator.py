@@ -15,8 +15,8 @@ import multiprocessing
 
 import numpy as np
 import scipy.sparse as sp
-from scipy.sparse.csgraph import connected_components
 import torch
+from scipy.sparse.csgraph import connected_components
 
 from torchrl_grmpn.domains.prm2d.collision import single_threaded
 from torchrl_grmpn.domains.prm2d.ompl_prm import ompl_roadmap

@@ -40,8 +40,8 @@ from __future__ import annotations
 import math
 from typing import Any, Sequence
 
-from tensordict import TensorDictBase
 import torch
+from tensordict import TensorDictBase
 
 from torchrl_grmpn.graphs import keys as K
 from torchrl_grmpn.graphs.expert import cost_through_slots, cost_to_go

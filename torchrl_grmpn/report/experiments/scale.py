@@ -20,23 +20,23 @@ generated in memory from its seed: the same seed gives the same graphs.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
 import json
 import logging
 import os
 import pathlib
 import time
+from dataclasses import dataclass
 from typing import Any, Mapping, Sequence
 
 import matplotlib
-from matplotlib.lines import Line2D
 import matplotlib.pyplot as plt
 import numpy as np
-from tensordict import TensorDict
 import torch
+from matplotlib.lines import Line2D
+from tensordict import TensorDict
 
-from torchrl_grmpn import metrics
 import torchrl_grmpn as tg
+from torchrl_grmpn import metrics
 from torchrl_grmpn.data.atomic import atomic_path
 from torchrl_grmpn.data.atomic import write_text_atomic
 from torchrl_grmpn.data.collate import collate
@@ -109,7 +109,6 @@ def scale_batch(spec: ScaleSet) -> TensorDict:
         >>> gb.batch_size, gb["graph", "pos"].shape[1]
         (torch.Size([2]), 30)
     """
-
     rng = np.random.default_rng(spec.seed)
     gen = get_generator(spec.generator)
     return collate([gen(rng, **dict(spec.params)) for _ in range(spec.num)])
@@ -125,7 +124,6 @@ def evaluate_at_scale(net, gb: TensorDict, threshold: float,
     "auto_anytime": metrics}``, each metrics dict from :func:`torchrl_grmpn.metrics.evaluate` with its
     ``"steps"`` (and ``"seconds"`` for a whole run).
     """
-
     ecc = hop_eccentricity(gb.get(K.NBR), gb.get(K.NBR_MASK), gb.get(K.NODE_MASK), gb.get(K.GOAL))
     out: dict[str, Any] = {"eccentricity": ecc, "nodes": float(gb.get(K.NODE_MASK).sum(-1).float().mean())}
     ks = {float(m): max(1, round(m * ecc)) for m in multiples}

@@ -34,12 +34,12 @@ import pathlib
 from typing import Optional
 
 import matplotlib
+import matplotlib.pyplot as plt
+import numpy as np
 from matplotlib.animation import PillowWriter
 from matplotlib.cm import ScalarMappable
 from matplotlib.colors import Normalize
-import matplotlib.pyplot as plt
 from mpl_toolkits.mplot3d.art3d import Line3DCollection
-import numpy as np
 
 from torchrl_grmpn.data.atomic import atomic_path
 from torchrl_grmpn.domains.baxter.fcl_checker import default_arm
@@ -77,7 +77,6 @@ def plot_arm_motion(scene, path: np.ndarray, ax=None, arm=None, title: Optional[
     :data:`torchrl_grmpn.report.plots.figures.STYLE`: ``path`` as ``kind`` (``"greedy"``, a planner's motion, or
     ``"optimal"``, Dijkstra's), ``optimal [T', 7]`` (when given) beside it, the start and the goal marked.
     """
-
     path = np.asarray(path, dtype=np.float64).reshape(-1, 7)
     arm = arm if arm is not None else default_arm()  # built once per process
     if ax is None:

@@ -8,13 +8,13 @@ import pathlib
 from typing import Sequence
 
 import matplotlib
+import matplotlib.pyplot as plt
+import numpy as np
+import torch
 from matplotlib.cm import ScalarMappable
 from matplotlib.collections import LineCollection
 from matplotlib.colors import Normalize
-import matplotlib.pyplot as plt
-import numpy as np
 from tensordict import TensorDictBase
-import torch
 
 from torchrl_grmpn.data.atomic import atomic_path
 from torchrl_grmpn.graphs import keys as K
@@ -59,7 +59,6 @@ def farthest_start(graph: TensorDictBase, index: int = 0) -> int | None:
         >>> farthest_start(tg.graphs.from_edge_list([[0, 1], [1, 2]], cost=[1.0, 1.0], goal=2))
         0
     """
-
     g = graph[index : index + 1]
     if K.EXPERT_DIST not in g.keys(include_nested=True):
         g = with_expert(g.clone())
@@ -109,7 +108,6 @@ def value_maps(net, graph: TensorDictBase, path: str | os.PathLike | None, *, st
         ...     value_maps(net, g, f"{d}/v.png").exists()
         True
     """
-
     g = graph[:1].copy()
     if hasattr(net, "eval"):
         net.eval()

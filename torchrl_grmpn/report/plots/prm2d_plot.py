@@ -9,11 +9,11 @@ from __future__ import annotations
 
 from typing import Sequence
 
+import matplotlib.pyplot as plt
+import numpy as np
 from matplotlib.collections import LineCollection
 from matplotlib.patches import Circle, Rectangle
-import matplotlib.pyplot as plt
 from matplotlib.transforms import Affine2D
-import numpy as np
 
 from torchrl_grmpn.domains.prm2d.scene import DISC
 from torchrl_grmpn.graphs import keys as K
@@ -39,7 +39,6 @@ def draw_obstacles(ax, params, kind, mask, robot_radius: float = 0.0, color: str
         2
         >>> plt.close(fig)
     """
-
     params, kind, mask = _np(params).reshape(-1, 5), _np(kind).reshape(-1), _np(mask).reshape(-1).astype(bool)
     drawn = 0
     for (cx, cy, hx, hy, th), k, real in zip(params, kind, mask):
@@ -115,7 +114,6 @@ def plot_prm2d(gb, index: int = 0, *, obstacles=None, start: int | None = None, 
         >>> ax.get_title()
         'roadmap 0'
     """
-
     if ax is None:
         _, ax = plt.subplots(figsize=(5, 5))
     g = gb[index]

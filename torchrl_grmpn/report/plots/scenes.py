@@ -8,8 +8,8 @@ import os
 import pathlib
 
 import matplotlib.pyplot as plt
-from tensordict import TensorDictBase
 import torch
+from tensordict import TensorDictBase
 
 from torchrl_grmpn.domains.baxter.scene import Scene
 from torchrl_grmpn.graphs import keys as K
