@@ -10,8 +10,10 @@ along the optimal path (:data:`NODES_BEYOND_K`: Table 1's mazes, Table 7's Tree-
 train with k drawn from k..2k and validate and test at 2k (:data:`STEPS_RANGE_FACTOR`); Table 5's train at lr 1e-3,
 clipped, at batch 8 for 30 epochs with k = 12 and horizon-masked steps (:data:`BAXTER_TRAINER`,
 :data:`BAXTER_BUDGET`, :data:`BAXTER_STEPS`), and two rows of ours beside them supervise every node of the
-training roadmaps (labels ending in :data:`FULL_POLICY`), one of them GrMPN-BF (:data:`BELLMAN_ROW`); Tables 2, 3,
-4 and 7 have a GrMPN-BF row of ours too (:data:`BELLMAN_LABEL`, :data:`BELLMAN_LOSS`). Each row carries its epoch
+training roadmaps (labels ending in :data:`~torchrl_grmpn.report.paper.tables.FULL_POLICY`), one of them GrMPN-BF
+(:data:`~torchrl_grmpn.report.paper.tables.BELLMAN_ROW`); Tables 2, 3,
+4 and 7 have a GrMPN-BF row of ours too
+(:data:`~torchrl_grmpn.report.paper.tables.BELLMAN_LABEL`, :data:`BELLMAN_LOSS`). Each row carries its epoch
 budget and patience (:data:`T1_BUDGET` and its neighbours: the paper states none). The baselines keep their papers' settings,
 except that GVIN and VIN clip their gradients and VIN trains at lr 5e-3 on its final step's output
 (:data:`BASELINE_TRAINER`, :data:`BASELINE_LOSS`): without that both stall near their first epochs'
@@ -88,15 +90,6 @@ def steps_range_recipe(k: int) -> dict:
     """
     return {"loss": {"train_steps": [k, k * STEPS_RANGE_FACTOR], "horizon_mask": True},
             "trainer": {"eval_steps": k * STEPS_RANGE_FACTOR}}
-
-
-def _steps_range(model: str, train_set: str, k: int) -> dict:
-    """Row entries of :func:`steps_range_recipe` for GrMPN where enough training nodes are more than k hops out
-    (:data:`NODES_BEYOND_K`), else none."""
-    if not model.startswith("grmpn") or NODES_BEYOND_K[train_set] < MIN_NODES_BEYOND_K:
-        return {}
-    recipe = steps_range_recipe(k)
-    return {"loss_params": recipe["loss"], "trainer_params": recipe["trainer"]}
 
 
 def steps_range_entries(model: str, train_set: str, k: int) -> dict:
