@@ -13,7 +13,7 @@ from torchrl_grmpn import graphs
 __version__ = "0.1.0"
 logging.getLogger(__name__).addHandler(logging.NullHandler())
 
-_SUBPACKAGES = ("data", "domains", "envs", "metrics", "modules", "objectives", "report", "trainers")
+_SUBPACKAGES = ("data", "domains", "envs", "metrics", "modules", "objectives", "trainers", "planning", "report")
 _FUNCTIONS = {"load_pretrained": "torchrl_grmpn.pretrained", "list_pretrained": "torchrl_grmpn.pretrained"}
 
 __all__ = ["graphs", "__version__", *_SUBPACKAGES, *_FUNCTIONS]

@@ -37,6 +37,7 @@ def run_demo(out: str | pathlib.Path = "demo_out", *, train: int = 300, val: int
     ``progress`` (default: whether this module logs at INFO) shows the generation, training and
     evaluation bars.
     """
+
     t0 = time.time()
     progress = log.isEnabledFor(logging.INFO) if progress is None else bool(progress)
     out = pathlib.Path(out)

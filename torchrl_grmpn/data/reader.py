@@ -22,10 +22,10 @@ from typing import Iterator
 import torch
 from tensordict import TensorDict, TensorDictBase
 
-from torchrl_grmpn.data.manifest import read_manifest, verify as _verify
-from torchrl_grmpn.data.samplers import size_buckets
 from torchrl_grmpn.graphs import keys as K
 from torchrl_grmpn.graphs.batching import trim as _trim
+from torchrl_grmpn.data.manifest import read_manifest, verify as _verify
+from torchrl_grmpn.data.samplers import size_buckets
 
 __all__ = ["load", "GraphDataset", "GraphSplit", "WASTE_THRESHOLD"]
 
@@ -46,6 +46,7 @@ class GraphSplit:
         ...     len(sp), sp[1].batch_size, sp[torch.tensor([0, 3])].batch_size
         (4, torch.Size([1]), torch.Size([2]))
     """
+
     def __init__(self, path: str | os.PathLike, name: str, info: dict):
         self.path = Path(path)
         self.name = name
@@ -121,6 +122,7 @@ class GraphSplit:
             ...     [b.batch_size[0] for b in sp.batches(2)]
             [2, 2, 1]
         """
+
         if not isinstance(batch_size, int) or batch_size < 1:
             raise ValueError(f"batch_size must be an int >= 1, got {batch_size!r}")
         if bucket is None:
@@ -150,6 +152,7 @@ class GraphDataset:
 
     ``len(ds)`` and ``ds[i]`` refer to the default split (``"train"`` when present, else the first one).
     """
+
     def __init__(self, path: str | os.PathLike, manifest: dict):
         self.path = Path(path)
         self.manifest = manifest

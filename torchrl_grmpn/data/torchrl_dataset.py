@@ -26,11 +26,11 @@ from torchrl.data.datasets import register_dataset
 from torchrl.data.datasets.common import BaseDatasetExperienceReplay
 from torchrl.data.replay_buffers import ImmutableDatasetWriter, Sampler, TensorStorage
 
+from torchrl_grmpn.graphs.batching import trim as _trim
 from torchrl_grmpn.data.manifest import MANIFEST
 from torchrl_grmpn.data.presets import generate_preset, list_presets, load_preset
 from torchrl_grmpn.data.reader import WASTE_THRESHOLD, load
 from torchrl_grmpn.data.samplers import BucketSampler, DemoSampler, GraphSampler
-from torchrl_grmpn.graphs.batching import trim as _trim
 
 __all__ = ["GrMPNExperienceReplay", "replay_buffer"]
 
@@ -68,6 +68,7 @@ class GrMPNExperienceReplay(BaseDatasetExperienceReplay):
         download: generate a missing preset.
         verify: check the manifest's sha256 digests.
     """
+
     def __init__(
         self,
         dataset_id: str,

@@ -16,20 +16,21 @@ which is not a dataset and is removed by the next run.
 """
 from __future__ import annotations
 
-from contextlib import contextmanager
 import hashlib
 import inspect
 import json
 import logging
 import multiprocessing as mp
 import os
-from pathlib import Path
 import shutil
 import tempfile
+from contextlib import contextmanager
+from pathlib import Path
 from typing import Any, Iterable, Iterator, Mapping
 
 import numpy as np
 
+from torchrl_grmpn.domains.registry import GraphSample, get_generator
 from torchrl_grmpn.data.collate import collate, sizes
 from torchrl_grmpn.data.manifest import (
     FORMAT,
@@ -40,7 +41,6 @@ from torchrl_grmpn.data.manifest import (
     read_manifest,
     write_json_atomic,
 )
-from torchrl_grmpn.domains.registry import GraphSample, get_generator
 
 __all__ = ["generate", "item_rng", "structure_hash"]
 

@@ -70,6 +70,7 @@ class GraphDatasetConfig:
         seed: generation seed.
         root: the dataset directory (e.g. ``data/maze16``).
     """
+
     name: str = MISSING
     generator: str = MISSING
     params: dict = field(default_factory=dict)
@@ -195,6 +196,7 @@ class TrainConfig:
     (:func:`torchrl_grmpn.modules.steps.suggest_steps` of each test set); ``threshold`` / ``nodes``
     default to the trainer's. The metrics land in ``metrics.json`` under ``name``.
     """
+
     defaults: list = field(
         default_factory=lambda: ["_self_", {"env": "maze16"}, {"model": "grmpn_gat"},
                                  {"loss": "grmpn_imitation"}, {"trainer": "grmpn_imitation"}]
@@ -249,6 +251,7 @@ def compose(
         >>> cfg.model.variant, cfg.trainer.epochs, cfg.trainer.optimizer, cfg.trainer.lr
         ('gn', 3, 'rmsprop', 0.001)
     """
+
     register_configs()
     config_dir = pathlib.Path(config_dir or CONFIG_DIR).resolve()
     if not config_dir.is_dir():

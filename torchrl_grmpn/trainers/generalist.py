@@ -106,6 +106,7 @@ def mixed_batch(mix: Sequence[tuple[str, Mapping[str, Any], int]], seed: int) ->
         >>> gb.batch_size, sorted(gb.keys())
         (torch.Size([3]), ['demo', 'expert', 'goal', 'graph'])
     """
+
     parts = []
     for i, (name, params, num) in enumerate(mix):
         rng = np.random.default_rng([seed, i])

@@ -48,6 +48,7 @@ class MinibatchSampler(TrainerHookBase):
         >>> s.steps_per_epoch, [s(None).batch_size[0] for _ in range(3)]
         (3, [2, 2, 1])
     """
+
     def __init__(
         self,
         graphs: TensorDictBase,
@@ -115,6 +116,7 @@ class ValidationHook(TrainerHookBase):
         >>> hook.best is None
         True
     """
+
     def __init__(
         self,
         evaluate: Callable[[], Mapping[str, float]],
@@ -210,6 +212,7 @@ class LRSchedulerHook(TrainerHookBase):
         >>> opt.step(); hook(); opt.param_groups[0]["lr"]
         0.5
     """
+
     def __init__(self, scheduler) -> None:
         self.scheduler = scheduler
 
@@ -247,6 +250,7 @@ class TrainingClock(TrainerHookBase):
         >>> clock.earlier_s, clock.elapsed_s >= 105.0, clock.complete
         (100.0, True, True)
     """
+
     def __init__(self, start: float | None = None) -> None:
         self.start = time.perf_counter() if start is None else float(start)
         self.earlier_s = 0.0
@@ -286,6 +290,7 @@ class ProgressHook(TrainerHookBase):
         >>> hook.summary(1, loss=0.5, val={"acc": 0.9, "succ": 0.8})
         'epoch 1/2: loss 0.5000, val Acc 90.00, val Succ 80.00'
     """
+
     def __init__(self, steps_per_epoch: int, epochs: int, *, enabled: bool = True, validation=None,
                  desc: str = "train") -> None:
         self.steps_per_epoch, self.epochs = int(steps_per_epoch), int(epochs)

@@ -177,6 +177,7 @@ class ImitationTrainer(Trainer):
         ...     trainer.validation.best_epoch > 0, (pathlib.Path(d) / "best.pt").exists()
         (True, True)
     """
+
     def __init__(
         self,
         loss_module: GrMPNImitationLoss,

@@ -79,6 +79,7 @@ def evaluate_test_sets(net, cfg: Any, *, generate: bool = True, workers: int = 1
     Datasets missing on disk are generated first (``workers`` processes). Threshold, evaluation
     nodes and batch size default to those of ``cfg.trainer``.
     """
+
     base = eval_kwargs(cfg.get("trainer") or {})
     results = {}
     for name, spec in collect_test_sets(cfg).items():

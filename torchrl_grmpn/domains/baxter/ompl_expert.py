@@ -21,9 +21,9 @@ Examples:
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
 import logging
 import time
+from dataclasses import dataclass
 from typing import Tuple
 
 import numpy as np

@@ -109,6 +109,7 @@ class ArmPlan:
         ompl_path: ``[T'', 7]`` OMPL's raw solution, or ``None``.
         fallback: ``None`` (the learned motion) or ``"dijkstra"`` (Dijkstra's, replacing a failed learned one).
     """
+
     path: np.ndarray
     nodes: list[int]
     reached: bool

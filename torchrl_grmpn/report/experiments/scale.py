@@ -109,6 +109,7 @@ def scale_batch(spec: ScaleSet) -> TensorDict:
         >>> gb.batch_size, gb["graph", "pos"].shape[1]
         (torch.Size([2]), 30)
     """
+
     rng = np.random.default_rng(spec.seed)
     gen = get_generator(spec.generator)
     return collate([gen(rng, **dict(spec.params)) for _ in range(spec.num)])
@@ -124,6 +125,7 @@ def evaluate_at_scale(net, gb: TensorDict, threshold: float,
     "auto_anytime": metrics}``, each metrics dict from :func:`torchrl_grmpn.metrics.evaluate` with its
     ``"steps"`` (and ``"seconds"`` for a whole run).
     """
+
     ecc = hop_eccentricity(gb.get(K.NBR), gb.get(K.NBR_MASK), gb.get(K.NODE_MASK), gb.get(K.GOAL))
     out: dict[str, Any] = {"eccentricity": ecc, "nodes": float(gb.get(K.NODE_MASK).sum(-1).float().mean())}
     ks = {float(m): max(1, round(m * ecc)) for m in multiples}

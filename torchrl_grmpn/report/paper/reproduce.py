@@ -81,6 +81,7 @@ def _run_row(row: Row, *, workers: int, **kw) -> dict:
     A zero-shot row records the SHA-256 of the checkpoint it evaluated and is evaluated again once its
     source row has been retrained.
     """
+
     cfg = row_config(row, **kw)
     if row.train_from is None:
         res = finished_run(cfg)

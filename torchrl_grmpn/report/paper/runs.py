@@ -64,6 +64,7 @@ def row_config(
     ``epochs`` / ``patience`` (when not None) override the preset's budget; ``quick`` trains one epoch on
     splits of :data:`QUICK_SIZE` graphs generated under ``<data_root>/quick``.
     """
+
     ck = f"{root}/{row.table}/{row.preset}"
     o = [f"trainer={row.preset}", f"trainer.checkpoint_dir={ck}", f"trainer.log_dir={ck}/logs",
          "trainer.progress_bar=false"]
@@ -98,6 +99,7 @@ def config_changes(res: dict, cfg: DictConfig) -> list[str]:
         >>> config_changes(ran, now)
         ['loss.horizon_mask', 'model.aggregate']
     """
+
     changed = set()
     for section in ("model", "loss"):
         ran = res.get("config", {}).get(section)
@@ -149,6 +151,7 @@ def run_changes(res: dict, cfg: DictConfig, source_cfg: DictConfig | None = None
         >>> run_changes({"protocol": {"epochs_budget": 10, "patience": 5}}, cfg)
         {'budget': 'an earlier budget (preset: 30 epochs, patience 30)'}
     """
+
     out: dict[str, str] = {}
     changed = config_changes(res, cfg)
     if changed:

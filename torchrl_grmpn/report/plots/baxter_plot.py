@@ -77,6 +77,7 @@ def plot_arm_motion(scene, path: np.ndarray, ax=None, arm=None, title: Optional[
     :data:`torchrl_grmpn.report.plots.figures.STYLE`: ``path`` as ``kind`` (``"greedy"``, a planner's motion, or
     ``"optimal"``, Dijkstra's), ``optimal [T', 7]`` (when given) beside it, the start and the goal marked.
     """
+
     path = np.asarray(path, dtype=np.float64).reshape(-1, 7)
     arm = arm if arm is not None else default_arm()  # built once per process
     if ax is None:

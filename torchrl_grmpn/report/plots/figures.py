@@ -59,6 +59,7 @@ def farthest_start(graph: TensorDictBase, index: int = 0) -> int | None:
         >>> farthest_start(tg.graphs.from_edge_list([[0, 1], [1, 2]], cost=[1.0, 1.0], goal=2))
         0
     """
+
     g = graph[index : index + 1]
     if K.EXPERT_DIST not in g.keys(include_nested=True):
         g = with_expert(g.clone())
@@ -108,6 +109,7 @@ def value_maps(net, graph: TensorDictBase, path: str | os.PathLike | None, *, st
         ...     value_maps(net, g, f"{d}/v.png").exists()
         True
     """
+
     g = graph[:1].copy()
     if hasattr(net, "eval"):
         net.eval()

@@ -39,6 +39,7 @@ def draw_obstacles(ax, params, kind, mask, robot_radius: float = 0.0, color: str
         2
         >>> plt.close(fig)
     """
+
     params, kind, mask = _np(params).reshape(-1, 5), _np(kind).reshape(-1), _np(mask).reshape(-1).astype(bool)
     drawn = 0
     for (cx, cy, hx, hy, th), k, real in zip(params, kind, mask):
@@ -114,6 +115,7 @@ def plot_prm2d(gb, index: int = 0, *, obstacles=None, start: int | None = None, 
         >>> ax.get_title()
         'roadmap 0'
     """
+
     if ax is None:
         _, ax = plt.subplots(figsize=(5, 5))
     g = gb[index]
