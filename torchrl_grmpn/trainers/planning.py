@@ -3,6 +3,6 @@ import warnings
 
 from torchrl_grmpn.planning.graph import greedy_path, plan, read_graph_file
 
-__all__ = ['greedy_path', 'plan', 'read_graph_file']
+__all__ = ["greedy_path", "plan", "read_graph_file"]
 
 warnings.warn("torchrl_grmpn.trainers.planning moved to torchrl_grmpn.planning", DeprecationWarning, stacklevel=2)
