@@ -9,7 +9,7 @@ and marks the demonstration trajectories that start at ``demo_starts``.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Callable, Dict
+from typing import Callable, Dict, Optional
 
 import numpy as np
 
@@ -29,6 +29,13 @@ class GraphSample:
         demo_starts: ``[S]`` int64 start nodes of the demonstration trajectories (may be empty).
         extra: per-graph arrays stored beside the graph (e.g. ``{"lattice_free": [H, W] bool}`` or
             obstacle parameters); every sample of a dataset must give the same keys and shapes.
+        x: optional ``[N, F]`` float observed node features (``("graph","x")``: elevation, sensor
+            readings, a terrain's colour).
+        edge_attr: optional ``[E, F']`` float observed edge features (``("graph","edge_attr")``), one
+            row per entry of ``edges``.
+        expert_cost: optional ``[E]`` float cost the expert plans with (``("expert","cost")``, >= 0),
+            one per entry of ``edges`` and hidden from every planner; ``None`` means the expert plans
+            on ``cost``. Each of the three is given by every sample of a dataset or by none.
     """
 
     edges: np.ndarray
@@ -37,6 +44,9 @@ class GraphSample:
     goal: int
     demo_starts: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
     extra: Dict[str, np.ndarray] = field(default_factory=dict)
+    x: Optional[np.ndarray] = None
+    edge_attr: Optional[np.ndarray] = None
+    expert_cost: Optional[np.ndarray] = None
 
 
 GeneratorFn = Callable[..., GraphSample]
