@@ -153,5 +153,11 @@ def permute_nodes(gb, seed: int):
     out.set(K.NBR, inv[out.get(K.NBR)])
     for key in (K.POS, K.NODE_MASK):
         out.set(key, gb.get(key)[:, sigma])
+    present = gb.keys(include_nested=True)
+    if K.NODE_X in present:  # observed features travel with their nodes and slots
+        out.set(K.NODE_X, gb.get(K.NODE_X)[:, sigma])
+    if K.EDGE_ATTR in present:
+        attr = gb.get(K.EDGE_ATTR)
+        out.set(K.EDGE_ATTR, attr[:, sigma].gather(2, tb.unsqueeze(-1).expand(*tb.shape, attr.shape[-1])))
     out.set(K.GOAL, inv[gb.get(K.GOAL)])
     return out, sigma, tau

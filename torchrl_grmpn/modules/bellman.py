@@ -10,7 +10,10 @@ with the max over out-neighbours that the Bellman equation has, and no learned u
     V^{(t)}_i = \max\Big(-M,\ \max_{j \in \mathcal N(i)} \big(V^{(t-1)}_j - \hat c_{ij}\big)\Big) \\
     \ell^{(t)}_{ij} &= \big(V^{(t-1)}_j - \hat c_{ij}\big) / \tau
 
-:math:`u` are the node inputs and :math:`w` the edge inputs (:mod:`~torchrl_grmpn.modules.inputs`), both in
+:math:`u` are the node inputs and :math:`w` the edge inputs (:mod:`~torchrl_grmpn.modules.inputs`); where
+the cost lives in what the planner observes, :math:`u` and :math:`w` also hold the observed node and edge
+features, and ``perception_layers`` rounds of neighbourhood aggregation refine :math:`h` before the cost MLP
+(:mod:`~torchrl_grmpn.modules.features`). Positions and costs enter in
 units of the graph's mean edge cost :math:`\bar c` (:func:`~torchrl_grmpn.modules.ops.mean_edge_cost`),
 so nothing the network sees grows with the graph; ``node_inputs="config"`` and ``"position"`` see the raw
 configurations, for costs that depend on where a node is (a joint angle, a region of the plane).
@@ -40,7 +43,9 @@ import math
 import torch
 from torch import nn
 
-from torchrl_grmpn.modules.base import PlannerCore, PlannerModule
+from torchrl_grmpn.graphs import keys as K
+from torchrl_grmpn.modules.base import GRAPH_IN_KEYS, PlannerCore, PlannerModule
+from torchrl_grmpn.modules.features import Perception, feature_edge_dim, feature_edge_inputs, parse_feature_inputs
 from torchrl_grmpn.modules.inputs import edge_input_dim, edge_inputs, node_input_dim, node_inputs
 from torchrl_grmpn.modules.mlp import MLP
 from torchrl_grmpn.modules.ops import flat_index, gather_nodes, mean_edge_cost
@@ -53,6 +58,12 @@ COST_INITS = ("given", "random")
 
 #: node inputs that see the raw configurations, not positions in units of the mean edge cost
 _RAW_INPUTS = ("config", "position")
+
+
+def _count(name: str, value) -> int:
+    if isinstance(value, bool) or not isinstance(value, int) or value < 0:
+        raise ValueError(f"{name} must be a non-negative int, got {value!r}")
+    return value
 
 
 def _positive(name: str, value) -> float:
@@ -85,6 +96,10 @@ class BellmanGrMPNCore(PlannerCore):
         cost_range: float = 2.0,
         temperature: float = 0.5,
         cost_init: str = "given",
+        node_features: int = 0,
+        edge_features: int = 0,
+        feature_inputs: str = "node",
+        perception_layers: int = 0,
     ) -> None:
         super().__init__(steps)
         if cost_init not in COST_INITS:
@@ -94,9 +109,17 @@ class BellmanGrMPNCore(PlannerCore):
         if isinstance(pos_dim, bool) or not isinstance(pos_dim, int) or pos_dim < 0:
             raise ValueError(f"pos_dim must be a non-negative int, got {pos_dim!r}")
         self.pos_dim, self.node_mode, self.edge_mode = pos_dim, node_inputs, edge_inputs
+        self.node_features = _count("node_features", node_features)
+        self.edge_features = _count("edge_features", edge_features)
+        self.feature_modes = parse_feature_inputs(feature_inputs)
+        self._trailing = PlannerCore._trailing + (2,) * bool(node_features) + (3,) * bool(edge_features)
         self.cost_range = _positive("cost_range", cost_range)
-        self.encode_node = MLP(node_input_dim(node_inputs, pos_dim), hidden, hidden, layers, activation)
-        self.edge_cost_net = MLP(edge_input_dim(edge_inputs, pos_dim) + 2 * hidden, 1, hidden, layers, activation)
+        node_in = node_input_dim(node_inputs, pos_dim) + node_features * ("node" in self.feature_modes)
+        edge_in = edge_input_dim(edge_inputs, pos_dim) + feature_edge_dim(self.feature_modes, node_features,
+                                                                          edge_features)
+        self.encode_node = MLP(node_in, hidden, hidden, layers, activation)
+        self.perception = Perception(hidden, perception_layers, layers, activation)
+        self.edge_cost_net = MLP(edge_in + 2 * hidden, 1, hidden, layers, activation)
         if cost_init == "given":  # learning starts from the given costs: Dijkstra's plan
             nn.init.zeros_(self.edge_cost_net[-1].weight)
             nn.init.zeros_(self.edge_cost_net[-1].bias)
@@ -108,20 +131,31 @@ class BellmanGrMPNCore(PlannerCore):
         coordinates, of any dimension (``node_inputs="goal"`` with ``edge_inputs="cost"`` or ``"ones"``)."""
         return self.node_mode != "goal" or self.edge_mode not in ("cost", "ones")
 
-    def edge_costs(self, pos, node_mask, nbr, nbr_mask, edge_cost, goal) -> tuple[torch.Tensor, torch.Tensor]:
-        """The learned costs :math:`\\hat c` ``[B, N, K]`` (in units of :math:`\\bar c`) and :math:`\\bar c` ``[B]``."""
+    def edge_costs(self, pos, node_mask, nbr, nbr_mask, edge_cost, goal, *observed) -> tuple[torch.Tensor, torch.Tensor]:
+        """The learned costs :math:`\\hat c` ``[B, N, K]`` (in units of :math:`\\bar c`) and :math:`\\bar c` ``[B]``.
+
+        ``observed`` holds ``("graph", "x")`` when the model has ``node_features``, then ``("graph", "edge_attr")``
+        when it has ``edge_features``.
+        """
         if pos.shape[-1] != self.pos_dim and self.uses_positions:
             raise ValueError(f"('graph', 'pos') has {pos.shape[-1]} coordinates but the model was built with "
                              f"pos_dim={self.pos_dim}")
+        x, edge_attr = self._observed(observed, nbr.shape)
         pos = pos if pos.is_floating_point() else pos.float()
         unit = mean_edge_cost(edge_cost, nbr_mask).to(pos.dtype)
         scaled, cost = pos / unit.view(-1, 1, 1), edge_cost.to(pos.dtype) / unit.view(-1, 1, 1)
         index = flat_index(nbr)
-        h = self.encode_node(node_inputs(self.node_mode, pos if self.node_mode in _RAW_INPUTS else scaled, goal))
+        u = node_inputs(self.node_mode, pos if self.node_mode in _RAW_INPUTS else scaled, goal)
+        if x is not None and "node" in self.feature_modes:
+            u = torch.cat([u, x], -1)
+        h = self.perception(self.encode_node(u), nbr, nbr_mask, index)
         # f_c runs on the real slots only, its first layer split as W [w, h_i, h_j] = W_w w + W_i h_i + W_j h_j:
         # the node terms are computed per node (N rows, not N K) and gathered
         first, H = self.edge_cost_net[0], h.shape[-1]
         w = edge_inputs(self.edge_mode, scaled, cost, index)
+        if self.node_features or self.edge_features:
+            given = edge_cost.to(pos.dtype)
+            w = torch.cat([w, feature_edge_inputs(self.feature_modes, x, edge_attr, given, unit, index).to(w.dtype)], -1)
         F = w.shape[-1]
         b, i, k = nbr_mask.nonzero(as_tuple=True)
         j = nbr[b, i, k]
@@ -135,9 +169,23 @@ class BellmanGrMPNCore(PlannerCore):
         costs[b, i, k] = cost[b, i, k].clamp_min(0) * factor
         return costs, unit
 
-    def _iterate(self, pos, node_mask, nbr, nbr_mask, edge_cost, goal):
+    def _observed(self, observed, nbr_shape) -> tuple[torch.Tensor | None, torch.Tensor | None]:
+        """``("graph", "x")`` and ``("graph", "edge_attr")`` (``None`` where the model reads none), checked."""
+        observed = list(observed)
+        x = observed.pop(0).float() if self.node_features else None
+        edge_attr = observed.pop(0).float() if self.edge_features else None
+        if x is not None and (x.dim() != 3 or x.shape[-1] != self.node_features):
+            raise ValueError(f"('graph', 'x') must have shape [B, N, {self.node_features}] (node_features), "
+                             f"got {tuple(x.shape)}")
+        if edge_attr is not None and (edge_attr.dim() != 4 or edge_attr.shape[-1] != self.edge_features
+                                      or edge_attr.shape[:3] != nbr_shape):
+            raise ValueError(f"('graph', 'edge_attr') must have shape [B, N, K, {self.edge_features}] "
+                             f"(edge_features), got {tuple(edge_attr.shape)}")
+        return x, edge_attr
+
+    def _iterate(self, pos, node_mask, nbr, nbr_mask, edge_cost, goal, *observed):
         B, N, K = nbr.shape
-        costs, unit = self.edge_costs(pos, node_mask, nbr, nbr_mask, edge_cost, goal)
+        costs, unit = self.edge_costs(pos, node_mask, nbr, nbr_mask, edge_cost, goal, *observed)
         index = flat_index(nbr)
         with torch.no_grad():  # below the value of every simple path of the graph
             floor = -(node_mask.sum(1).to(costs.dtype) * costs.flatten(1).amax(1) + 1.0)
@@ -193,6 +241,13 @@ class BellmanGrMPN(PlannerModule):
         temperature: initial :math:`\\tau` of the slot logits.
         cost_init: ``"given"`` (the cost correction starts at zero: the planner starts as Dijkstra on the
             given costs) or ``"random"`` (default initialisation: an ablation).
+        node_features: width ``F`` of the observed node features ``("graph", "x")`` it reads (0: none).
+        edge_features: width ``F'`` of the observed edge features ``("graph", "edge_attr")`` it reads (0: none).
+        feature_inputs: what of the node features enters (:mod:`~torchrl_grmpn.modules.features`):
+            ``"node"`` (into the node encoder), ``"diff"`` / ``"rate"`` (their change along an edge, per unit of
+            given cost for ``"rate"``), joined with ``+``.
+        perception_layers: rounds of neighbourhood aggregation over the node encodings before the cost MLP
+            (:class:`~torchrl_grmpn.modules.features.Perception`), for costs that depend on a neighbourhood.
 
     Examples:
         >>> import torchrl_grmpn as tg
@@ -220,6 +275,13 @@ class BellmanGrMPN(PlannerModule):
         cost_range: float = 2.0,
         temperature: float = 0.5,
         cost_init: str = "given",
+        node_features: int = 0,
+        edge_features: int = 0,
+        feature_inputs: str = "node",
+        perception_layers: int = 0,
     ) -> None:
-        super().__init__(BellmanGrMPNCore(hidden, steps, layers, activation, pos_dim, node_inputs, edge_inputs,
-                                          cost_range, temperature, cost_init))
+        core = BellmanGrMPNCore(hidden, steps, layers, activation, pos_dim, node_inputs, edge_inputs, cost_range,
+                                temperature, cost_init, node_features, edge_features, feature_inputs,
+                                perception_layers)
+        observed = [K.NODE_X] * bool(node_features) + [K.EDGE_ATTR] * bool(edge_features)
+        super().__init__(core, in_keys=GRAPH_IN_KEYS + observed)

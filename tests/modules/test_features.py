@@ -1,0 +1,67 @@
+"""Planners that read observed node and edge features: what enters, what it changes, and clear errors."""
+from __future__ import annotations
+
+import pytest
+import torch
+
+import torchrl_grmpn as tg
+from torchrl_grmpn.graphs import keys as K
+from torchrl_grmpn.modules.features import feature_edge_inputs, parse_feature_inputs
+from torchrl_grmpn.modules.ops import flat_index
+
+from tests.fuzzing import permute_nodes
+from tests.modules.conftest import random_batch
+
+
+def _with_features(gb, seed: int, width: int = 2):
+    g = torch.Generator().manual_seed(seed)
+    gb = gb.clone()
+    gb.set(K.NODE_X, torch.randn(*gb.get(K.NODE_MASK).shape, width, generator=g))
+    return gb
+
+
+@pytest.mark.parametrize("modes,layers", [("node", 0), ("rate", 0), ("node+diff+rate", 2)])
+def test_a_feature_planner_reads_x_and_stays_permutation_equivariant(modes, layers):
+    torch.manual_seed(0)
+    net = tg.modules.BellmanGrMPN(node_features=2, feature_inputs=modes, perception_layers=layers,
+                                  cost_init="random")
+    assert K.NODE_X in net.in_keys
+    gb = _with_features(random_batch(0, 3), 0)
+    with torch.no_grad():
+        out = net(gb.clone())["logits"]
+        other = gb.clone()
+        other.set(K.NODE_X, gb.get(K.NODE_X) + torch.randn_like(gb.get(K.NODE_X)))
+        assert not torch.allclose(net(other)["logits"], out)  # the features matter ...
+        permuted, sigma, tau = permute_nodes(gb, seed=1)
+        moved = net(permuted)["logits"]
+    B, N, Kk = gb.get(K.NBR).shape  # ... and the plan does not depend on the order of the nodes or slots
+    torch.testing.assert_close(moved, out[:, sigma].gather(2, tau.expand(B, N, Kk)), atol=1e-5, rtol=1e-5)
+
+
+def test_rate_is_the_change_per_unit_of_given_cost():
+    x = torch.tensor([[[0.0], [3.0], [1.0]]])
+    nbr = torch.tensor([[[1, 2], [0, 0], [0, 0]]])
+    cost = torch.tensor([[[2.0, 0.0], [2.0, 0.0], [4.0, 0.0]]])
+    rate = feature_edge_inputs(parse_feature_inputs("rate"), x, None, cost, torch.tensor([2.0]), flat_index(nbr))
+    assert rate[0, 0, 0].item() == 1.5 and rate[0, 2, 0].item() == -0.25
+    assert torch.isfinite(rate).all()  # a zero-cost slot divides by 1e-3 of the mean edge cost, not by zero
+
+
+def test_feature_planners_refuse_missing_or_misshapen_features():
+    net = tg.modules.BellmanGrMPN(node_features=2)
+    gb = random_batch(0, 2)
+    with pytest.raises(KeyError):
+        net(gb.clone())
+    bad = _with_features(gb, 0, width=3)
+    with pytest.raises(ValueError, match=r"\('graph', 'x'\).*node_features"):
+        net(bad)
+    with pytest.raises(ValueError, match="feature_inputs"):
+        tg.modules.BellmanGrMPN(node_features=1, feature_inputs="node+slope")
+    with pytest.raises(ValueError, match="perception_layers"):
+        tg.modules.BellmanGrMPN(perception_layers=-1)
+
+
+def test_a_planner_without_features_keeps_its_keys_and_weights():
+    net = tg.modules.BellmanGrMPN()
+    assert K.NODE_X not in net.in_keys and K.EDGE_ATTR not in net.in_keys
+    assert not any(name.startswith("module.perception") for name, _ in net.named_parameters())

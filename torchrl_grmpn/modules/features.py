@@ -1,0 +1,134 @@
+r"""What a planner observes beyond the graph: node features ``("graph", "x")`` and edge features ``("graph", "edge_attr")``.
+
+Where the cost of a move lives in the data and not in the graph (a slope read off elevations, a terrain type
+seen through a noisy colour, the clearance a range sensor hints at), the planner sees it only through these
+observations. ``feature_inputs=`` chooses what of them enters, with :math:`x_i` the features of node
+:math:`i`, :math:`a_{ij}` those of the edge :math:`i \to j` and :math:`c_{ij}` its given cost:
+
+* ``"node"``: :math:`x_i` joins the node inputs (what a node looks like: a colour, sensor distances);
+* ``"diff"``: :math:`x_j - x_i` joins the edge inputs (a change along the edge);
+* ``"rate"``: :math:`(x_j - x_i) / \max(c_{ij}, 10^{-3} \bar c)` joins the edge inputs (a change per unit of
+  given cost: the slope :math:`\Delta z / d` when :math:`x` is an elevation and :math:`c` a length, the same
+  on a map of any size);
+* modes combine with ``+`` (``"node+rate"``); edge features :math:`a_{ij}` always join the edge inputs when
+  the planner is built with ``edge_features > 0``.
+
+:class:`Perception` then lets a node's embedding see its neighbourhood, for costs that one node's own
+observation does not settle (neighbouring cells share a terrain type; clearance is a property of the
+surroundings):
+
+.. math::
+    h^{(0)}_i = f_h(u_i), \qquad
+    h^{(l+1)}_i = h^{(l)}_i + f_{l+1}\Big(\big[\,h^{(l)}_i,\ \tfrac{1}{|\mathcal N(i)|}\textstyle\sum_{j \in \mathcal N(i)} h^{(l)}_j\,\big]\Big)
+
+with :math:`u_i` the node inputs and :math:`\mathcal N(i)` the out-neighbours. It is a mean over neighbours,
+so it is invariant to node order and to the graph's size.
+"""
+from __future__ import annotations
+
+import torch
+from torch import nn
+
+from torchrl_grmpn.modules.mlp import MLP
+from torchrl_grmpn.modules.ops import gather_nodes
+
+__all__ = ["FEATURE_MODES", "parse_feature_inputs", "feature_edge_dim", "feature_edge_inputs", "Perception"]
+
+FEATURE_MODES = ("node", "diff", "rate")
+
+#: a change per unit of given cost divides by at least this share of the graph's mean edge cost
+_RATE_FLOOR = 1e-3
+
+
+def parse_feature_inputs(feature_inputs: str) -> frozenset[str]:
+    """The modes of a ``feature_inputs`` string (``"node+rate"`` → ``{"node", "rate"}``).
+
+    Examples:
+        >>> sorted(parse_feature_inputs("node+rate"))
+        ['node', 'rate']
+    """
+    if not isinstance(feature_inputs, str) or not feature_inputs:
+        raise ValueError(f"feature_inputs must be a '+'-joined string of {list(FEATURE_MODES)}, got {feature_inputs!r}")
+    modes = frozenset(feature_inputs.split("+"))
+    unknown = sorted(modes - set(FEATURE_MODES))
+    if unknown:
+        raise ValueError(f"feature_inputs has unknown mode(s) {unknown}; known: {list(FEATURE_MODES)}")
+    return modes
+
+
+def feature_edge_dim(modes: frozenset[str], node_features: int, edge_features: int) -> int:
+    """Width of :func:`feature_edge_inputs`.
+
+    Examples:
+        >>> feature_edge_dim(frozenset({"diff", "rate"}), 1, 2)
+        4
+    """
+    return node_features * (("diff" in modes) + ("rate" in modes)) + edge_features
+
+
+def feature_edge_inputs(modes: frozenset[str], x: torch.Tensor | None, edge_attr: torch.Tensor | None,
+                        edge_cost: torch.Tensor, unit: torch.Tensor, index: torch.Tensor) -> torch.Tensor:
+    """The feature part of the edge inputs, ``[B, N, K, F_e]`` (see the module docstring).
+
+    Shapes:
+        - **x**: ``[B, N, F]`` or ``None``; **edge_attr**: ``[B, N, K, F']`` or ``None``
+        - **edge_cost**: ``[B, N, K]`` (the given cost); **unit**: ``[B]`` (the mean edge cost :math:`\\bar c`)
+        - **index**: ``[B * N * K]`` from :func:`~torchrl_grmpn.modules.ops.flat_index`
+
+    Examples:
+        >>> from torchrl_grmpn.modules.ops import flat_index
+        >>> x = torch.tensor([[[0.0], [2.0]]])                       # elevations
+        >>> nbr = torch.tensor([[[1], [0]]]); cost = torch.tensor([[[4.0], [4.0]]])
+        >>> feature_edge_inputs(frozenset({"rate"}), x, None, cost, torch.tensor([4.0]), flat_index(nbr)).flatten().tolist()
+        [0.5, -0.5]
+    """
+    parts = []
+    if x is not None and ({"diff", "rate"} & modes):
+        diff = gather_nodes(x, index, edge_cost.shape) - x.unsqueeze(2)
+        if "diff" in modes:
+            parts.append(diff)
+        if "rate" in modes:
+            floor = (_RATE_FLOOR * unit).view(-1, 1, 1).to(diff.dtype)
+            parts.append(diff / torch.maximum(edge_cost.to(diff.dtype), floor).unsqueeze(-1))
+    if edge_attr is not None:
+        parts.append(edge_attr.to(edge_cost.dtype if edge_cost.is_floating_point() else torch.float32))
+    if not parts:
+        return edge_cost.new_zeros(*edge_cost.shape, 0, dtype=torch.float32)
+    return torch.cat(parts, -1)
+
+
+class Perception(nn.Module):
+    r"""Rounds of neighbourhood aggregation over node embeddings (the second line of the module's update rule).
+
+    Args:
+        hidden: width of the embeddings :math:`h`.
+        layers: rounds of aggregation (0: the embeddings pass through unchanged).
+        mlp_layers, activation: of every round's MLP.
+
+    Shapes:
+        - **h**: ``[B, N, hidden]``; **nbr**, **nbr_mask**: ``[B, N, K]``; **index**: ``[B * N * K]``
+        - **output**: ``[B, N, hidden]``
+
+    Examples:
+        >>> from torchrl_grmpn.modules.ops import flat_index
+        >>> nbr = torch.tensor([[[1], [0], [2]]]); mask = torch.tensor([[[True], [True], [False]]])
+        >>> p = Perception(8, layers=2)
+        >>> p(torch.randn(1, 3, 8), nbr, mask, flat_index(nbr)).shape
+        torch.Size([1, 3, 8])
+    """
+
+    def __init__(self, hidden: int, layers: int = 0, mlp_layers: int = 2, activation: str = "relu") -> None:
+        super().__init__()
+        if isinstance(layers, bool) or not isinstance(layers, int) or layers < 0:
+            raise ValueError(f"perception_layers must be a non-negative int, got {layers!r}")
+        self.rounds = nn.ModuleList(MLP(2 * hidden, hidden, hidden, mlp_layers, activation) for _ in range(layers))
+
+    def forward(self, h: torch.Tensor, nbr: torch.Tensor, nbr_mask: torch.Tensor, index: torch.Tensor) -> torch.Tensor:
+        if not len(self.rounds):
+            return h
+        weight = nbr_mask.to(h.dtype).unsqueeze(-1)
+        degree = weight.sum(2).clamp_min(1.0)
+        for layer in self.rounds:
+            mean = (gather_nodes(h, index, nbr.shape) * weight).sum(2) / degree
+            h = h + layer(torch.cat([h, mean], -1))
+        return h
