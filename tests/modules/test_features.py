@@ -20,11 +20,20 @@ def _with_features(gb, seed: int, width: int = 2):
     return gb
 
 
-@pytest.mark.parametrize("modes,layers", [("node", 0), ("rate", 0), ("node+diff+rate", 2)])
-def test_a_feature_planner_reads_x_and_stays_permutation_equivariant(modes, layers):
+PLANNERS = {
+    "bf-node": lambda: tg.modules.BellmanGrMPN(node_features=2, cost_init="random"),
+    "bf-rate": lambda: tg.modules.BellmanGrMPN(node_features=2, feature_inputs="rate", cost_init="random"),
+    "bf-perception": lambda: tg.modules.BellmanGrMPN(node_features=2, feature_inputs="node+diff+rate",
+                                                     perception_layers=2, cost_init="random"),
+    "gat": lambda: tg.modules.GrMPN("gat", steps=5, node_features=2, feature_inputs="node+rate"),
+    "gn": lambda: tg.modules.GrMPN("gn", steps=5, node_features=2, feature_inputs="node+diff", aggregate="max"),
+}
+
+
+@pytest.mark.parametrize("name", list(PLANNERS))
+def test_a_feature_planner_reads_x_and_stays_permutation_equivariant(name):
     torch.manual_seed(0)
-    net = tg.modules.BellmanGrMPN(node_features=2, feature_inputs=modes, perception_layers=layers,
-                                  cost_init="random")
+    net = PLANNERS[name]()
     assert K.NODE_X in net.in_keys
     gb = _with_features(random_batch(0, 3), 0)
     with torch.no_grad():
@@ -47,8 +56,9 @@ def test_rate_is_the_change_per_unit_of_given_cost():
     assert torch.isfinite(rate).all()  # a zero-cost slot divides by 1e-3 of the mean edge cost, not by zero
 
 
-def test_feature_planners_refuse_missing_or_misshapen_features():
-    net = tg.modules.BellmanGrMPN(node_features=2)
+@pytest.mark.parametrize("name", ["bf-node", "gat"])
+def test_feature_planners_refuse_missing_or_misshapen_features(name):
+    net = PLANNERS[name]()
     gb = random_batch(0, 2)
     with pytest.raises(KeyError):
         net(gb.clone())
@@ -61,7 +71,9 @@ def test_feature_planners_refuse_missing_or_misshapen_features():
         tg.modules.BellmanGrMPN(perception_layers=-1)
 
 
-def test_a_planner_without_features_keeps_its_keys_and_weights():
-    net = tg.modules.BellmanGrMPN()
-    assert K.NODE_X not in net.in_keys and K.EDGE_ATTR not in net.in_keys
-    assert not any(name.startswith("module.perception") for name, _ in net.named_parameters())
+def test_planners_without_features_keep_their_keys_and_weights():
+    for net in (tg.modules.BellmanGrMPN(), tg.modules.GrMPN()):
+        assert K.NODE_X not in net.in_keys and K.EDGE_ATTR not in net.in_keys
+    assert not any("perception" in name for name, _ in tg.modules.BellmanGrMPN().named_parameters())
+    for name in tg.list_pretrained():  # shipped checkpoints load into the new signatures unchanged
+        assert K.NODE_X not in tg.load_pretrained(name).in_keys

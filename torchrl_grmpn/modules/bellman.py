@@ -43,9 +43,17 @@ import math
 import torch
 from torch import nn
 
-from torchrl_grmpn.graphs import keys as K
 from torchrl_grmpn.modules.base import GRAPH_IN_KEYS, PlannerCore, PlannerModule
-from torchrl_grmpn.modules.features import Perception, feature_edge_dim, feature_edge_inputs, parse_feature_inputs
+from torchrl_grmpn.modules.features import (
+    Perception,
+    feature_count,
+    feature_edge_dim,
+    feature_edge_inputs,
+    observed_keys,
+    observed_trailing,
+    parse_feature_inputs,
+    split_observed,
+)
 from torchrl_grmpn.modules.inputs import edge_input_dim, edge_inputs, node_input_dim, node_inputs
 from torchrl_grmpn.modules.mlp import MLP
 from torchrl_grmpn.modules.ops import flat_index, gather_nodes, mean_edge_cost
@@ -58,12 +66,6 @@ COST_INITS = ("given", "random")
 
 #: node inputs that see the raw configurations, not positions in units of the mean edge cost
 _RAW_INPUTS = ("config", "position")
-
-
-def _count(name: str, value) -> int:
-    if isinstance(value, bool) or not isinstance(value, int) or value < 0:
-        raise ValueError(f"{name} must be a non-negative int, got {value!r}")
-    return value
 
 
 def _positive(name: str, value) -> float:
@@ -109,10 +111,10 @@ class BellmanGrMPNCore(PlannerCore):
         if isinstance(pos_dim, bool) or not isinstance(pos_dim, int) or pos_dim < 0:
             raise ValueError(f"pos_dim must be a non-negative int, got {pos_dim!r}")
         self.pos_dim, self.node_mode, self.edge_mode = pos_dim, node_inputs, edge_inputs
-        self.node_features = _count("node_features", node_features)
-        self.edge_features = _count("edge_features", edge_features)
+        self.node_features = feature_count("node_features", node_features)
+        self.edge_features = feature_count("edge_features", edge_features)
         self.feature_modes = parse_feature_inputs(feature_inputs)
-        self._trailing = PlannerCore._trailing + (2,) * bool(node_features) + (3,) * bool(edge_features)
+        self._trailing = PlannerCore._trailing + observed_trailing(node_features, edge_features)
         self.cost_range = _positive("cost_range", cost_range)
         node_in = node_input_dim(node_inputs, pos_dim) + node_features * ("node" in self.feature_modes)
         edge_in = edge_input_dim(edge_inputs, pos_dim) + feature_edge_dim(self.feature_modes, node_features,
@@ -140,7 +142,7 @@ class BellmanGrMPNCore(PlannerCore):
         if pos.shape[-1] != self.pos_dim and self.uses_positions:
             raise ValueError(f"('graph', 'pos') has {pos.shape[-1]} coordinates but the model was built with "
                              f"pos_dim={self.pos_dim}")
-        x, edge_attr = self._observed(observed, nbr.shape)
+        x, edge_attr = split_observed(observed, self.node_features, self.edge_features, nbr.shape)
         pos = pos if pos.is_floating_point() else pos.float()
         unit = mean_edge_cost(edge_cost, nbr_mask).to(pos.dtype)
         scaled, cost = pos / unit.view(-1, 1, 1), edge_cost.to(pos.dtype) / unit.view(-1, 1, 1)
@@ -168,20 +170,6 @@ class BellmanGrMPNCore(PlannerCore):
         costs = torch.zeros_like(cost)
         costs[b, i, k] = cost[b, i, k].clamp_min(0) * factor
         return costs, unit
-
-    def _observed(self, observed, nbr_shape) -> tuple[torch.Tensor | None, torch.Tensor | None]:
-        """``("graph", "x")`` and ``("graph", "edge_attr")`` (``None`` where the model reads none), checked."""
-        observed = list(observed)
-        x = observed.pop(0).float() if self.node_features else None
-        edge_attr = observed.pop(0).float() if self.edge_features else None
-        if x is not None and (x.dim() != 3 or x.shape[-1] != self.node_features):
-            raise ValueError(f"('graph', 'x') must have shape [B, N, {self.node_features}] (node_features), "
-                             f"got {tuple(x.shape)}")
-        if edge_attr is not None and (edge_attr.dim() != 4 or edge_attr.shape[-1] != self.edge_features
-                                      or edge_attr.shape[:3] != nbr_shape):
-            raise ValueError(f"('graph', 'edge_attr') must have shape [B, N, K, {self.edge_features}] "
-                             f"(edge_features), got {tuple(edge_attr.shape)}")
-        return x, edge_attr
 
     def _iterate(self, pos, node_mask, nbr, nbr_mask, edge_cost, goal, *observed):
         B, N, K = nbr.shape
@@ -283,5 +271,4 @@ class BellmanGrMPN(PlannerModule):
         core = BellmanGrMPNCore(hidden, steps, layers, activation, pos_dim, node_inputs, edge_inputs, cost_range,
                                 temperature, cost_init, node_features, edge_features, feature_inputs,
                                 perception_layers)
-        observed = [K.NODE_X] * bool(node_features) + [K.EDGE_ATTR] * bool(edge_features)
-        super().__init__(core, in_keys=GRAPH_IN_KEYS + observed)
+        super().__init__(core, in_keys=GRAPH_IN_KEYS + observed_keys(node_features, edge_features))

@@ -29,10 +29,12 @@ from __future__ import annotations
 import torch
 from torch import nn
 
+from torchrl_grmpn.graphs import keys as K
 from torchrl_grmpn.modules.mlp import MLP
 from torchrl_grmpn.modules.ops import gather_nodes
 
-__all__ = ["FEATURE_MODES", "parse_feature_inputs", "feature_edge_dim", "feature_edge_inputs", "Perception"]
+__all__ = ["FEATURE_MODES", "parse_feature_inputs", "feature_count", "observed_keys", "observed_trailing",
+           "split_observed", "feature_edge_dim", "feature_edge_inputs", "Perception"]
 
 FEATURE_MODES = ("node", "diff", "rate")
 
@@ -54,6 +56,48 @@ def parse_feature_inputs(feature_inputs: str) -> frozenset[str]:
     if unknown:
         raise ValueError(f"feature_inputs has unknown mode(s) {unknown}; known: {list(FEATURE_MODES)}")
     return modes
+
+
+def feature_count(name: str, value) -> int:
+    """A width of observed features (``node_features``, ``edge_features``): a non-negative int."""
+    if isinstance(value, bool) or not isinstance(value, int) or value < 0:
+        raise ValueError(f"{name} must be a non-negative int, got {value!r}")
+    return value
+
+
+def observed_keys(node_features: int, edge_features: int) -> list:
+    """The graph-batch keys a planner with these feature widths reads after the graph keys.
+
+    Examples:
+        >>> observed_keys(1, 0)
+        [('graph', 'x')]
+    """
+    return [K.NODE_X] * bool(node_features) + [K.EDGE_ATTR] * bool(edge_features)
+
+
+def observed_trailing(node_features: int, edge_features: int) -> tuple[int, ...]:
+    """How many non-batch dimensions each of :func:`observed_keys` has (``x`` [N, F], ``edge_attr`` [N, K, F'])."""
+    return (2,) * bool(node_features) + (3,) * bool(edge_features)
+
+
+def split_observed(observed, node_features: int, edge_features: int, nbr_shape) -> tuple[torch.Tensor | None, torch.Tensor | None]:
+    """``("graph", "x")`` and ``("graph", "edge_attr")`` from a core's extra inputs (``None`` where not read), checked.
+
+    Examples:
+        >>> x, attr = split_observed([torch.zeros(1, 3, 2)], 2, 0, torch.Size([1, 3, 4]))
+        >>> x.shape, attr
+        (torch.Size([1, 3, 2]), None)
+    """
+    observed = list(observed)
+    x = observed.pop(0).float() if node_features else None
+    edge_attr = observed.pop(0).float() if edge_features else None
+    if x is not None and (x.dim() != 3 or x.shape[-1] != node_features or x.shape[:2] != nbr_shape[:2]):
+        raise ValueError(f"('graph', 'x') must have shape [B, N, {node_features}] (node_features), got {tuple(x.shape)}")
+    if edge_attr is not None and (edge_attr.dim() != 4 or edge_attr.shape[-1] != edge_features
+                                  or edge_attr.shape[:3] != nbr_shape):
+        raise ValueError(f"('graph', 'edge_attr') must have shape [B, N, K, {edge_features}] (edge_features), "
+                         f"got {tuple(edge_attr.shape)}")
+    return x, edge_attr
 
 
 def feature_edge_dim(modes: frozenset[str], node_features: int, edge_features: int) -> int:

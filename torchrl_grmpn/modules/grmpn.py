@@ -30,9 +30,18 @@ from __future__ import annotations
 import torch
 from torch import nn
 
-from torchrl_grmpn.modules.base import PlannerCore, PlannerModule
+from torchrl_grmpn.modules.base import GRAPH_IN_KEYS, PlannerCore, PlannerModule
 from torchrl_grmpn.modules.discount import Discount
 from torchrl_grmpn.modules.encoders import make_chain_encoder
+from torchrl_grmpn.modules.features import (
+    feature_count,
+    feature_edge_dim,
+    feature_edge_inputs,
+    observed_keys,
+    observed_trailing,
+    parse_feature_inputs,
+    split_observed,
+)
 from torchrl_grmpn.modules.gat import GATStep
 from torchrl_grmpn.modules.gn import GNStep
 from torchrl_grmpn.modules.inputs import edge_input_dim, edge_inputs, node_input_dim, node_inputs
@@ -102,6 +111,9 @@ class GrMPNCore(PlannerCore):
         aggregate: str = "sum",
         attention_scale: str = "none",
         length_scale: str = "none",
+        node_features: int = 0,
+        edge_features: int = 0,
+        feature_inputs: str = "node",
     ) -> None:
         super().__init__(steps)
         if length_scale not in LENGTH_SCALES:
@@ -130,8 +142,15 @@ class GrMPNCore(PlannerCore):
                 raise TypeError(f"node_encoder must be None, 'mlp', 'gcn', 'gn' or an nn.Module, got {type(node_encoder).__name__}")
             node_dim = 1 + 2 * hidden
         self.node_encoder = node_encoder
+        self.node_features = feature_count("node_features", node_features)
+        self.edge_features = feature_count("edge_features", edge_features)
+        self.feature_modes = parse_feature_inputs(feature_inputs)
+        self._trailing = PlannerCore._trailing + observed_trailing(node_features, edge_features)
+        node_dim += node_features * ("node" in self.feature_modes)
+        edge_dim = edge_input_dim(self.edge_mode, pos_dim) + feature_edge_dim(self.feature_modes, node_features,
+                                                                              edge_features)
         self.encode_node = MLP(node_dim, hidden, hidden, layers, activation)
-        self.encode_edge = MLP(edge_input_dim(self.edge_mode, pos_dim), hidden, hidden, layers, activation)
+        self.encode_edge = MLP(edge_dim, hidden, hidden, layers, activation)
         self.reward = MLP(hidden + 1, hidden, hidden, layers, activation)
         if variant == "gn":
             if attention_scale != "none":
@@ -162,18 +181,27 @@ class GrMPNCore(PlannerCore):
             return self.gru(update.reshape(-1, update.shape[-1]), v.reshape(-1, v.shape[-1])).view_as(v)
         return update
 
-    def _iterate(self, pos, node_mask, nbr, nbr_mask, edge_cost, goal):
+    def _iterate(self, pos, node_mask, nbr, nbr_mask, edge_cost, goal, *observed):
         if pos.shape[-1] != self.pos_dim:
             raise ValueError(f"('graph', 'pos') has {pos.shape[-1]} coordinates but the model was built with pos_dim={self.pos_dim}")
         B, N, _ = nbr.shape
+        x, edge_attr = split_observed(observed, self.node_features, self.edge_features, nbr.shape)
         pos = pos.float() if not pos.is_floating_point() else pos
+        given = edge_cost
         if self.length_scale == "edge":
             pos, edge_cost = edge_length_units(pos, edge_cost, nbr_mask)
         index = flat_index(nbr)
-        h = self.encode_node(self._node_features(pos, goal))
+        u = self._node_features(pos, goal)
+        if x is not None and "node" in self.feature_modes:
+            u = torch.cat([u, x], -1)
+        h = self.encode_node(u)
         flag = goal_flag(goal, N, h.dtype).unsqueeze(-1)
         r = self.reward(torch.cat([h, flag], -1))
-        e_hat = self.encode_edge(edge_inputs(self.edge_mode, pos, edge_cost, index))
+        w = edge_inputs(self.edge_mode, pos, edge_cost, index)
+        if self.node_features or self.edge_features:
+            unit = mean_edge_cost(given, nbr_mask)
+            w = torch.cat([w, feature_edge_inputs(self.feature_modes, x, edge_attr, given.to(w.dtype), unit, index)], -1)
+        e_hat = self.encode_edge(w)
         edges = self.step.prepare_edges(e_hat)
         edge_term = None if self.edge_readout is None else self.edge_readout(e_hat).squeeze(-1)
         gamma = self.gamma()
@@ -227,6 +255,10 @@ class GrMPN(PlannerModule):
         length_scale: positions and edge costs as given (``"none"``) or in units of each graph's
             mean edge cost (``"edge"``, :func:`edge_length_units`): inputs that do not change when a
             graph is drawn at another scale.
+        node_features, edge_features, feature_inputs: the observed features it reads, ``("graph", "x")``
+            ``[B, N, F]`` and ``("graph", "edge_attr")`` ``[B, N, K, F']`` (widths; 0: none), and what of the node
+            features enters: ``"node"``, ``"diff"``, ``"rate"``, joined with ``+``
+            (:mod:`~torchrl_grmpn.modules.features`), for costs that live in what the planner observes.
 
     Examples:
         >>> import torchrl_grmpn as tg
@@ -261,10 +293,13 @@ class GrMPN(PlannerModule):
         aggregate: str = "sum",
         attention_scale: str = "none",
         length_scale: str = "none",
+        node_features: int = 0,
+        edge_features: int = 0,
+        feature_inputs: str = "node",
     ) -> None:
         core = GrMPNCore(
             variant, hidden, steps, heads, layers, activation, pos_dim, node_inputs, edge_inputs, edge_parity,
             node_encoder, gamma, learn_gamma, head_reduce, readout, state_update, aggregate, attention_scale,
-            length_scale,
+            length_scale, node_features, edge_features, feature_inputs,
         )
-        super().__init__(core)
+        super().__init__(core, in_keys=GRAPH_IN_KEYS + observed_keys(node_features, edge_features))
