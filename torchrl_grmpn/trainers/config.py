@@ -97,6 +97,9 @@ class GrMPNConfig:
     aggregate: str = "sum"
     attention_scale: str = "none"
     length_scale: str = "none"
+    node_features: int = 0  # width of ("graph", "x") read (0: none)
+    edge_features: int = 0  # width of ("graph", "edge_attr") read (0: none)
+    feature_inputs: str = "node"  # "node", "diff", "rate", joined with "+"
 
 
 @dataclass
@@ -114,6 +117,10 @@ class BellmanGrMPNConfig:
     cost_range: float = 2.0
     temperature: float = 0.5
     cost_init: str = "given"  # "random": the cost correction starts at PyTorch's default init (an ablation)
+    node_features: int = 0  # width of ("graph", "x") read (0: none)
+    edge_features: int = 0  # width of ("graph", "edge_attr") read (0: none)
+    feature_inputs: str = "node"  # "node", "diff", "rate", joined with "+"
+    perception_layers: int = 0  # neighbourhood rounds over the node encodings before the cost MLP
 
 
 @dataclass
