@@ -163,3 +163,22 @@ def test_terrain_refuses_bad_parameters(params, match):
 def test_tobler_time_refuses_zero_length():
     with pytest.raises(ValueError, match="d must"):
         tobler_time(0.0, 1.0)
+
+
+def test_map_figure_of_a_labelled_batch_scores_each_route_in_hiking_time():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from torchrl_grmpn.report.hidden_plot import draw_routes, plot_terrain
+
+    z = np.zeros((5, 5))
+    z[1:4, 2] = 40.0
+    g = from_elevation(z, cell_size=10.0, goal=14)
+    ax = plot_terrain(g, start=10, learned=[10, 11, 12, 13, 14])
+    labels = [t.get_text() for t in ax.get_legend().get_texts()]
+    assert any(lab.startswith("naive") for lab in labels) and any(lab.startswith("learned") for lab in labels)
+    routes = draw_routes(ax, np.zeros((25, 2)), terrain_sample(z, 10.0, goal=14), 10, learned=[10, 11, 12, 13, 14])
+    assert routes["learned_cost"] == pytest.approx(routes["naive_cost"]) and routes["optimal_cost"] < routes["naive_cost"]
+    plt.close(ax.figure)

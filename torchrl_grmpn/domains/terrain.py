@@ -240,8 +240,8 @@ def from_elevation(elevation: np.ndarray, cell_size: float = 1.0, goal: int | Se
 
     Examples:
         >>> g = from_elevation(np.array([[0.0, 0.0], [0.0, 5.0]]), cell_size=10.0, goal=3)
-        >>> g["graph", "x"].shape, g["graph", "nbr"].shape, round(float(g["expert", "dist"][0, 0]), 2)
-        (torch.Size([1, 4, 1]), torch.Size([1, 4, 3]), 16.98)
+        >>> g["graph", "x"].shape, g["graph", "nbr"].shape, round(float(g["expert", "dist"][0, 0]), 2)  # the diagonal, 34.8 s
+        (torch.Size([1, 4, 1]), torch.Size([1, 4, 3]), 34.84)
     """
     s = terrain_sample(elevation, cell_size, goal)
     g = from_edge_list(s.edges, len(s.pos), goal=s.goal, cost=s.cost, pos=s.pos, x=s.x, expert_cost=s.expert_cost)
