@@ -2,7 +2,10 @@ r"""Turn generated samples into one labelled graph batch (design §3 keys), vect
 
 The padding conventions are those of :func:`torchrl_grmpn.graphs.from_edge_list` (self-loops dropped,
 duplicate edges merged with the minimum cost, out-neighbours in increasing node order, padding slots
-pointing to their own node), applied to all samples at once with numpy. The batch is then labelled by
+pointing to their own node), applied to all samples at once with numpy. A sample's optional per-edge
+arrays (``expert_cost`` -> ``("expert","cost")``, ``edge_attr`` -> ``("graph","edge_attr")``) follow
+their edge to its slot; a merged duplicate keeps those of the edge it keeps (the one of minimum
+``cost``, the first listed among equal costs). ``x`` becomes ``("graph","x")``. The batch is then labelled by
 **one** :func:`torchrl_grmpn.graphs.with_expert` call, and the demonstration mask marks every node at
 which a demonstration acts: from each start :math:`s_0` the expert is followed,
 
@@ -55,6 +58,8 @@ def sizes(sample: GraphSample) -> tuple[int, int]:
 
 
 def _flatten(samples: Sequence[GraphSample], N: int):
+    """The canonical edges of all samples: global source ``b * N + i``, target, cost, and ``row``, each
+    kept edge's row in the concatenation of the samples' ``edges`` (per-edge arrays follow it)."""
     counts = np.array([len(np.asarray(s.edges).reshape(-1, 2)) for s in samples], dtype=np.int64)
     e = np.concatenate([np.asarray(s.edges, dtype=np.int64).reshape(-1, 2) for s in samples], 0)
     c = np.concatenate([np.asarray(s.cost, dtype=np.float64).reshape(-1) for s in samples], 0)
@@ -66,17 +71,68 @@ def _flatten(samples: Sequence[GraphSample], N: int):
         raise ValueError("a sample holds an edge with a node index outside [0, num_nodes)")
     if not np.isfinite(c).all() or (c < 0).any():
         raise ValueError("a sample holds a NaN, infinite or negative edge cost")
+    row = np.arange(len(e), dtype=np.int64)
     keep = e[:, 0] != e[:, 1]
-    e, c, gid = e[keep], c[keep], gid[keep]
+    e, c, gid, row = e[keep], c[keep], gid[keep], row[keep]
     src = gid * N + e[:, 0]
     key = src * N + e[:, 1]
     if len(key) > 1 and not (np.diff(key) > 0).all():  # not already sorted and unique
         order = np.lexsort((c, key))
-        key, src, e, c = key[order], src[order], e[order], c[order]
+        key, src, e, c, row = key[order], src[order], e[order], c[order], row[order]
         first = np.ones(len(key), dtype=bool)
         first[1:] = key[1:] != key[:-1]
-        key, src, e, c = key[first], src[first], e[first], c[first]
-    return src, e[:, 1], c
+        key, src, e, c, row = key[first], src[first], e[first], c[first], row[first]
+    return src, e[:, 1], c, row
+
+
+def _per_edge(samples: Sequence[GraphSample], name: str, width: bool) -> np.ndarray | None:
+    """The concatenated ``[E_total]`` (or ``[E_total, F]`` when ``width``) array of an optional
+    per-edge field, ``None`` when no sample gives it (a ValueError when only some do)."""
+    arrays = [getattr(s, name) for s in samples]
+    if all(a is None for a in arrays):
+        return None
+    if any(a is None for a in arrays):
+        raise ValueError(f"every sample must give {name} or none may")
+    out = []
+    for i, (s, a) in enumerate(zip(samples, arrays)):
+        a = np.asarray(a, dtype=np.float64)
+        E = len(np.asarray(s.edges).reshape(-1, 2))
+        if a.ndim == 1 and width:
+            a = a[:, None]
+        if a.shape[0] != E or a.ndim != (2 if width else 1):
+            want = "[E, F']" if width else "[E]"
+            raise ValueError(f"sample {i}: {name} must have shape {want} with E = {E} edges, got {list(a.shape)}")
+        out.append(a)
+    if width and len({a.shape[1] for a in out}) != 1:
+        raise ValueError(f"samples give {name} of different widths {sorted({a.shape[1] for a in out})}")
+    cat = np.concatenate(out, 0)
+    if not np.isfinite(cat).all():
+        raise ValueError(f"a sample's {name} holds NaN or inf")
+    if name == "expert_cost" and (cat < 0).any():
+        raise ValueError("a sample's expert_cost holds a negative cost; the expert's costs must be >= 0")
+    return cat
+
+
+def _node_x(samples: Sequence[GraphSample], node_mask: np.ndarray) -> np.ndarray | None:
+    """``[B, N, F]`` node features (0 on padded nodes), ``None`` when no sample gives ``x``."""
+    xs = [s.x for s in samples]
+    if all(a is None for a in xs):
+        return None
+    if any(a is None for a in xs):
+        raise ValueError("every sample must give x or none may")
+    xs = [np.asarray(a, dtype=np.float64) for a in xs]
+    xs = [a[:, None] if a.ndim == 1 else a for a in xs]
+    for i, (s, a) in enumerate(zip(samples, xs)):
+        if a.ndim != 2 or a.shape[0] != len(s.pos):
+            raise ValueError(f"sample {i}: x must have shape [N, F] with N = {len(s.pos)} nodes, got {list(a.shape)}")
+    if len({a.shape[1] for a in xs}) != 1:
+        raise ValueError(f"samples give x of different widths {sorted({a.shape[1] for a in xs})}")
+    cat = np.concatenate(xs, 0)
+    if not np.isfinite(cat).all():
+        raise ValueError("a sample's x holds NaN or inf")
+    out = np.zeros(node_mask.shape + (cat.shape[1],), dtype=np.float64)
+    out[node_mask] = cat
+    return out
 
 
 def collate(
@@ -91,7 +147,9 @@ def collate(
 
     Shapes:
         - **output**: design §3 keys, ``[B, N, ...]`` / ``[B, N, K]``; ``("demo","start")`` ``[B, S]``
-          (-1 padded); every ``extra`` entry ``[B, ...]``.
+          (-1 padded); every ``extra`` entry ``[B, ...]``; when the samples give them,
+          ``("graph","x")`` ``[B, N, F]``, ``("graph","edge_attr")`` ``[B, N, K, F']`` and
+          ``("expert","cost")`` ``[B, N, K]`` (the labels are then in that cost).
 
     Examples:
         >>> from torchrl_grmpn.domains.maze import grid_to_graph
@@ -107,7 +165,7 @@ def collate(
     N = int(n.max()) if num_nodes is None else int(num_nodes)
     if N < n.max():
         raise ValueError(f"num_nodes={N} is smaller than the largest sample ({n.max()} nodes)")
-    src, dst, c = _flatten(samples, N)
+    src, dst, c, row = _flatten(samples, N)
     deg = np.bincount(src, minlength=B * N)
     kmax = int(deg.max()) if len(deg) else 0
     Kk = max(kmax, 1) if num_slots is None else int(num_slots)
@@ -119,12 +177,20 @@ def collate(
     nbr_mask = np.zeros((B * N, Kk), dtype=bool)
     cost = np.zeros((B * N, Kk), dtype=np.float64)
     nbr[src, slot], nbr_mask[src, slot], cost[src, slot] = dst, True, c
+    slot_fields = {}  # the optional per-edge fields, laid out on the slots of their kept edges
+    for key, name, width in ((K.EXPERT_COST, "expert_cost", False), (K.EDGE_ATTR, "edge_attr", True)):
+        values = _per_edge(samples, name, width)
+        if values is not None:
+            table = np.zeros((B * N, Kk) + values.shape[1:], dtype=np.float64)
+            table[src, slot] = values[row]
+            slot_fields[key] = torch.from_numpy(table.reshape((B, N, Kk) + values.shape[1:])).to(dtype)
     D = {np.asarray(s.pos).reshape(len(s.pos), -1).shape[1] for s in samples}
     if len(D) != 1:
         raise ValueError(f"samples have positions of different dimensions {sorted(D)}")
     pos = np.zeros((B, N, D.pop()), dtype=np.float64)
     node_mask = np.arange(N)[None, :] < n[:, None]
     pos[node_mask] = np.concatenate([np.asarray(s.pos, dtype=np.float64).reshape(len(s.pos), -1) for s in samples])
+    x = _node_x(samples, node_mask)
     goal = np.array([int(s.goal) for s in samples], dtype=np.int64)
     if (goal < 0).any() or (goal >= n).any():
         raise ValueError("a sample's goal is outside [0, num_nodes)")
@@ -148,6 +214,10 @@ def collate(
         },
         batch_size=[B],
     )
+    if x is not None:
+        td.set(K.NODE_X, torch.from_numpy(x).to(dtype))
+    for key, value in slot_fields.items():
+        td.set(key, value)
     names = set(samples[0].extra)
     for name in sorted(names):
         arrays = [np.asarray(s.extra.get(name)) if name in s.extra else None for s in samples]

@@ -164,6 +164,23 @@ class GraphDataset:
         return list(self._splits)
 
     @property
+    def keys(self) -> list[tuple[str, ...] | str]:
+        """The entries the dataset stores, as graph-batch keys (``("graph", "x")``, ``("expert", "cost")``, ...).
+
+        From the manifest's ``"keys"``; a dataset written before that field read them from its first
+        non-empty split.
+        """
+        names = self.manifest.get("keys")
+        if names is None:
+            split = next((sp for sp in self._splits.values() if len(sp)), None)
+            return [] if split is None else sorted(split.storage.keys(include_nested=True, leaves_only=True), key=str)
+        return [tuple(n.split("/")) if "/" in n else n for n in names]
+
+    def has(self, key) -> bool:
+        """Whether the dataset stores ``key`` (e.g. ``tg.graphs.keys.EXPERT_COST``: a hidden cost)."""
+        return key in self.keys
+
+    @property
     def default_split(self) -> str:
         return "train" if "train" in self._splits else self.splits[0]
 

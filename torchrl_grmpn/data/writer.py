@@ -10,7 +10,8 @@ structure hash equals one of another split is redrawn with :math:`a + 1`). Nothi
 number of workers or on the order of the splits, so the same seed gives byte-identical files.
 
 Layout of ``out/``: one memmapped TensorDict per split (``out/train``, ``out/val``, ...) holding the
-design §3 keys, and ``manifest.json``. Everything is written into a temporary sibling directory that
+design §3 keys, and ``manifest.json``, whose ``"keys"`` lists the entries stored (``"graph/x"``,
+``"expert/cost"``, ... when the generator gives node features or a hidden cost). Everything is written into a temporary sibling directory that
 is renamed to ``out`` after the manifest; a killed run leaves only a ``.<name>.tmp-<pid>-*`` folder,
 which is not a dataset and is removed by the next run.
 """
@@ -73,6 +74,9 @@ def structure_hash(sample: GraphSample) -> str:
     else:
         h.update(np.ascontiguousarray(sample.pos, dtype=np.float64).tobytes())
         h.update(np.ascontiguousarray(sample.edges, dtype=np.int64).tobytes())
+    for extra in (sample.x, sample.expert_cost):  # hidden-cost grids share pos and edges: the map is here
+        if extra is not None:
+            h.update(np.ascontiguousarray(extra, dtype=np.float64).tobytes())
     return h.hexdigest()
 
 
@@ -186,14 +190,17 @@ def _clean_stale(parent: Path, name: str) -> None:
             shutil.rmtree(p, ignore_errors=True)
 
 
-def _write_split(samples: list[GraphSample], N: int, Kk: int, prefix: Path, chunk_size: int):
+def _write_split(samples: list[GraphSample], N: int, Kk: int, prefix: Path, chunk_size: int) -> list[str]:
+    """Write one split; return the keys it holds (``"graph/pos"``, ``"expert/cost"``, ...)."""
     store = None
     for a in range(0, len(samples), chunk_size):
         td = collate(samples[a : a + chunk_size], N, Kk)
         if store is None:
             store = td[:1].expand(len(samples)).memmap_like(prefix=str(prefix))
         store[a : a + len(td)] = td
+    keys = sorted("/".join((k,) if isinstance(k, str) else k) for k in store.keys(include_nested=True, leaves_only=True))
     del store
+    return keys
 
 
 def generate(
@@ -299,14 +306,14 @@ def _generate_locked(out, config, counts, per_split, generator, seed, workers, s
         if "train" in by_split and len(by_split) > 1:
             _make_train_unique(by_split, per_split["train"], generator, int(seed), workers, start_method, bar)
         bar.close()
-        split_info = {}
+        split_info, stored = {}, set()
         for s, items in by_split.items():
             if not items:
                 split_info[s] = {"count": 0, "num_nodes": 0, "num_slots": 0, "params": per_split[s]}
                 continue
             N = max(r[1] for r in items)
             Kk = max(max(r[2] for r in items), 1)
-            _write_split([r[0] for r in items], N, Kk, tmp / s, chunk_size)
+            stored.update(_write_split([r[0] for r in items], N, Kk, tmp / s, chunk_size))
             split_info[s] = {"count": len(items), "num_nodes": int(N), "num_slots": int(Kk), "params": per_split[s]}
         from torchrl_grmpn import __version__
 
@@ -315,6 +322,7 @@ def _generate_locked(out, config, counts, per_split, generator, seed, workers, s
             "format_version": FORMAT_VERSION,
             **config,
             "splits": split_info,
+            "keys": sorted(stored),
             "library": f"torchrl_grmpn {__version__}",
             "files": file_digests(tmp),
         }

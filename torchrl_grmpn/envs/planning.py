@@ -8,7 +8,10 @@ action is a neighbour slot :math:`k` (``Categorical(K)``); the walk moves to
     s_{t+1} = \mathrm{nbr}_{s_t, a_t}, \qquad r_t = -c_{s_t, a_t}, \qquad
     \text{terminated}_{t+1} = [s_{t+1} = g] \lor [s_{t+1} \text{ has no out-edge}].
 
-An action on a padded slot (``action_mask`` false) leaves the walk in place at zero cost.
+An action on a padded slot (``action_mask`` false) leaves the walk in place at zero cost. Where the
+bank holds the expert's own cost ``("expert","cost")`` (a hidden cost), :math:`c` is that cost, read
+from the bank by ``"graph_index"`` (the observation never carries it unless ``expert=True``); the
+observed ``("graph","edge_cost")`` is then only what the policy sees.
 
 An expert rollout therefore returns exactly :math:`-d(s_0)`. The environment never truncates; wrap
 it with :class:`~torchrl.envs.StepCounter` for a step cap.
@@ -39,6 +42,8 @@ GRAPH_INDEX = "graph_index"  #: index of the episode's graph in the bank, long [
 INIT = "init"
 
 _GRAPH_LEAVES = ("pos", "node_mask", "nbr", "nbr_mask", "edge_cost")
+#: observed features the observation carries when the bank holds them
+_FEATURE_LEAVES = ("x", "edge_attr")
 _EXPERT_KEYS = (K.EXPERT_DIST, K.EXPERT_ACTION, K.EXPERT_OPTIMAL)
 
 
@@ -60,7 +65,9 @@ class GraphPlanningEnv(EnvBase):
         goal: ``"bank"`` keeps each graph's goal; ``"random"`` samples a goal uniformly among the
             nodes with an in-edge at every reset (the expert labels are then recomputed).
         expert: put the expert labels ``("expert", "dist" | "action" | "optimal")`` in the
-            observation (hide them from a policy with :class:`HideExpert`).
+            observation (hide them from a policy with :class:`HideExpert`), and ``("expert", "cost")``
+            when the bank holds it. The labels are those of the expert's cost (``("expert", "cost")``
+            when present).
         check_actions: raise ``ValueError`` when an action picks a padded slot (one host sync per
             step). By default (``False``) such an action is a no-op: the walk stays in place at zero
             cost, so unmasked random actions (``env.rand_action``, a ``SerialEnv``) stay valid. Wrap
@@ -82,6 +89,7 @@ class GraphPlanningEnv(EnvBase):
 
     Shapes (observation, for ``batch_size=[B]``):
         - ``("graph", "pos")`` [B, N, D], ``("graph", "nbr" | "nbr_mask" | "edge_cost")`` [B, N, K],
+          ``("graph", "x")`` [B, N, F] and ``("graph", "edge_attr")`` [B, N, K, F'] when the bank holds them,
           ``("graph", "node_mask")`` [B, N], ``"goal"``, ``"node"``, ``"graph_index"`` [B],
           ``"position"`` [B, D], ``"action_mask"`` [B, K]; action ``"action"`` [B] in ``[0, K)``;
           ``"reward"``, ``"done"``, ``"terminated"``, ``"truncated"`` [B, 1].
@@ -121,7 +129,7 @@ class GraphPlanningEnv(EnvBase):
             graphs = check_graph_batch(graphs, "graphs")
             has = all(k in graphs.keys(include_nested=True) for k in _EXPERT_KEYS)
             if goal == "bank" and not has:
-                graphs = with_expert(graphs.select(*K.REQUIRED_KEYS).clone())
+                graphs = with_expert(_graph_part(graphs).clone())
             if goal == "bank":
                 self._check_starts(graphs.get(K.EXPERT_DIST), graphs, "graphs")
         probe = check_graph_batch(graphs[torch.tensor([0])], "graphs[0]")
@@ -132,6 +140,12 @@ class GraphPlanningEnv(EnvBase):
         _, self.num_nodes, self.num_slots = probe.get(K.NBR).shape
         self.pos_dim = probe.get(K.POS).shape[-1]
         self.float_dtype = probe.get(K.POS).dtype
+        present = probe.keys(include_nested=True)
+        #: the bank's observed features, ``{"x": F, "edge_attr": F'}`` for those it holds
+        self.features = {leaf: probe.get((K.GRAPH, leaf)).shape[-1] for leaf in _FEATURE_LEAVES
+                         if (K.GRAPH, leaf) in present}
+        #: the reward is the expert's hidden cost, read from the bank (not the observed edge_cost)
+        self.hidden_cost = K.EXPERT_COST in present
         self._make_specs()
         self.rng = torch.Generator()
         self._set_seed(seed)
@@ -149,6 +163,10 @@ class GraphPlanningEnv(EnvBase):
             shape=bs,
             device=dev,
         )
+        if "x" in self.features:
+            graph["x"] = Unbounded(shape=(*bs, N, self.features["x"]), dtype=dt, device=dev)
+        if "edge_attr" in self.features:
+            graph["edge_attr"] = Unbounded(shape=(*bs, N, Kk, self.features["edge_attr"]), dtype=dt, device=dev)
         obs = Composite(
             {
                 K.GRAPH: graph,
@@ -169,6 +187,8 @@ class GraphPlanningEnv(EnvBase):
                 shape=bs,
                 device=dev,
             )
+            if self.hidden_cost:
+                obs[K.EXPERT_COST] = Unbounded(shape=(*bs, N, Kk), dtype=dt, device=dev)
         self.observation_spec = obs
         self.state_spec = obs.clone()
         self.action_spec = Categorical(Kk, shape=bs, dtype=torch.long, device=dev)
@@ -254,11 +274,11 @@ class GraphPlanningEnv(EnvBase):
         if goal is not None:
             if (goal < 0).any() or (goal >= N).any() or not node_mask.gather(1, goal[:, None]).all():
                 raise ValueError("reset input ('init', 'goal') must point to real nodes")
-            graphs = graphs.select(*K.REQUIRED_KEYS).clone()
+            graphs = _graph_part(graphs).clone()
             graphs.set(K.GOAL, goal)
         has_labels = all(k in graphs.keys(include_nested=True) for k in _EXPERT_KEYS)
         if self.expert and (relabel or not has_labels):
-            graphs = with_expert(graphs.select(*K.REQUIRED_KEYS).clone() if not relabel else graphs)
+            graphs = with_expert(_graph_part(graphs).clone() if not relabel else graphs)
         if K.EXPERT_DIST in graphs.keys(include_nested=True) and (self.expert or not relabel):
             dist = graphs.get(K.EXPERT_DIST)
         else:
@@ -274,7 +294,7 @@ class GraphPlanningEnv(EnvBase):
             raise ValueError("reset input ('init', 'start') must point to real nodes other than the goal")
         out = TensorDict(
             {
-                K.GRAPH: graphs.get(K.GRAPH).select(*_GRAPH_LEAVES),
+                K.GRAPH: graphs.get(K.GRAPH).select(*_GRAPH_LEAVES, *self.features),
                 K.GOAL: goal,
                 NODE: start,
                 GRAPH_INDEX: idx,
@@ -290,7 +310,16 @@ class GraphPlanningEnv(EnvBase):
             out.set(K.EXPERT_DIST, graphs.get(K.EXPERT_DIST).to(self.float_dtype))
             out.set(K.EXPERT_ACTION, graphs.get(K.EXPERT_ACTION))
             out.set(K.EXPERT_OPTIMAL, graphs.get(K.EXPERT_OPTIMAL))
+            if self.hidden_cost:
+                out.set(K.EXPERT_COST, graphs.get(K.EXPERT_COST))
         return out
+
+    def _expert_cost(self, index: torch.Tensor) -> torch.Tensor:
+        """The bank's ``("expert","cost")`` ``[*B, N, K]`` of the graphs ``index`` ``[*B]``."""
+        flat = index.reshape(-1).cpu()
+        cost = self.bank.get(K.EXPERT_COST)[flat] if isinstance(self.bank, TensorDictBase) else \
+            self.bank[flat].get(K.EXPERT_COST)
+        return cost.reshape(*index.shape, *cost.shape[-2:]).to(index.device)
 
     def _check_action(self, action: torch.Tensor, node: torch.Tensor) -> torch.Tensor:
         """The action as a long ``[*B]`` tensor of slots in ``[0, K)``, or a ``TypeError``/``ValueError``.
@@ -327,7 +356,8 @@ class GraphPlanningEnv(EnvBase):
 
     def _step(self, tensordict: TensorDictBase) -> TensorDictBase:
         present = tensordict.keys(include_nested=True)
-        missing = [k for k in (NODE, K.GOAL, K.NBR, K.NBR_MASK, K.EDGE_COST, K.POS) if k not in present]
+        needed = (NODE, K.GOAL, K.NBR, K.NBR_MASK, K.EDGE_COST, K.POS) + ((GRAPH_INDEX,) if self.hidden_cost else ())
+        missing = [k for k in needed if k not in present]
         if missing:
             raise ValueError(
                 f"the TensorDict given to step lacks the episode state {missing}; step the TensorDict "
@@ -340,7 +370,8 @@ class GraphPlanningEnv(EnvBase):
         if self.check_actions and not bool(legal.all()):
             raise ValueError("action picks a padded slot (see 'action_mask'); wrap the env with ActionMask")
         target = torch.gather(_row(nbr, node), -1, action.unsqueeze(-1)).squeeze(-1)
-        cost = torch.gather(_row(tensordict.get(K.EDGE_COST), node), -1, action.unsqueeze(-1)).squeeze(-1)
+        paid = self._expert_cost(tensordict.get(GRAPH_INDEX)) if self.hidden_cost else tensordict.get(K.EDGE_COST)
+        cost = torch.gather(_row(paid.to(self.float_dtype), node), -1, action.unsqueeze(-1)).squeeze(-1)
         new = torch.where(legal, target, node)
         cost = torch.where(legal, cost, torch.zeros_like(cost))
         mask = _row(nbr_mask, new)
@@ -363,6 +394,11 @@ class GraphPlanningEnv(EnvBase):
         if seed is None:
             seed = int(torch.empty((), dtype=torch.int64).random_().item())
         self.rng.manual_seed(int(seed))
+
+
+def _graph_part(graphs: TensorDictBase) -> TensorDictBase:
+    """The graph entries the expert labels are computed from (the hidden cost and features kept)."""
+    return graphs.select(*K.REQUIRED_KEYS, K.EXPERT_COST, K.NODE_X, K.EDGE_ATTR, strict=False)
 
 
 def reset_request(

@@ -24,7 +24,9 @@ class ExpertPolicy(TensorDictModuleBase):
     """Writes ``"action"``: the expert's optimal slot at the current node.
 
     Reads ``("expert", "action")`` when the observation carries it (``GraphPlanningEnv(expert=True)``);
-    otherwise labels the observed graphs with :func:`~torchrl_grmpn.graphs.with_expert` on the fly.
+    otherwise labels the observed graphs with :func:`~torchrl_grmpn.graphs.with_expert` on the fly
+    (in ``("expert", "cost")`` when the observation carries it: on a hidden-cost bank, make the env
+    with ``expert=True``).
     Where the current node has no optimal slot (it cannot reach the goal) it takes the first legal
     slot.
 
@@ -52,7 +54,7 @@ class ExpertPolicy(TensorDictModuleBase):
         if K.EXPERT_ACTION in tensordict.keys(include_nested=True):
             table = tensordict.get(K.EXPERT_ACTION)
         else:
-            flat = tensordict.select(*K.REQUIRED_KEYS).reshape(-1)
+            flat = tensordict.select(*K.REQUIRED_KEYS, K.EXPERT_COST, strict=False).reshape(-1)
             table = with_expert(flat.clone()).get(K.EXPERT_ACTION).to(node.device).reshape(*node.shape, -1)
         action = torch.gather(table, -1, node.unsqueeze(-1)).squeeze(-1)
         mask = tensordict.get(ACTION_MASK, None)

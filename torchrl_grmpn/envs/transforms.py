@@ -96,6 +96,11 @@ class NodeFeatures(Transform):
         return self._call(tensordict_reset)
 
     def transform_observation_spec(self, observation_spec: Composite) -> Composite:
+        if self.out_keys[0] in observation_spec.keys(include_nested=True):
+            raise ValueError(
+                f"the environment already observes {self.out_keys[0]!r} (the bank's own node features); "
+                "give NodeFeatures another out_key, e.g. ('graph', 'features')"
+            )
         pos = observation_spec[K.POS]
         D = pos.shape[-1]
         F = sum(_width(f, D) for f in self.features)
@@ -147,7 +152,7 @@ class PlannerTransform(ModuleTransform):
     r"""Run a planner module on the observation graph; write its value map and slot logits.
 
     The module sees the observation (flattened to one batch dimension, without its ``"expert"``
-    entries) and must write ``"value"`` [B, N] and/or ``"logits"`` [B, N, K] (design §4). The
+    entries, ``("expert","cost")`` included, nor its ``"demo"`` ones) and must write ``"value"`` [B, N] and/or ``"logits"`` [B, N, K] (design §4). The
     transform writes
 
     .. math::
@@ -218,7 +223,8 @@ class PlannerTransform(ModuleTransform):
 
     def _plan(self, td: TensorDictBase) -> tuple[torch.Tensor, torch.Tensor]:
         batch = td.batch_size
-        flat = td.exclude(K.EXPERT).reshape(-1) if td.batch_dims != 1 else td.exclude(K.EXPERT)
+        hidden = td.exclude(K.EXPERT, "demo")  # labels, the hidden cost and demonstrations never reach a planner
+        flat = hidden.reshape(-1) if td.batch_dims != 1 else hidden
         if flat.batch_dims == 0:
             flat = flat.unsqueeze(0)
         nbr, nbr_mask = flat.get(K.NBR), flat.get(K.NBR_MASK)

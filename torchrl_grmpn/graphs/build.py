@@ -50,6 +50,20 @@ def _as_float_array(value, name: str) -> np.ndarray:
     return arr
 
 
+def _as_rows(value, name: str, rows: int, what: str) -> np.ndarray | None:
+    """An optional ``[rows, F]`` float array (``[rows]`` becomes ``[rows, 1]``), finite, or a clear error."""
+    if value is None:
+        return None
+    arr = _as_float_array(value, name)
+    if arr.ndim == 1:
+        arr = arr[:, None]
+    if arr.ndim != 2 or arr.shape[0] != rows:
+        raise ValueError(f"{name} must have shape [{what}, F] with {what} = {rows}, got {list(arr.shape)}")
+    if not np.isfinite(arr).all():
+        raise ValueError(f"{name} holds NaN or inf; observed features must be finite")
+    return arr
+
+
 def _as_pos(pos, num_nodes: int | None) -> np.ndarray | None:
     if pos is None:
         return None
@@ -75,6 +89,9 @@ def from_edge_list(
     directed: bool = True,
     max_degree: int | None = None,
     dtype: torch.dtype = torch.float32,
+    expert_cost: Sequence[float] | np.ndarray | torch.Tensor | None = None,
+    x: np.ndarray | torch.Tensor | None = None,
+    edge_attr: np.ndarray | torch.Tensor | None = None,
 ) -> TensorDictBase:
     """Build a one-graph batch (``batch_size=[1]``) from an edge list.
 
@@ -88,9 +105,18 @@ def from_edge_list(
         max_degree: number of neighbour slots ``K``; a node with more out-neighbours is an error.
             Default: the largest out-degree (at least 1).
         dtype: float dtype of positions and costs.
+        expert_cost: ``[E]`` non-negative costs the expert plans with (``("expert","cost")``, hidden
+            from every planner); default none: the expert plans on ``cost``.
+        x: ``[N, F]`` observed node features (``("graph","x")``).
+        edge_attr: ``[E, F']`` observed edge features (``("graph","edge_attr")``).
+
+    A duplicate edge keeps the ``expert_cost`` and ``edge_attr`` of the copy it keeps: the one of
+    minimum ``cost`` (the first listed among equal costs), so that the given and the expert's cost
+    always describe one and the same edge.
 
     Shapes:
-        - **output**: ``("graph","pos")`` [1, N, D], ``("graph","nbr")`` [1, N, K], ...
+        - **output**: ``("graph","pos")`` [1, N, D], ``("graph","nbr")`` [1, N, K], ...; ``("graph","x")``
+          [1, N, F], ``("graph","edge_attr")`` [1, N, K, F'], ``("expert","cost")`` [1, N, K] when given.
 
     Examples:
         >>> g = from_edge_list([[0, 1], [1, 2], [1, 2]], cost=[1.0, 3.0, 2.0], goal=2)
@@ -100,6 +126,9 @@ def from_edge_list(
         [2.0]
         >>> g["graph", "nbr_mask"][0, 2].tolist()    # node 2 has no out-edge: a padded slot
         [False]
+        >>> h = from_edge_list([[0, 1], [0, 1]], cost=[2.0, 1.0], expert_cost=[5.0, 7.0], goal=1)
+        >>> h["expert", "cost"][0, 0].tolist()       # the kept copy (cost 1.0) brings its expert cost
+        [7.0]
     """
     if not isinstance(dtype, torch.dtype) or not dtype.is_floating_point:
         raise TypeError(f"dtype must be a torch float dtype (torch.float32, torch.float64, ...), got {dtype!r}")
@@ -159,17 +188,22 @@ def from_edge_list(
         if (c < 0).any():
             i = int(np.flatnonzero(c < 0)[0])
             raise ValueError(f"cost holds a negative value {c[i]} at edge {i} {e[i].tolist()}; edge costs must be >= 0")
+    ec = _as_expert_cost(expert_cost, e)
+    feats = _as_rows(x, "x", num_nodes, "N")
+    attr = _as_rows(edge_attr, "edge_attr", len(e), "E")
+    row = np.arange(len(e))  # the input row of every edge, for the per-edge arrays
     if not directed:
         e = np.concatenate([e, e[:, ::-1]], 0)
         c = np.concatenate([c, c], 0)
+        row = np.concatenate([row, row], 0)
     keep = e[:, 0] != e[:, 1]
-    e, c = e[keep], c[keep]
+    e, c, row = e[keep], c[keep], row[keep]
     # merge duplicates with the minimum cost; sort by (source, target, cost)
     order = np.lexsort((c, e[:, 1], e[:, 0]))
-    e, c = e[order], c[order]
+    e, c, row = e[order], c[order], row[order]
     first = np.ones(len(e), dtype=bool)
     first[1:] = (e[1:, 0] != e[:-1, 0]) | (e[1:, 1] != e[:-1, 1])
-    e, c = e[first], c[first]
+    e, c, row = e[first], c[first], row[first]
     deg = np.bincount(e[:, 0], minlength=num_nodes)
     kmax = max(int(deg.max()) if len(e) else 0, 1)
     if max_degree is not None:
@@ -201,7 +235,35 @@ def from_edge_list(
         },
         batch_size=[1],
     )
+    slots = (e[:, 0], slot)
+    if ec is not None:
+        table = np.zeros((num_nodes, kmax))
+        table[slots] = ec[row]
+        td.set(K.EXPERT_COST, torch.as_tensor(table, dtype=dtype)[None])
+    if attr is not None:
+        table = np.zeros((num_nodes, kmax, attr.shape[1]))
+        table[slots] = attr[row]
+        td.set(K.EDGE_ATTR, torch.as_tensor(table, dtype=dtype)[None])
+    if feats is not None:
+        td.set(K.NODE_X, torch.as_tensor(feats, dtype=dtype)[None])
     return td
+
+
+def _as_expert_cost(value, e: np.ndarray) -> np.ndarray | None:
+    """``expert_cost`` as ``[E]`` float64: one finite, non-negative cost per edge, or a clear error."""
+    if value is None:
+        return None
+    c = _as_float_array(value, "expert_cost")
+    if c.ndim > 1 and not (c.ndim == 2 and c.shape[1] == 1):
+        raise ValueError(f"expert_cost must have shape [E] (one cost per edge), got {list(c.shape)}")
+    c = c.reshape(-1)
+    if c.shape[0] != e.shape[0]:
+        raise ValueError(f"expert_cost must have one entry per edge ({e.shape[0]}), got {c.shape[0]}")
+    bad = ~np.isfinite(c) | (c < 0)
+    if bad.any():
+        i = int(np.flatnonzero(bad)[0])
+        raise ValueError(f"expert_cost holds {c[i]} at edge {i} {e[i].tolist()}; the expert's costs must be finite and >= 0")
+    return c
 
 
 def from_networkx(
@@ -212,6 +274,9 @@ def from_networkx(
     weight: str | None = "weight",
     max_degree: int | None = None,
     dtype: torch.dtype = torch.float32,
+    expert_cost: str | None = None,
+    x: str | Sequence[str] | None = None,
+    edge_attr: str | Sequence[str] | None = None,
 ) -> TensorDictBase:
     """Build a one-graph batch from a networkx graph.
 
@@ -225,6 +290,13 @@ def from_networkx(
             ``None`` for a graph without positions (then every edge needs ``weight``).
         weight: name of the edge attribute holding the cost; an edge without it costs the Euclidean
             length between its endpoints. ``None`` always uses Euclidean lengths.
+        expert_cost: name of the edge attribute holding the cost the expert plans with
+            (``("expert","cost")``, hidden from every planner), e.g. an osmnx graph's ``"travel_time"``
+            beside ``weight="length"``; every edge needs it. A merged multigraph edge keeps the expert
+            cost of the copy of minimum ``weight``.
+        x: node attribute(s) of the observed node features ``("graph","x")``: one name (a number or a
+            sequence of numbers per node) or a sequence of names (one number each); every node needs them.
+        edge_attr: edge attribute(s) of the observed edge features ``("graph","edge_attr")``, as ``x``.
 
     Examples:
         >>> import networkx as nx
@@ -233,6 +305,9 @@ def from_networkx(
         >>> g = from_networkx(G, goal=2)
         >>> g["graph", "edge_cost"][0].tolist()
         [[1.0, 0.0], [1.0, 2.0], [2.0, 0.0]]
+        >>> nx.set_edge_attributes(G, {(0, 1): 10.0, (1, 2): 30.0}, "travel_time")
+        >>> from_networkx(G, goal=2, expert_cost="travel_time")["expert", "cost"][0].tolist()
+        [[10.0, 0.0], [10.0, 30.0], [30.0, 0.0]]
     """
     if not isinstance(G, nx.Graph):
         raise TypeError(f"G must be a networkx graph, got {type(G).__name__}")
@@ -272,8 +347,14 @@ def from_networkx(
                     raise ValueError(f"pos of node {n!r} holds NaN or inf: {mapping[n]!r}")
                 rows.append(row)
             coords = np.stack(rows)
-    src, dst, cost = [], [], []
+    if expert_cost is not None and not isinstance(expert_cost, str):
+        raise TypeError(f"expert_cost must be an edge attribute name or None, got {type(expert_cost).__name__}")
+    src, dst, cost, hidden, attrs = [], [], [], [], []
     for u, v, data in G.edges(data=True):
+        if expert_cost is not None:
+            hidden.append(_attribute_number(data, expert_cost, f"edge ({u!r}, {v!r})", "expert_cost"))
+        if edge_attr is not None:
+            attrs.append(_attribute_row(data, edge_attr, f"edge ({u!r}, {v!r})", "edge_attr"))
         w = data.get(weight) if weight is not None else None
         if w is None:
             if coords is None:
@@ -292,6 +373,7 @@ def from_networkx(
         dst.append(index[v])
         cost.append(float(w))
     edges = np.stack([np.asarray(src, dtype=np.int64), np.asarray(dst, dtype=np.int64)], -1)
+    feats = None if x is None else [_attribute_row(G.nodes[n], x, f"node {n!r}", "x") for n in nodes]
     return from_edge_list(
         edges,
         len(nodes),
@@ -301,7 +383,44 @@ def from_networkx(
         directed=G.is_directed(),
         max_degree=max_degree,
         dtype=dtype,
+        expert_cost=None if expert_cost is None else np.asarray(hidden, dtype=np.float64).reshape(-1),
+        x=None if feats is None else _stack_rows(feats, "x"),
+        edge_attr=None if edge_attr is None else _stack_rows(attrs, "edge_attr", len(edges)),
     )
+
+
+def _attribute_number(data: dict, name: str, where: str, arg: str) -> float:
+    """The number ``data[name]``, or a ValueError naming the element, the attribute and ``arg``."""
+    if name not in data:
+        raise ValueError(f"{where} has no {name!r} attribute ({arg}={name!r}); every one needs it")
+    try:
+        return float(data[name])
+    except (TypeError, ValueError):
+        raise ValueError(f"{where} has {name}={data[name]!r} ({arg}); expected a number") from None
+
+
+def _attribute_row(data: dict, names: str | Sequence[str], where: str, arg: str) -> np.ndarray:
+    """One feature row from the attribute ``names`` (one name: a number or a sequence; several: a number each)."""
+    if isinstance(names, str):
+        if names not in data:
+            raise ValueError(f"{where} has no {names!r} attribute ({arg}={names!r}); every one needs it")
+        try:
+            return np.asarray(data[names], dtype=np.float64).reshape(-1)
+        except (TypeError, ValueError):
+            raise ValueError(f"{where} has {names}={data[names]!r} ({arg}); expected numbers") from None
+    if not isinstance(names, Sequence) or not names or not all(isinstance(n, str) for n in names):
+        raise TypeError(f"{arg} must be an attribute name or a non-empty sequence of names, got {names!r}")
+    return np.asarray([_attribute_number(data, n, where, arg) for n in names], dtype=np.float64)
+
+
+def _stack_rows(rows: list[np.ndarray], arg: str, count: int | None = None) -> np.ndarray:
+    """``[len(rows), F]`` from rows that must share one length (a ValueError naming ``arg`` otherwise)."""
+    if not rows:
+        return np.zeros((0 if count is None else count, 1))
+    widths = sorted({len(r) for r in rows})
+    if len(widths) != 1:
+        raise ValueError(f"{arg} rows have different lengths {widths}; every element needs features of one length")
+    return np.stack(rows)
 
 
 def from_scipy(
@@ -388,7 +507,11 @@ def to_networkx(td: TensorDictBase) -> nx.DiGraph:
     """Return the graph of a one-graph batch as a ``networkx.DiGraph``.
 
     Nodes are ``0..N-1`` (real nodes only) with a ``pos`` attribute, edges carry ``weight``, and
-    ``G.graph["goal"]`` is the goal.
+    ``G.graph["goal"]`` is the goal. The optional entries become attributes too: ``("graph","x")``
+    the node attribute ``x``, ``("graph","edge_attr")`` the edge attribute ``edge_attr`` (tuples),
+    ``("expert","cost")`` the edge attribute ``expert_cost`` and ``("demo","next")`` the node
+    attribute ``demo_next`` (where it is set), so that ``from_networkx(G, goal, weight="weight",
+    expert_cost="expert_cost", x="x", edge_attr="edge_attr")`` rebuilds the batch.
 
     Examples:
         >>> g = from_edge_list([[0, 1], [1, 2]], cost=[1.0, 2.0], goal=2, directed=False)
@@ -401,4 +524,26 @@ def to_networkx(td: TensorDictBase) -> nx.DiGraph:
     for i in range(pos.shape[0]):
         G.add_node(i, pos=tuple(pos[i].tolist()))
     G.add_weighted_edges_from((int(u), int(v), float(w)) for (u, v), w in zip(edges, cost))
+    _write_attributes(G, _single(td, "td"), edges)
     return G
+
+
+def _write_attributes(G: nx.DiGraph, td: TensorDictBase, edges: np.ndarray) -> None:
+    """The optional node / edge entries of a one-graph batch as attributes of ``G`` (real nodes renumbered)."""
+    present = td.keys(include_nested=True)
+    node_mask, mask = td.get(K.NODE_MASK)[0].numpy(), td.get(K.NBR_MASK)[0].numpy()
+    new = np.cumsum(node_mask) - 1
+    pairs = [(int(u), int(v)) for u, v in edges]
+    if K.NODE_X in present:
+        feats = td.get(K.NODE_X)[0].double().numpy()[node_mask]
+        nx.set_node_attributes(G, {i: tuple(r.tolist()) for i, r in enumerate(feats)}, "x")
+    if K.EDGE_ATTR in present:
+        rows = td.get(K.EDGE_ATTR)[0].double().numpy()[mask]
+        nx.set_edge_attributes(G, {p: tuple(r.tolist()) for p, r in zip(pairs, rows)}, "edge_attr")
+    if K.EXPERT_COST in present:
+        hidden = td.get(K.EXPERT_COST)[0].double().numpy()[mask]
+        nx.set_edge_attributes(G, {p: float(c) for p, c in zip(pairs, hidden)}, "expert_cost")
+    if K.DEMO_NEXT in present:
+        nxt = td.get(K.DEMO_NEXT)[0].numpy()
+        on = node_mask & (nxt >= 0)
+        nx.set_node_attributes(G, {int(new[i]): int(new[nxt[i]]) for i in np.flatnonzero(on)}, "demo_next")

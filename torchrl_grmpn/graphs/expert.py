@@ -22,10 +22,31 @@ from tensordict import TensorDictBase
 from torchrl_grmpn.graphs import keys as K
 from torchrl_grmpn.graphs.validation import check_graph_batch
 
-__all__ = ["cost_to_go", "cost_through_slots", "optimal_slots", "with_expert", "shortest_path", "TIE_RTOL"]
+__all__ = ["cost_to_go", "cost_through_slots", "optimal_slots", "with_expert", "shortest_path", "expert_edge_cost",
+           "TIE_RTOL"]
 
 #: relative tolerance under which two path costs count as tied
 TIE_RTOL = 1e-9
+
+
+def expert_edge_cost(td: TensorDictBase) -> torch.Tensor:
+    """The slot costs ``[B, N, K]`` the expert plans with: ``("expert","cost")`` when present, else ``edge_cost``.
+
+    Every label, metric, reward and loss target that replans reads its costs here, so a batch that
+    holds a hidden cost is labelled and scored in it, and one that does not is as it always was.
+
+    Examples:
+        >>> import torch, torchrl_grmpn as tg
+        >>> g = tg.graphs.from_edge_list([[0, 1]], cost=[1.0], goal=1)
+        >>> expert_edge_cost(g).tolist()
+        [[[1.0], [0.0]]]
+        >>> g.set(("expert", "cost"), torch.tensor([[[4.0], [0.0]]]))["expert", "cost"].shape
+        torch.Size([1, 2, 1])
+        >>> expert_edge_cost(g).tolist()
+        [[[4.0], [0.0]]]
+    """
+    cost = td.get(K.EXPERT_COST, None)
+    return td.get(K.EDGE_COST) if cost is None else cost
 
 
 def _reversed(td: TensorDictBase):
@@ -35,7 +56,7 @@ def _reversed(td: TensorDictBase):
     b, i, k = mask.nonzero(as_tuple=True)
     src = (b * N + i).numpy()
     dst = (b * N + nbr[b, i, k]).numpy()
-    w = td.get(K.EDGE_COST)[b, i, k].double().numpy()
+    w = expert_edge_cost(td)[b, i, k].double().numpy()
     # reversed graph: an edge i -> j becomes j -> i; duplicates keep the minimum cost
     order = np.lexsort((w, src, dst))
     dst, src, w = dst[order], src[order], w[order]
@@ -48,6 +69,8 @@ def _reversed(td: TensorDictBase):
 
 def cost_to_go(td: TensorDictBase) -> torch.Tensor:
     """Cost-to-go to each graph's goal, ``[B, N]`` float64, ``inf`` where unreachable or padded.
+
+    In the expert's cost (:func:`expert_edge_cost`).
 
     Examples:
         >>> import torchrl_grmpn as tg
@@ -115,13 +138,13 @@ def cost_through_slots(edge_cost: torch.Tensor, nbr: torch.Tensor, nbr_mask: tor
 
 
 def optimal_slots(td: TensorDictBase, dist: torch.Tensor) -> torch.Tensor:
-    """Every optimal slot ``[B, N, K]`` (bool) given the cost-to-go ``dist`` ``[B, N]``.
+    """Every optimal slot ``[B, N, K]`` (bool) given the cost-to-go ``dist`` ``[B, N]``, in the expert's cost.
 
     The goal and unreachable nodes have no optimal slot.
     """
     mask = td.get(K.NBR_MASK)
     dist = dist.double()
-    q = cost_through_slots(td.get(K.EDGE_COST), td.get(K.NBR), mask, dist)
+    q = cost_through_slots(expert_edge_cost(td), td.get(K.NBR), mask, dist)
     d = dist.unsqueeze(-1)
     tol = TIE_RTOL * torch.clamp(d.abs(), min=1.0)
     optimal = mask & torch.isfinite(q) & torch.isfinite(d) & (q <= d + tol)
@@ -136,7 +159,8 @@ def with_expert(td: TensorDictBase) -> TensorDictBase:
     ``action`` is the lowest optimal slot (-1 at the goal and at unreachable nodes), except where
     zero-cost ties would make those slots loop (``a -> b -> a`` at cost 0): such nodes take the slot
     of Dijkstra's shortest-path tree instead, so following ``action`` always reaches the goal.
-    ``dist`` is stored in the dtype of the edge costs.
+    ``dist`` is stored in the dtype of the edge costs. Where the batch holds ``("expert","cost")`` the
+    labels are those of that cost (:func:`expert_edge_cost`), not of ``("graph","edge_cost")``.
 
     Examples:
         >>> import torchrl_grmpn as tg

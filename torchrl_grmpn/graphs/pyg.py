@@ -2,7 +2,10 @@
 
 A graph becomes a ``Data`` with ``pos`` [n, D], ``edge_index`` [2, e] (local indices), ``edge_attr``
 [e, 1] (the edge cost) and ``goal`` [1]; expert labels ride along as ``dist`` [n], ``expert_action``
-[n] and ``optimal`` [e] when the batch holds them. Padded nodes are dropped, so a ``Data`` holds
+[n] and ``optimal`` [e] when the batch holds them. The observed features follow PyG's names: ``x``
+[n, F] from ``("graph","x")``; a batch with edge features ``("graph","edge_attr")`` gives them as
+``edge_attr`` [e, F'] and its cost as ``edge_weight`` [e] (PyG's name for a scalar edge weight). The
+expert's hidden cost ``("expert","cost")`` becomes ``expert_cost`` [e]. Padded nodes are dropped, so a ``Data`` holds
 only real nodes; :func:`from_pyg` pads again with :func:`~torchrl_grmpn.graphs.stack`.
 """
 from __future__ import annotations
@@ -42,7 +45,8 @@ def to_pyg(td: TensorDictBase) -> Any:
     Shapes:
         - **td**: ``("graph","nbr")`` [B, N, K], ...
         - **output**: ``pos`` [V, D], ``edge_index`` [2, E] (global, PyG convention), ``edge_attr``
-          [E, 1], ``goal`` [B], ``batch`` [V], ``ptr`` [B + 1].
+          [E, 1] (or [E, F'] with ``edge_weight`` [E]), ``goal`` [B], ``batch`` [V], ``ptr`` [B + 1];
+          ``x`` [V, F] and ``expert_cost`` [E] when the batch holds them.
 
     Examples:
         >>> import torchrl_grmpn as tg
@@ -74,6 +78,13 @@ def to_pyg(td: TensorDictBase) -> Any:
             "goal": torch.tensor([goal]),
             "num_nodes": n1 - n0,
         }
+        if K.NODE_X in node_keys:
+            fields["x"] = nodes.get(K.NODE_X)[n0:n1]
+        if K.EDGE_ATTR in edge_keys:
+            fields["edge_attr"] = edges.get(K.EDGE_ATTR)[e0:e1]
+            fields["edge_weight"] = edges.get("cost")[e0:e1]
+        if K.EXPERT_COST in edge_keys:
+            fields["expert_cost"] = edges.get(K.EXPERT_COST)[e0:e1]
         if K.EXPERT_DIST in node_keys:
             fields["dist"] = nodes.get(K.EXPERT_DIST)[n0:n1]
         if K.EXPERT_ACTION in node_keys:
@@ -89,9 +100,12 @@ def to_pyg(td: TensorDictBase) -> Any:
 def from_pyg(data: Any, goal: int | None = None, *, with_expert: bool = False) -> TensorDictBase:
     """Convert a PyG ``Data`` or ``Batch`` to a graph batch (padded to a common ``N`` and ``K``).
 
-    Edge costs come from ``edge_attr`` (``[E]`` or ``[E, 1]``) and default to Euclidean lengths of
-    ``pos``; duplicate edges are merged with the minimum cost and self-loops are dropped, as in
-    :func:`~torchrl_grmpn.graphs.from_edge_list`. The goal comes from ``data.goal`` or ``goal``.
+    Edge costs come from ``edge_weight`` when the ``Data`` has it (``edge_attr`` [E, F'] is then the
+    observed edge features ``("graph","edge_attr")``), else from ``edge_attr`` (``[E]`` or ``[E, 1]``),
+    and default to Euclidean lengths of ``pos``; ``x`` [n, F] becomes ``("graph","x")`` and
+    ``expert_cost`` [E] the expert's hidden cost ``("expert","cost")``. Duplicate edges are merged
+    with the minimum cost (keeping that copy's features and expert cost) and self-loops are dropped,
+    as in :func:`~torchrl_grmpn.graphs.from_edge_list`. The goal comes from ``data.goal`` or ``goal``.
 
     Args:
         data: a ``torch_geometric.data.Data`` or ``Batch``.
@@ -135,7 +149,9 @@ def from_pyg(data: Any, goal: int | None = None, *, with_expert: bool = False) -
             )
         if d.num_nodes is None:
             raise ValueError(f"data[{idx}] has no nodes to count: give it pos or num_nodes")
-        cost = getattr(d, "edge_attr", None)
+        cost, attr = getattr(d, "edge_attr", None), None
+        if getattr(d, "edge_weight", None) is not None:
+            cost, attr = torch.as_tensor(d.edge_weight).reshape(-1), cost
         if cost is not None:
             cost = torch.as_tensor(cost)
             if cost.dim() == 2 and cost.shape[1] == 1:
@@ -145,7 +161,9 @@ def from_pyg(data: Any, goal: int | None = None, *, with_expert: bool = False) -
         pos = getattr(d, "pos", None)
         dtype = pos.dtype if pos is not None and pos.is_floating_point() else torch.float32
         try:
-            graphs.append(from_edge_list(ei.t(), d.num_nodes, goal=g, cost=cost, pos=pos, dtype=dtype))
+            graphs.append(from_edge_list(ei.t(), d.num_nodes, goal=g, cost=cost, pos=pos, dtype=dtype,
+                                         x=getattr(d, "x", None), edge_attr=attr,
+                                         expert_cost=getattr(d, "expert_cost", None)))
         except (TypeError, ValueError) as err:  # name the Data object (edges = edge_index.t(), cost = edge_attr)
             raise type(err)(f"data[{idx}]: {err}") from err
     out = stack(graphs)

@@ -86,7 +86,67 @@ def check_graph_batch(td: object, name: str = "graphs") -> TensorDictBase:
         raise ValueError(f"{name}['goal'] holds a node index outside [0, {N})")
     if not node_mask.gather(1, goal.unsqueeze(1)).all():
         raise ValueError(f"{name}['goal'] points to a padded node")
+    present = td.keys(include_nested=True)
+    if K.EXPERT_COST in present:
+        _check_expert_cost(td.get(K.EXPERT_COST), cost, nbr_mask, name)
+    for key, where in ((K.NODE_X, node_mask), (K.EDGE_ATTR, nbr_mask)):
+        if key in present:
+            _check_features(td.get(key), key, where, pos.dtype, name)
+    if K.DEMO_NEXT in present:
+        _check_demo_next(td.get(K.DEMO_NEXT), nbr, nbr_mask, goal, name)
     return td
+
+
+def _check_expert_cost(value: torch.Tensor, cost: torch.Tensor, nbr_mask: torch.Tensor, name: str) -> None:
+    """``("expert","cost")``: the shape and dtype of ``edge_cost``, finite and >= 0 on real slots, 0 on padded ones."""
+    key = K.EXPERT_COST
+    if value.shape != cost.shape or not value.is_floating_point():
+        raise ValueError(
+            f"{name}[{key!r}] must be a float tensor of shape {list(cost.shape)} (the slots of "
+            f"('graph','edge_cost')), got {value.dtype} {list(value.shape)}"
+        )
+    if value.dtype != cost.dtype:
+        raise TypeError(f"{name}[{key!r}] has dtype {value.dtype} but ('graph','edge_cost') has {cost.dtype}")
+    real = value[nbr_mask]
+    if not torch.isfinite(real).all():
+        raise ValueError(f"{name}[{key!r}] holds NaN or inf on a real edge; the expert's costs must be finite")
+    if (real < 0).any():
+        raise ValueError(f"{name}[{key!r}] holds a negative cost on a real edge; the expert's costs must be >= 0")
+    if (value[~nbr_mask] != 0).any():
+        raise ValueError(
+            f"{name}[{key!r}] holds a nonzero cost on a padded slot: it must follow ('graph','nbr_mask') "
+            "(0 where nbr_mask is False)"
+        )
+
+
+def _check_features(value: torch.Tensor, key, where: torch.Tensor, dtype: torch.dtype, name: str) -> None:
+    """Observed features: ``where``'s shape plus one feature dimension, the float dtype of ``pos``, finite."""
+    shape = list(where.shape) + ["F"]
+    if value.dim() != where.dim() + 1 or value.shape[:-1] != where.shape:
+        raise ValueError(f"{name}[{key!r}] must have shape {shape}, got {list(value.shape)}")
+    if value.dtype != dtype:
+        raise TypeError(f"{name}[{key!r}] must have the float dtype of ('graph','pos') ({dtype}), got {value.dtype}")
+    if not torch.isfinite(value[where]).all():
+        raise ValueError(f"{name}[{key!r}] holds NaN or inf at a real {'node' if where.dim() == 2 else 'edge'}")
+
+
+def _check_demo_next(value: torch.Tensor, nbr: torch.Tensor, nbr_mask: torch.Tensor, goal: torch.Tensor,
+                     name: str) -> None:
+    """``("demo","next")``: -1, or an out-neighbour joined by a real edge; -1 at the goal."""
+    key = K.DEMO_NEXT
+    if value.shape != nbr.shape[:2] or value.dtype != torch.long:
+        raise ValueError(f"{name}[{key!r}] must be a long tensor of shape {list(nbr.shape[:2])}, "
+                         f"got {value.dtype} {list(value.shape)}")
+    on = value >= 0
+    joined = (nbr_mask & (nbr == value.unsqueeze(-1))).any(-1)
+    if (value < -1).any() or (on & ~joined).any():
+        b, i = (((value < -1) | (on & ~joined)).nonzero()[0]).tolist()
+        raise ValueError(
+            f"{name}[{key!r}] gives node {i} of graph {b} the next node {int(value[b, i])}, which no edge joins "
+            "to it (expected -1 or an out-neighbour)"
+        )
+    if (value.gather(1, goal.unsqueeze(1)) >= 0).any():
+        raise ValueError(f"{name}[{key!r}] gives the goal a next node; the goal must hold -1")
 
 
 _LABEL_SPECS = {

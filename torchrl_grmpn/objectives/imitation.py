@@ -11,6 +11,7 @@ from tensordict.utils import NestedKey
 from torchrl.objectives.common import LossModule
 
 from torchrl_grmpn.graphs import keys as K
+from torchrl_grmpn.graphs.demos import demo_slots
 from torchrl_grmpn.graphs.expert import cost_through_slots
 from torchrl_grmpn.graphs.hops import expert_hops
 from torchrl_grmpn.modules.base import PlannerModule
@@ -154,6 +155,15 @@ class GrMPNImitationLoss(LossModule):
     that iteration reached, not a state tied to a step index: what a planner needs to go on
     improving, or stay put, when it runs many more steps than it was trained with.
 
+    With ``target="demo"`` the targets are recorded routes, not an expert: the supervised nodes are
+    those with a demonstrated next node, :math:`S = \{s : \mathrm{next}(s) \ge 0\}` (``("demo",
+    "next")``, :func:`~torchrl_grmpn.graphs.from_paths`), and :math:`a^*_s` is the slot leading to
+    :math:`\mathrm{next}(s)`, so a planner trains with no cost and no expert label at all.
+
+    The expert's cost. Where the batch holds ``("expert","cost")`` (a cost hidden from the planner),
+    the Boltzmann targets' excess costs :math:`\Delta` and the ``"edge"`` temperature unit are in that
+    cost, as the expert's labels are; otherwise in ``("graph","edge_cost")``.
+
     The returned ``"accuracy"`` is the detached fraction of supervised nodes whose arg-max slot of
     the final logits is optimal (any slot of ``("expert", "optimal")`` when present, ties
     included; otherwise the slot ``("expert", "action")``). ``"num_targets"`` is :math:`|S|`.
@@ -179,9 +189,10 @@ class GrMPNImitationLoss(LossModule):
         temperature_unit (str): the unit of ``target_temperature``: ``"cost"`` (default, the graph's
             cost units) or ``"edge"`` (each graph's mean edge cost, so that one :math:`\tau` fits graphs
             drawn at any scale).
-        target (str): ``"expert"`` (default: the expert's slot :math:`a^*_s`) or ``"optimal"``
+        target (str): ``"expert"`` (default: the expert's slot :math:`a^*_s`), ``"optimal"``
             (:func:`any_optimal_nll`: the log-probability of moving along any optimal slot of
-            ``("expert", "optimal")``, so that ties are not broken as the expert's were).
+            ``("expert", "optimal")``, so that ties are not broken as the expert's were) or ``"demo"``
+            (the demonstrated moves of ``("demo", "next")``; needs ``nodes="demo"``, no expert labels).
         target_temperature (float, optional): the temperature :math:`\tau > 0` (in cost units) of
             Boltzmann targets over the expert's excess costs; ``None`` (default) supervises the
             expert's slot. Needs ``("expert", "dist")``, ``("graph", "edge_cost")``, ``("graph", "nbr")``
@@ -236,6 +247,10 @@ class GrMPNImitationLoss(LossModule):
                 ``("graph", "nbr_mask")``.
             edge_cost (NestedKey): slot costs ``[B, N, K]`` (``target_temperature``). Defaults to
                 ``("graph", "edge_cost")``.
+            expert_cost (NestedKey): the expert's hidden slot costs ``[B, N, K]``, used instead of
+                ``edge_cost`` where present. Defaults to ``("expert", "cost")``.
+            demo_next (NestedKey): demonstrated next nodes ``[B, N]`` (``target="demo"``). Defaults to
+                ``("demo", "next")``.
         """
 
         logits: NestedKey = K.LOGITS
@@ -248,6 +263,8 @@ class GrMPNImitationLoss(LossModule):
         nbr: NestedKey = K.NBR
         nbr_mask: NestedKey = K.NBR_MASK
         edge_cost: NestedKey = K.EDGE_COST
+        expert_cost: NestedKey = K.EXPERT_COST
+        demo_next: NestedKey = K.DEMO_NEXT
 
     tensor_keys: _AcceptedKeys
     default_keys = _AcceptedKeys
@@ -267,7 +284,7 @@ class GrMPNImitationLoss(LossModule):
         train_steps: tuple[int, int] | None = None,
         target_temperature: float | None = None,
         warmup_steps: tuple[int, int] | None = None,
-        target: Literal["expert", "optimal"] = "expert",
+        target: Literal["expert", "optimal", "demo"] = "expert",
         temperature_unit: Literal["cost", "edge"] = "cost",
     ) -> None:
         if not isinstance(actor_network, TensorDictModule) and not hasattr(actor_network, "in_keys"):
@@ -278,10 +295,14 @@ class GrMPNImitationLoss(LossModule):
             raise ValueError(f"nodes must be 'demo' or 'all', got {nodes!r}")
         if temperature_unit not in ("cost", "edge"):
             raise ValueError(f"temperature_unit must be 'cost' or 'edge', got {temperature_unit!r}")
-        if target not in ("expert", "optimal"):
-            raise ValueError(f"target must be 'expert' or 'optimal', got {target!r}")
-        if target == "optimal" and target_temperature is not None:
-            raise ValueError("target='optimal' and target_temperature are two kinds of target; give one")
+        if target not in ("expert", "optimal", "demo"):
+            raise ValueError(f"target must be 'expert', 'optimal' or 'demo', got {target!r}")
+        if target != "expert" and target_temperature is not None:
+            raise ValueError(f"target={target!r} and target_temperature are two kinds of target; give one")
+        if target == "demo" and nodes != "demo":
+            raise ValueError("target='demo' supervises the nodes of ('demo', 'next') only; it needs nodes='demo'")
+        if target == "demo" and horizon_mask:
+            raise ValueError("horizon_mask counts expert hops; target='demo' has no expert labels")
         if horizon_mask and not deep_supervision:
             raise ValueError("horizon_mask=True masks the step outputs of deep supervision; it needs deep_supervision=True")
         train_steps = _step_range("train_steps", train_steps, 1)
@@ -308,6 +329,11 @@ class GrMPNImitationLoss(LossModule):
         pass
 
     def _set_in_keys(self) -> None:
+        if self.target == "demo":
+            keys = [self.tensor_keys.demo_next, self.tensor_keys.nbr, self.tensor_keys.nbr_mask,
+                    self.tensor_keys.node_mask, *self.actor_network.in_keys]
+            self._in_keys = list(dict.fromkeys(keys))
+            return
         keys = [self.tensor_keys.expert_action, self.tensor_keys.node_mask, *self.actor_network.in_keys]
         if self.nodes == "demo":
             keys.append(self.tensor_keys.demo_mask)
@@ -334,8 +360,23 @@ class GrMPNImitationLoss(LossModule):
     def in_keys(self, values):
         self._in_keys = values
 
+    def target_slots(self, tensordict: TensorDictBase) -> torch.Tensor:
+        """The target slot of every node ``[B, N]`` (long, -1 where none): the expert's, or the demonstrated one."""
+        if self.target != "demo":
+            return tensordict.get(self.tensor_keys.expert_action)
+        nxt = tensordict.get(self.tensor_keys.demo_next, default=None)
+        if nxt is None:
+            raise KeyError(f"target='demo' needs {self.tensor_keys.demo_next!r} in the batch (tg.graphs.from_paths)")
+        view = tensordict.empty()
+        view.set(K.DEMO_NEXT, nxt)
+        view.set(K.NBR, tensordict.get(self.tensor_keys.nbr))
+        view.set(K.NBR_MASK, tensordict.get(self.tensor_keys.nbr_mask))
+        return demo_slots(view)
+
     def target_mask(self, tensordict: TensorDictBase) -> torch.Tensor:
         """The supervised nodes ``[B, N]`` (bool) of a graph batch under this loss's protocol."""
+        if self.target == "demo":
+            return tensordict.get(self.tensor_keys.node_mask) & (self.target_slots(tensordict) >= 0)
         action = tensordict.get(self.tensor_keys.expert_action)
         mask = tensordict.get(self.tensor_keys.node_mask) & (action >= 0)
         if self.nodes == "demo":
@@ -356,13 +397,14 @@ class GrMPNImitationLoss(LossModule):
         """
         dist = tensordict.get(self.tensor_keys.expert_dist)
         get = tensordict.get
-        through = cost_through_slots(get(self.tensor_keys.edge_cost), get(self.tensor_keys.nbr),
-                                     get(self.tensor_keys.nbr_mask), dist)
+        cost = get(self.tensor_keys.expert_cost, default=None)  # the expert's own (hidden) cost, where given
+        cost = get(self.tensor_keys.edge_cost) if cost is None else cost
+        through = cost_through_slots(cost, get(self.tensor_keys.nbr), get(self.tensor_keys.nbr_mask), dist)
         ok = torch.isfinite(through) & torch.isfinite(dist).unsqueeze(-1)
         excess = torch.where(ok, through - dist.unsqueeze(-1), torch.zeros_like(through))
         tau = torch.as_tensor(self.target_temperature, dtype=excess.dtype, device=excess.device)
         if self.temperature_unit == "edge":  # in units of each graph's mean edge cost
-            mean = mean_edge_cost(get(self.tensor_keys.edge_cost), get(self.tensor_keys.nbr_mask))
+            mean = mean_edge_cost(cost, get(self.tensor_keys.nbr_mask))
             tau = tau * mean.to(excess.dtype)[..., None, None]
         score = (-excess.clamp_min(0) / tau).masked_fill(~ok, float("-inf"))
         p = torch.softmax(score, -1)
@@ -377,7 +419,7 @@ class GrMPNImitationLoss(LossModule):
             (detached).
         """
         tensordict = tensordict.copy()
-        action = tensordict.get(self.tensor_keys.expert_action)
+        action = self.target_slots(tensordict)
         mask = self.target_mask(tensordict)
         call = {}
         if self.train_steps is not None:
@@ -421,7 +463,7 @@ class GrMPNImitationLoss(LossModule):
             loss = (nll * mask).sum() / denom
         with torch.no_grad():
             pred = logits.argmax(-1)
-            optimal = tensordict.get(self.tensor_keys.expert_optimal, default=None)
+            optimal = tensordict.get(self.tensor_keys.expert_optimal, default=None) if self.target != "demo" else None
             if optimal is not None:
                 hit = optimal.gather(-1, pred.unsqueeze(-1)).squeeze(-1)
             else:
