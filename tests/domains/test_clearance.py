@@ -108,3 +108,13 @@ def test_generated_sensors_are_capped_and_not_the_clearance():
 def test_refuses_bad_parameters(params, match):
     with pytest.raises(ValueError, match=match):
         prm2d_clearance(np.random.default_rng(0), **{"num_nodes": 30, **params})
+
+
+def test_the_robot_radius_is_taken_off_the_clearance_and_unknown_parameters_are_refused():
+    wall = _scene([[0.5, 0.0, 0.6, 0.02, 0.0]], [BOX])
+    c = clearance_cost(np.array([[0.1, 0.07], [0.9, 0.07]]), np.array([[0, 1]]), wall, 1.0, 0.1, robot_radius=0.03)
+    assert c[0] == pytest.approx(0.8 * (1 + math.exp(-0.02 / 0.1)), rel=1e-12)
+    s = prm2d_clearance(np.random.default_rng(0), num_nodes=30, robot_radius=0.02)
+    assert float(s.extra["robot_radius"][0]) == 0.02
+    with pytest.raises(TypeError, match="nope"):
+        prm2d_clearance(np.random.default_rng(0), num_nodes=30, nope=1)

@@ -135,17 +135,7 @@ def prm2d_clearance(
     cost_resolution: float = 0.005,
     num_rays: int = 8,
     max_range: float = 0.25,
-    min_obstacles: int = 4,
-    max_obstacles: int = 10,
-    box_half_extent: tuple[float, float] = (0.03, 0.12),
-    disc_radius: tuple[float, float] = (0.04, 0.12),
-    kinds: tuple[str, ...] = ("box", "rotated_box", "disc"),
-    robot_radius: float = 0.0,
-    resolution: float | None = 0.005,
-    k: int | None = None,
-    connection: str = "all",
-    planner: str = "batched",
-    start_in_goal_component: bool = True,
+    **roadmap,
 ) -> GraphSample:
     r"""One :func:`~torchrl_grmpn.domains.prm2d.generator.prm2d` problem with the clearance expert and range readings.
 
@@ -155,7 +145,9 @@ def prm2d_clearance(
         weight, scale: :math:`\lambda` and :math:`\sigma` of the cost (module docstring).
         cost_resolution: spacing of the points that integrate the cost along an edge.
         num_rays, max_range: the range sensor (``x`` ``[N, num_rays]``, capped at ``max_range``).
-        min_obstacles, ..., start_in_goal_component: as for :func:`~.generator.prm2d`.
+        **roadmap: the workspace and roadmap parameters of :func:`~.generator.prm2d` (``min_obstacles``,
+            ``max_obstacles``, ``box_half_extent``, ``disc_radius``, ``kinds``, ``robot_radius``,
+            ``resolution``, ``k``, ``connection``, ``planner``, ``start_in_goal_component``), with its defaults.
 
     Shapes:
         - **output**: ``pos`` ``[N, 2]``; ``x`` ``[N, num_rays]``; ``cost`` (length) and ``expert_cost``
@@ -166,16 +158,8 @@ def prm2d_clearance(
         >>> s.x.shape, bool((s.expert_cost >= s.cost).all()), bool((s.x <= 0.25).all())
         ((40, 8), True, True)
     """
-    lam = _number(weight, "weight", 0.0, strict=False)
-    sigma = _number(scale, "scale", 0.0, strict=True)
-    h = _number(cost_resolution, "cost_resolution", 0.0, strict=True)
-    if isinstance(num_rays, bool) or not isinstance(num_rays, (int, np.integer)) or num_rays < 1:
-        raise ValueError(f"num_rays must be an int >= 1, got {num_rays!r}")
-    cap = _number(max_range, "max_range", 0.0, strict=True)
-    s = prm2d(rng, num_nodes, min_obstacles=min_obstacles, max_obstacles=max_obstacles, box_half_extent=box_half_extent,
-              disc_radius=disc_radius, kinds=kinds, robot_radius=robot_radius, resolution=resolution, k=k,
-              connection=connection, planner=planner, start_in_goal_component=start_in_goal_component)
+    s = prm2d(rng, num_nodes, **roadmap)
     scene = Scene.from_extra(s.extra)
-    s.expert_cost = clearance_cost(s.pos, s.edges, scene, lam, sigma, robot_radius, h)
-    s.x = range_readings(s.pos, scene, num_rays, cap)
+    s.expert_cost = clearance_cost(s.pos, s.edges, scene, weight, scale, float(s.extra["robot_radius"][0]), cost_resolution)
+    s.x = range_readings(s.pos, scene, num_rays, max_range)
     return s
