@@ -182,3 +182,10 @@ def test_map_figure_of_a_labelled_batch_scores_each_route_in_hiking_time():
     routes = draw_routes(ax, np.zeros((25, 2)), terrain_sample(z, 10.0, goal=14), 10, learned=[10, 11, 12, 13, 14])
     assert routes["learned_cost"] == pytest.approx(routes["naive_cost"]) and routes["optimal_cost"] < routes["naive_cost"]
     plt.close(ax.figure)
+
+
+def test_terrain_routes_refuse_a_start_off_the_map():
+    with pytest.raises(ValueError, match="start"):
+        terrain_routes(np.zeros((3, 3)), (3, 0), 0)
+    with pytest.raises(ValueError, match="start"):
+        terrain_routes(np.zeros((3, 3)), 9, 0)

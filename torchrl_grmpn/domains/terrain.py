@@ -262,12 +262,12 @@ def terrain_routes(elevation: np.ndarray, start: int | Sequence[int], goal: int 
         (True, False, True)
     """
     s = terrain_sample(elevation, cell_size, goal)
-    W = s.x.shape[0] // np.asarray(elevation).shape[0]
+    H, W = np.shape(elevation)
     if isinstance(start, (int, np.integer)) and not isinstance(start, bool):
         node = int(start)
     else:
         rc = tuple(int(v) for v in start)
-        if len(rc) != 2 or not (0 <= rc[0] < len(s.pos) // W and 0 <= rc[1] < W):
-            raise ValueError(f"start must be a node or a cell (row, col) of the map, got {start!r}")
+        if len(rc) != 2 or not (0 <= rc[0] < H and 0 <= rc[1] < W):
+            raise ValueError(f"start must be a node or a cell (row, col) of the {H}x{W} map, got {start!r}")
         node = rc[0] * W + rc[1]
     return naive_and_optimal_routes(s, node)
