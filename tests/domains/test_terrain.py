@@ -189,3 +189,19 @@ def test_terrain_routes_refuse_a_start_off_the_map():
         terrain_routes(np.zeros((3, 3)), (3, 0), 0)
     with pytest.raises(ValueError, match="start"):
         terrain_routes(np.zeros((3, 3)), 9, 0)
+
+
+@pytest.mark.parametrize("name, params, features", [("terrain", {"size": 6}, 1), ("terrain_types", {"size": 6}, 3),
+                                                    ("prm2d_clearance", {"num_nodes": 30}, 8), ("swamp", {"num_nodes": 12}, 0)])
+def test_every_hidden_cost_generator_writes_a_dataset_with_its_expert_cost(tmp_path, name, params, features):
+    import torchrl_grmpn as tg
+
+    out = tg.data.generate(name, out=tmp_path / name, splits={"train": 3, "test": 2}, seed=0, progress=False, **params)
+    b = tg.data.load(out).split("test")[0:2]  # train maps differ from test maps although pos and edges agree
+    mask = b.get(K.NBR_MASK)
+    hidden, given = b.get(("expert", "cost"))[mask], b.get(K.EDGE_COST)[mask]
+    assert (hidden >= 0).all() and (hidden != given).any()
+    keys = b.keys(include_nested=True)
+    assert (("graph", "x") in keys) == (features > 0)
+    if features:
+        assert b.get(("graph", "x")).shape[-1] == features
