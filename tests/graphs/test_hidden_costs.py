@@ -109,7 +109,8 @@ def test_bad_features_and_demo_labels_are_errors_naming_the_key():
 
 def test_from_edge_list_checks_and_merges_the_per_edge_arrays():
     # undirected: both directions carry the edge's expert cost and features
-    g = tg.graphs.from_edge_list([[0, 1]], cost=[1.0], goal=1, directed=False, expert_cost=[4.0], edge_attr=[[1.0, 2.0]])
+    g = tg.graphs.from_edge_list([[0, 1]], cost=[1.0], goal=1, directed=False, expert_cost=[4.0],
+                                 edge_attr=[[1.0, 2.0]])
     assert g.get(K.EXPERT_COST)[0].tolist() == [[4.0], [4.0]]
     assert g.get(K.EDGE_ATTR)[0].tolist() == [[[1.0, 2.0]], [[1.0, 2.0]]]
     # duplicates keep the copy of minimum given cost, the first listed among equal costs; self-loops go
@@ -118,8 +119,8 @@ def test_from_edge_list_checks_and_merges_the_per_edge_arrays():
     assert d.get(K.EXPERT_COST)[0, 0].tolist() == [20.0] and d.get(K.EDGE_ATTR)[0, 0].tolist() == [[2.0]]
     for kw, match in [
         ({"expert_cost": [1.0, 2.0]}, "expert_cost must have one entry per edge"),
-        ({"expert_cost": [-1.0]}, "expert_cost holds -1.0"),
-        ({"expert_cost": [float("nan")]}, "expert_cost holds nan"),
+        ({"expert_cost": [-1.0]}, "expert_cost holds a negative value -1.0"),
+        ({"expert_cost": [float("nan")]}, r"expert_cost holds NaN or inf \(nan"),
         ({"x": np.zeros((3, 1))}, r"x must have shape \[N, F\]"),
         ({"x": [[np.inf], [0.0]]}, "x holds NaN or inf"),
         ({"edge_attr": np.zeros((2, 1))}, r"edge_attr must have shape \[E, F\]"),

@@ -61,7 +61,8 @@ def test_demo_target_is_the_cross_entropy_of_the_demonstrated_slot():
     loss = GrMPNImitationLoss(net, target="demo", deep_supervision=False)
     out = loss(g)
     # node 0: slots (1, 2), target slot 0 -> -log softmax(1, 0)_0; node 1: slots (0, 2), target slot 1
-    want = (-torch.log_softmax(torch.tensor([1.0, 0.0]), -1)[0] - torch.log_softmax(torch.tensor([1.0, 0.0]), -1)[1]) / 2
+    logp = torch.log_softmax(torch.tensor([1.0, 0.0]), -1)
+    want = -(logp[0] + logp[1]) / 2
     assert torch.allclose(out["loss_imitation"], want)
     assert int(out["num_targets"]) == 2 and float(out["accuracy"]) == 0.5
     out["loss_imitation"].backward()

@@ -5,8 +5,8 @@ duplicate edges merged with the minimum cost, out-neighbours in increasing node 
 pointing to their own node), applied to all samples at once with numpy. A sample's optional per-edge
 arrays (``expert_cost`` -> ``("expert","cost")``, ``edge_attr`` -> ``("graph","edge_attr")``) follow
 their edge to its slot; a merged duplicate keeps those of the edge it keeps (the one of minimum
-``cost``, the first listed among equal costs). ``x`` becomes ``("graph","x")``. The batch is then labelled by
-**one** :func:`torchrl_grmpn.graphs.with_expert` call, and the demonstration mask marks every node at
+``cost``, the first listed among equal costs). ``x`` becomes ``("graph","x")``. The batch is then
+labelled by **one** :func:`torchrl_grmpn.graphs.with_expert` call, and the demonstration mask marks every node at
 which a demonstration acts: from each start :math:`s_0` the expert is followed,
 
 .. math::

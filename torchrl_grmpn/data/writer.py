@@ -11,9 +11,9 @@ number of workers or on the order of the splits, so the same seed gives byte-ide
 
 Layout of ``out/``: one memmapped TensorDict per split (``out/train``, ``out/val``, ...) holding the
 design §3 keys, and ``manifest.json``, whose ``"keys"`` lists the entries stored (``"graph/x"``,
-``"expert/cost"``, ... when the generator gives node features or a hidden cost). Everything is written into a temporary sibling directory that
-is renamed to ``out`` after the manifest; a killed run leaves only a ``.<name>.tmp-<pid>-*`` folder,
-which is not a dataset and is removed by the next run.
+``"expert/cost"``, ... when the generator gives node features or a hidden cost). Everything is
+written into a temporary sibling directory that is renamed to ``out`` after the manifest; a killed
+run leaves only a ``.<name>.tmp-<pid>-*`` folder, which is not a dataset and is removed by the next run.
 """
 from __future__ import annotations
 
@@ -198,7 +198,8 @@ def _write_split(samples: list[GraphSample], N: int, Kk: int, prefix: Path, chun
         if store is None:
             store = td[:1].expand(len(samples)).memmap_like(prefix=str(prefix))
         store[a : a + len(td)] = td
-    keys = sorted("/".join((k,) if isinstance(k, str) else k) for k in store.keys(include_nested=True, leaves_only=True))
+    leaves = store.keys(include_nested=True, leaves_only=True)
+    keys = sorted("/".join((k,) if isinstance(k, str) else k) for k in leaves)
     del store
     return keys
 

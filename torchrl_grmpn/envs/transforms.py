@@ -152,8 +152,8 @@ class PlannerTransform(ModuleTransform):
     r"""Run a planner module on the observation graph; write its value map and slot logits.
 
     The module sees the observation (flattened to one batch dimension, without its ``"expert"``
-    entries, ``("expert","cost")`` included, nor its ``"demo"`` ones) and must write ``"value"`` [B, N] and/or ``"logits"`` [B, N, K] (design §4). The
-    transform writes
+    entries, ``("expert","cost")`` included, nor its ``"demo"`` ones) and must write ``"value"``
+    [B, N] and/or ``"logits"`` [B, N, K] (design §4). The transform writes
 
     .. math::
         V \to \texttt{value\_key}, \qquad

@@ -176,19 +176,8 @@ def from_edge_list(
             raise ValueError("cost is required when pos is None (costs default to Euclidean edge lengths)")
         c = np.linalg.norm(p[e[:, 1]] - p[e[:, 0]], axis=-1)
     else:
-        c = _as_float_array(cost, "cost")
-        if c.ndim > 1 and not (c.ndim == 2 and c.shape[1] == 1):
-            raise ValueError(f"cost must have shape [E] (one cost per edge), got {list(c.shape)}")
-        c = c.reshape(-1)
-        if c.shape[0] != e.shape[0]:
-            raise ValueError(f"cost must have one entry per edge ({e.shape[0]}), got {c.shape[0]}")
-        if not np.isfinite(c).all():
-            i = int(np.flatnonzero(~np.isfinite(c))[0])
-            raise ValueError(f"cost holds NaN or inf ({c[i]} at edge {i} {e[i].tolist()}); edge costs must be finite")
-        if (c < 0).any():
-            i = int(np.flatnonzero(c < 0)[0])
-            raise ValueError(f"cost holds a negative value {c[i]} at edge {i} {e[i].tolist()}; edge costs must be >= 0")
-    ec = _as_expert_cost(expert_cost, e)
+        c = _as_edge_costs(cost, "cost", e)
+    ec = None if expert_cost is None else _as_edge_costs(expert_cost, "expert_cost", e)
     feats = _as_rows(x, "x", num_nodes, "N")
     attr = _as_rows(edge_attr, "edge_attr", len(e), "E")
     row = np.arange(len(e))  # the input row of every edge, for the per-edge arrays
@@ -249,20 +238,20 @@ def from_edge_list(
     return td
 
 
-def _as_expert_cost(value, e: np.ndarray) -> np.ndarray | None:
-    """``expert_cost`` as ``[E]`` float64: one finite, non-negative cost per edge, or a clear error."""
-    if value is None:
-        return None
-    c = _as_float_array(value, "expert_cost")
+def _as_edge_costs(value, name: str, e: np.ndarray) -> np.ndarray:
+    """``value`` as ``[E]`` float64 costs: one finite, non-negative cost per edge, or an error naming ``name``."""
+    c = _as_float_array(value, name)
     if c.ndim > 1 and not (c.ndim == 2 and c.shape[1] == 1):
-        raise ValueError(f"expert_cost must have shape [E] (one cost per edge), got {list(c.shape)}")
+        raise ValueError(f"{name} must have shape [E] (one cost per edge), got {list(c.shape)}")
     c = c.reshape(-1)
     if c.shape[0] != e.shape[0]:
-        raise ValueError(f"expert_cost must have one entry per edge ({e.shape[0]}), got {c.shape[0]}")
-    bad = ~np.isfinite(c) | (c < 0)
-    if bad.any():
-        i = int(np.flatnonzero(bad)[0])
-        raise ValueError(f"expert_cost holds {c[i]} at edge {i} {e[i].tolist()}; the expert's costs must be finite and >= 0")
+        raise ValueError(f"{name} must have one entry per edge ({e.shape[0]}), got {c.shape[0]}")
+    if not np.isfinite(c).all():
+        i = int(np.flatnonzero(~np.isfinite(c))[0])
+        raise ValueError(f"{name} holds NaN or inf ({c[i]} at edge {i} {e[i].tolist()}); edge costs must be finite")
+    if (c < 0).any():
+        i = int(np.flatnonzero(c < 0)[0])
+        raise ValueError(f"{name} holds a negative value {c[i]} at edge {i} {e[i].tolist()}; edge costs must be >= 0")
     return c
 
 
