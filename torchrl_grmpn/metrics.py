@@ -78,7 +78,7 @@ from torchrl_grmpn.graphs.validation import check_graph_batch
 from torchrl_grmpn.modules.base import PlannerModule
 
 __all__ = ["evaluate", "values_to_logits", "greedy_rollout", "accuracy", "optimal_moves", "counted_nodes", "THRESHOLDS",
-           "OPT_RTOL", "route_match"]
+           "OPT_RTOL", "route_match", "parse_threshold"]
 
 logger = logging.getLogger(__name__)
 
@@ -215,7 +215,7 @@ def greedy_rollout(
     gb: TensorDictBase,
     dist: torch.Tensor | None = None,
     *,
-    threshold: float = math.inf,
+    threshold: float | torch.Tensor = math.inf,
     max_steps: int | None = None,
     starts: torch.Tensor | None = None,
 ) -> dict[str, torch.Tensor]:
@@ -229,10 +229,11 @@ def greedy_rollout(
     within ``max_steps``), ``cost`` (walked cost when the goal was first reached, or at the end),
     ``excess`` (``cost - d``), ``abandon`` (the failure excess :math:`f_s` of the module docstring),
     ``reached_open`` (the goal reached by a step that began with the walked excess below
-    ``threshold``: the GrMPN code's success) and ``steps``.
+    ``threshold``: the GrMPN code's success) and ``steps``. ``threshold`` is a number or a ``[B, N]``
+    tensor (one per start, e.g. a share of each start's optimal cost).
 
     Shapes:
-        - **logits**: [B, N, K]; **dist**: [B, N]; every output: [B, N].
+        - **logits**: [B, N, K]; **dist**: [B, N]; **threshold**: a number or [B, N]; every output: [B, N].
 
     Examples:
         >>> import torch, torchrl_grmpn as tg
@@ -294,11 +295,32 @@ def greedy_rollout(
             "abandon": abandon, "steps": steps}
 
 
+def parse_threshold(threshold: float | str) -> tuple[float, bool]:
+    """A Succ threshold as ``(value, relative)``: a number >= 0 is absolute, ``"5%"`` is 5% of the optimal cost.
+
+    Examples:
+        >>> parse_threshold(0.1), parse_threshold("5%")
+        ((0.1, False), (0.05, True))
+    """
+    relative = isinstance(threshold, str)
+    value = threshold
+    if relative:
+        text = threshold.strip()
+        try:
+            value = float(text[:-1]) / 100.0 if text.endswith("%") else math.nan
+        except ValueError:
+            value = math.nan
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not value >= 0:
+        raise ValueError(f"threshold must be a number >= 0 (in cost units) or a percentage such as '5%' "
+                         f"(of each start's optimal cost), got {threshold!r}")
+    return float(value), relative
+
+
 def evaluate(
     policy_or_logits: Callable[..., Any] | torch.Tensor,
     gb: TensorDictBase,
     convention: str = "grmpn",
-    threshold: float = 3.0,
+    threshold: float | str = 3.0,
     nodes: str = "all",
     *,
     starts: str = "all",
@@ -314,7 +336,9 @@ def evaluate(
         gb: the graph batch (design §3 keys). The expert labels are recomputed from the graphs.
         convention: which Diff ``"diff"`` reports: ``"grmpn"`` or ``"gvin"`` (both are returned as
             ``"diff_grmpn"``/``"diff_gvin"``).
-        threshold: Succ threshold on the excess cost (3.0 lattices, 0.1 irregular graphs).
+        threshold: Succ threshold on the excess cost: a number, in cost units (3.0 lattices, 0.1 irregular
+            graphs), or a percentage string, a share of each start's optimal cost (``"5%"``: a walk within 5%
+            of the optimum, for costs such as times whose scale grows with the graph; :func:`parse_threshold`).
         nodes: the nodes Acc is computed on: ``"all"`` reachable non-goal nodes, or ``"demo"``, the
             nodes of ``("demo","mask")`` among them.
         starts: the nodes Succ, Diff and %Opt roll out from: ``"all"`` reachable non-goal nodes, or
@@ -345,15 +369,15 @@ def evaluate(
         raise ValueError(f"starts must be 'all' or 'demo', got {starts!r}")
     if "demo" in (nodes, starts) and K.DEMO_MASK not in gb.keys(include_nested=True):
         raise ValueError(f"nodes='demo' or starts='demo' needs the {K.DEMO_MASK!r} entry in gb")
-    if not isinstance(threshold, (int, float)) or threshold < 0 or math.isnan(threshold):
-        raise ValueError(f"threshold must be a number >= 0, got {threshold!r}")
+    share, relative = parse_threshold(threshold)
     logits = _logits_of(policy_or_logits, gb, call_kwargs)
     dist = cost_to_go(gb)
+    threshold = share * torch.where(torch.isfinite(dist), dist.double(), 0.0) if relative else share
     optimal = optimal_slots(gb, dist)
     counted = counted_nodes(gb, dist)
     demo = gb.get(K.DEMO_MASK) if "demo" in (nodes, starts) else None
     hits, num_nodes = accuracy(logits, optimal, counted & demo if nodes == "demo" else counted)
-    roll = greedy_rollout(logits, gb, dist, threshold=float(threshold), max_steps=max_steps,
+    roll = greedy_rollout(logits, gb, dist, threshold=threshold, max_steps=max_steps,
                           starts=demo if starts == "demo" else None)
     excess, start = roll["excess"], roll["start"]
     success = start & roll["reached"] & (excess <= threshold + 1e-9 * torch.clamp(dist.abs(), min=1.0))

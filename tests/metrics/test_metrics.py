@@ -204,3 +204,15 @@ def test_grmpn_code_rule_equals_succ_on_unit_cost_lattices():
     vin = collate([maze(np.random.default_rng(i), size=8, cost="vin") for i in range(4)])
     m = tg.metrics.evaluate(logits, vin, threshold=3.0)
     assert m["succ_grmpn"] >= m["succ"]
+
+
+def test_a_percentage_threshold_is_a_share_of_each_starts_optimal_cost():
+    # 0 -> 2 costs 10 directly (optimal 10 via 1: 5 + 5) ... the walk 0 -> 2 pays 10.5, 5% over the optimum
+    g = tg.graphs.from_edge_list([[0, 1], [1, 2], [0, 2]], cost=[5.0, 5.0, 10.5], goal=2)
+    direct = torch.tensor([[[0.0, 1.0], [1.0, 0.0], [0.0, 0.0]]])  # node 0 takes slot 1: straight to the goal
+    assert tg.metrics.evaluate(direct, g, threshold="5%")["succ"] == 1.0  # 0.5 excess <= 5% of 10
+    assert tg.metrics.evaluate(direct, g, threshold="4%")["succ"] == 0.5  # 0.5 > 0.4
+    assert tg.metrics.evaluate(direct, g, threshold=0.4)["succ"] == 0.5  # the same in absolute units
+    for bad in ("5", "x%", "-1%", -0.1):
+        with pytest.raises(ValueError, match="threshold"):
+            tg.metrics.evaluate(direct, g, threshold=bad)

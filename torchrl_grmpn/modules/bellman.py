@@ -17,7 +17,9 @@ features, and ``perception_layers`` rounds of neighbourhood aggregation refine :
 units of the graph's mean edge cost :math:`\bar c` (:func:`~torchrl_grmpn.modules.ops.mean_edge_cost`),
 so nothing the network sees grows with the graph; ``node_inputs="config"`` and ``"position"`` see the raw
 configurations, for costs that depend on where a node is (a joint angle, a region of the plane).
-:math:`\rho` bounds how far a learned cost may stray from the given one (a factor :math:`e^{\pm\rho}`),
+:math:`\rho` bounds how far a learned cost may stray from the given one (a factor :math:`e^{\pm\rho}`;
+``cost_range=None`` drops the bound, :math:`\hat c_{ij} = (c_{ij}/\bar c)\, e^{f_c}`, for costs that grow
+exponentially with an input and must extrapolate past the training range),
 :math:`\tau` is a learned temperature, and
 :math:`M = n\,\max \hat c + 1` (``n`` real nodes, no gradient) is below the value of any simple path, so
 :math:`V_i = -M` means "no path found yet" and a node with a found path always prefers it.
@@ -64,6 +66,9 @@ __all__ = ["BellmanGrMPN", "BellmanGrMPNCore", "learned_edge_costs", "COST_INITS
 #: initialisation (``"random"``: costs off by random factors, an ablation of what imitation recovers)
 COST_INITS = ("given", "random")
 
+#: with ``cost_range=None`` the log-factor f_c is clamped here, only to keep costs finite in float32
+_LOG_FACTOR_CAP = 30.0
+
 #: node inputs that see the raw configurations, not positions in units of the mean edge cost
 _RAW_INPUTS = ("config", "position")
 
@@ -95,7 +100,7 @@ class BellmanGrMPNCore(PlannerCore):
         pos_dim: int = 2,
         node_inputs: str = "goal",
         edge_inputs: str = "cost_rel",
-        cost_range: float = 2.0,
+        cost_range: float | None = 2.0,
         temperature: float = 0.5,
         cost_init: str = "given",
         node_features: int = 0,
@@ -115,7 +120,7 @@ class BellmanGrMPNCore(PlannerCore):
         self.edge_features = feature_count("edge_features", edge_features)
         self.feature_modes = parse_feature_inputs(feature_inputs)
         self._trailing = PlannerCore._trailing + observed_trailing(node_features, edge_features)
-        self.cost_range = _positive("cost_range", cost_range)
+        self.cost_range = None if cost_range is None else _positive("cost_range", cost_range)
         node_in = node_input_dim(node_inputs, pos_dim) + node_features * ("node" in self.feature_modes)
         edge_in = edge_input_dim(edge_inputs, pos_dim) + feature_edge_dim(self.feature_modes, node_features,
                                                                           edge_features)
@@ -166,7 +171,9 @@ class BellmanGrMPNCore(PlannerCore):
         z = nn.functional.linear(w[b, i, k], first.weight[:, :F]) + node_i[b, i] + node_j[b, j]
         for layer in list(self.edge_cost_net)[1:]:
             z = layer(z)
-        factor = torch.exp(self.cost_range * torch.tanh(z.squeeze(-1)))
+        z = z.squeeze(-1)
+        factor = torch.exp(z.clamp(-_LOG_FACTOR_CAP, _LOG_FACTOR_CAP) if self.cost_range is None
+                           else self.cost_range * torch.tanh(z))
         costs = torch.zeros_like(cost)
         costs[b, i, k] = cost[b, i, k].clamp_min(0) * factor
         return costs, unit
@@ -225,7 +232,10 @@ class BellmanGrMPN(PlannerModule):
         node_inputs: what the node encoder sees (:mod:`~torchrl_grmpn.modules.inputs`); ``"goal"``
             (the goal flag) keeps the costs free of where the goal is.
         edge_inputs: what the cost MLP sees of an edge, besides both nodes' encodings.
-        cost_range: :math:`\\rho`, a learned cost lies within :math:`e^{\\pm\\rho}` of the given one.
+        cost_range: :math:`\\rho`, a learned cost lies within :math:`e^{\\pm\\rho}` of the given one; ``None``
+            leaves the log-factor unbounded, :math:`\\hat c = c\\, e^{f_c}` (clamped at :math:`e^{\\pm 30}` for float
+            safety), so that a cost that grows exponentially with an input (Tobler's time with the slope)
+            extrapolates past the inputs training saw instead of saturating.
         temperature: initial :math:`\\tau` of the slot logits.
         cost_init: ``"given"`` (the cost correction starts at zero: the planner starts as Dijkstra on the
             given costs) or ``"random"`` (default initialisation: an ablation).
@@ -260,7 +270,7 @@ class BellmanGrMPN(PlannerModule):
         pos_dim: int = 2,
         node_inputs: str = "goal",
         edge_inputs: str = "cost_rel",
-        cost_range: float = 2.0,
+        cost_range: float | None = 2.0,
         temperature: float = 0.5,
         cost_init: str = "given",
         node_features: int = 0,

@@ -44,7 +44,7 @@ def eval_kwargs(tcfg: Mapping[str, Any]) -> dict[str, Any]:
     return {
         "batch_size": int(tcfg.get("eval_batch_size", 64)),
         "steps": tcfg.get("eval_steps"),
-        "threshold": float(tcfg.get("threshold", 3.0)),
+        "threshold": tcfg.get("threshold", 3.0),
         "nodes": str(tcfg.get("eval_nodes", "all")),
         "starts": str(tcfg.get("eval_starts", "all")),
     }

@@ -88,7 +88,7 @@ def protocol(cfg, trainer, *, train_size: int, val_size: int, resumed: bool) -> 
         "best_epoch": None if trainer.validation is None else trainer.validation.best_epoch,
         "steps": cfg.model.get("steps"),
         "eval_steps": t.get("eval_steps"),
-        "threshold": float(t.threshold),
+        "threshold": t.threshold,
         "seed": int(t.seed),
         "world_size": int(dist.get_world_size()) if _distributed() else 1,
         "wall_time_s": round(float(trainer.clock.elapsed_s), 2),

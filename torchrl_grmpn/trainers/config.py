@@ -114,7 +114,7 @@ class BellmanGrMPNConfig:
     pos_dim: int = 2
     node_inputs: str = "goal"
     edge_inputs: str = "cost_rel"
-    cost_range: float = 2.0
+    cost_range: Optional[float] = 2.0  # None: an unbounded log-factor (costs that extrapolate)
     temperature: float = 0.5
     cost_init: str = "given"  # "random": the cost correction starts at PyTorch's default init (an ablation)
     node_features: int = 0  # width of ("graph", "x") read (0: none)
@@ -199,7 +199,7 @@ class ImitationTrainerConfig:
     eval_steps: Optional[int] = None
     eval_nodes: str = "all"  # validation Acc on "all" reachable nodes or on the "demo" paths' nodes
     eval_starts: str = "all"  # validation rollouts (Succ, Diff) from "all" reachable nodes or the "demo" paths
-    threshold: float = 3.0
+    threshold: Any = 3.0  # cost units, or a percentage of the optimal cost such as "5%"
     patience: Optional[int] = None
     min_delta: float = 0.0
     target: Optional[float] = None

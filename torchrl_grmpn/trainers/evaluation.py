@@ -70,7 +70,7 @@ def evaluate_planner(
     steps: int | str | None = None,
     anytime: bool | None = None,
     convention: str = "grmpn",
-    threshold: float = 3.0,
+    threshold: float | str = 3.0,
     nodes: str = "all",
     starts: str = "all",
 ) -> dict[str, float]:
