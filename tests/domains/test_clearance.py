@@ -9,7 +9,7 @@ import torch
 
 from torchrl_grmpn.domains import get_generator
 from torchrl_grmpn.domains.prm2d import prm2d, random_scene
-from torchrl_grmpn.domains.prm2d.clearance import clearance_cost, prm2d_clearance, range_readings
+from torchrl_grmpn.domains.prm2d.clearance_expert import clearance_cost, prm2d_clearance, range_readings
 from torchrl_grmpn.domains.prm2d.collision import clearance, single_threaded
 from torchrl_grmpn.domains.prm2d.scene import BOX, DISC, Scene
 

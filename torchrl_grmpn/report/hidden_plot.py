@@ -176,7 +176,7 @@ def plot_clearance(graph: GraphSample | TensorDictBase, start: int, *, learned: 
         >>> import matplotlib
         >>> matplotlib.use("Agg")
         >>> import numpy as np
-        >>> from torchrl_grmpn.domains.prm2d.clearance import prm2d_clearance
+        >>> from torchrl_grmpn.domains.prm2d.clearance_expert import prm2d_clearance
         >>> s = prm2d_clearance(np.random.default_rng(0), num_nodes=60)
         >>> tuple(float(v) for v in plot_clearance(s, start=int(s.demo_starts[0])).get_xlim())
         (0.0, 1.0)

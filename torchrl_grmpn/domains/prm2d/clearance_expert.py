@@ -22,6 +22,7 @@ Defaults: :math:`\lambda = 4` (an edge along an obstacle costs 5x its length), :
 beyond :math:`5\sigma`), 8 rays of range :math:`r_{\max} = 0.25 = 5\sigma`. (The Baxter arm has no such
 generator yet.)
 """
+# not prm2d/clearance.py: importing a submodule of that name would replace the package's clearance()
 from __future__ import annotations
 
 import numpy as np
