@@ -333,7 +333,9 @@ def evaluate(
         policy_or_logits: a callable (e.g. a ``TensorDictModule``) that writes ``"logits"``
             [B, N, K] or ``"value"`` [B, N] into the TensorDict it gets (the batch without its
             ``"expert"``/``"demo"`` entries), or a logits [B, N, K] or values [B, N] tensor.
-        gb: the graph batch (design §3 keys). The expert labels are recomputed from the graphs.
+        gb: the graph batch (design §3 keys). The expert labels are recomputed from the graphs, in the
+            expert's cost: ``("expert","cost")`` when ``gb`` holds one (the planner never sees it),
+            else ``("graph","edge_cost")``.
         convention: which Diff ``"diff"`` reports: ``"grmpn"`` or ``"gvin"`` (both are returned as
             ``"diff_grmpn"``/``"diff_gvin"``).
         threshold: Succ threshold on the excess cost: a number, in cost units (3.0 lattices, 0.1 irregular
