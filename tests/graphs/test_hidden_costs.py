@@ -178,12 +178,18 @@ def test_pyg_round_trip_of_features_and_the_hidden_cost():
                                   x=[[1.0], [2.0], [3.0]], edge_attr=[[1.0, 0.0], [0.0, 1.0]], directed=False)
     g2 = tg.graphs.from_edge_list([[0, 1]], cost=[5.0], goal=1, expert_cost=[6.0], x=[[7.0], [8.0]],
                                   edge_attr=[[2.0, 2.0]])
-    gb = tg.graphs.stack([g1, g2])
+    gb = tg.graphs.stack([tg.graphs.from_paths(g1, [[0, 1, 2]]), tg.graphs.from_paths(g2, [[0, 1]])])
+X
     data = tg.graphs.to_pyg(gb)
+    assert data.demo_next.tolist() == [1, 2, -1, 1, -1]
     assert data.x.shape == (5, 1) and data.edge_attr.shape == (5, 2) and data.expert_cost.tolist()[:2] == [3.0, 3.0]
     assert data.edge_weight.tolist() == [1.0, 1.0, 2.0, 2.0, 5.0]
     back = tg.graphs.from_pyg(data)
-    for key in (K.EDGE_COST, K.EXPERT_COST, K.EDGE_ATTR, K.NODE_X, K.NBR, K.NBR_MASK, K.GOAL):
+    gb = tg.graphs.trim(gb)
+    for key in (K.EDGE_COST, K.EXPERT_COST, K.EDGE_ATTR, K.NODE_X, K.NBR, K.NBR_MASK, K.GOAL, K.DEMO_NEXT, K.DEMO_MASK):
         assert torch.equal(back.get(key), gb.get(key)), key
+    data.demo_next[0] = 2  # 0 -> 2 is not an edge
+    with pytest.raises(ValueError, match=r"data\[0\].*\('demo', 'next'\)"):
+        tg.graphs.from_pyg(data)
     plain = tg.graphs.from_pyg(tg.graphs.to_pyg(tg.graphs.stack([_triangle()])))  # as before: edge_attr = cost
     assert set(plain.keys(True, True)) == set(_triangle().keys(True, True))

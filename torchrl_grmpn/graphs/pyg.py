@@ -5,8 +5,10 @@ A graph becomes a ``Data`` with ``pos`` [n, D], ``edge_index`` [2, e] (local ind
 [n] and ``optimal`` [e] when the batch holds them. The observed features follow PyG's names: ``x``
 [n, F] from ``("graph","x")``; a batch with edge features ``("graph","edge_attr")`` gives them as
 ``edge_attr`` [e, F'] and its cost as ``edge_weight`` [e] (PyG's name for a scalar edge weight). The
-expert's hidden cost ``("expert","cost")`` becomes ``expert_cost`` [e]. Padded nodes are dropped, so a ``Data`` holds
-only real nodes; :func:`from_pyg` pads again with :func:`~torchrl_grmpn.graphs.stack`.
+expert's hidden cost ``("expert","cost")`` becomes ``expert_cost`` [e], and recorded routes
+``("demo","next")`` ``demo_next`` [n] (in the ``Data``'s node numbering, -1 off the routes). Padded
+nodes are dropped, so a ``Data`` holds only real nodes; :func:`from_pyg` pads again with
+:func:`~torchrl_grmpn.graphs.stack`.
 """
 from __future__ import annotations
 
@@ -85,6 +87,10 @@ def to_pyg(td: TensorDictBase) -> Any:
             fields["edge_weight"] = edges.get("cost")[e0:e1]
         if K.EXPERT_COST in edge_keys:
             fields["expert_cost"] = edges.get(K.EXPERT_COST)[e0:e1]
+        if K.DEMO_NEXT in node_keys:  # padded-layout node indices -> the Data's own numbering
+            local = torch.cumsum(td.get(K.NODE_MASK)[b].long(), 0) - 1
+            nxt = nodes.get(K.DEMO_NEXT)[n0:n1]
+            fields["demo_next"] = torch.where(nxt >= 0, local[nxt.clamp(min=0)], nxt)
         if K.EXPERT_DIST in node_keys:
             fields["dist"] = nodes.get(K.EXPERT_DIST)[n0:n1]
         if K.EXPERT_ACTION in node_keys:
@@ -103,7 +109,8 @@ def from_pyg(data: Any, goal: int | None = None, *, with_expert: bool = False) -
     Edge costs come from ``edge_weight`` when the ``Data`` has it (``edge_attr`` [E, F'] is then the
     observed edge features ``("graph","edge_attr")``), else from ``edge_attr`` (``[E]`` or ``[E, 1]``),
     and default to Euclidean lengths of ``pos``; ``x`` [n, F] becomes ``("graph","x")`` and
-    ``expert_cost`` [E] the expert's hidden cost ``("expert","cost")``. Duplicate edges are merged
+    ``expert_cost`` [E] the expert's hidden cost ``("expert","cost")`` and ``demo_next`` [n] the
+    recorded routes ``("demo","next")`` (with ``("demo","mask")``). Duplicate edges are merged
     with the minimum cost (keeping that copy's features and expert cost) and self-loops are dropped,
     as in :func:`~torchrl_grmpn.graphs.from_edge_list`. The goal comes from ``data.goal`` or ``goal``.
 
@@ -161,9 +168,14 @@ def from_pyg(data: Any, goal: int | None = None, *, with_expert: bool = False) -
         pos = getattr(d, "pos", None)
         dtype = pos.dtype if pos is not None and pos.is_floating_point() else torch.float32
         try:
-            graphs.append(from_edge_list(ei.t(), d.num_nodes, goal=g, cost=cost, pos=pos, dtype=dtype,
-                                         x=getattr(d, "x", None), edge_attr=attr,
-                                         expert_cost=getattr(d, "expert_cost", None)))
+            one = from_edge_list(ei.t(), d.num_nodes, goal=g, cost=cost, pos=pos, dtype=dtype,
+                                 x=getattr(d, "x", None), edge_attr=attr, expert_cost=getattr(d, "expert_cost", None))
+            if getattr(d, "demo_next", None) is not None:
+                nxt = torch.as_tensor(d.demo_next, dtype=torch.long).reshape(1, -1)
+                one.set(K.DEMO_NEXT, nxt)
+                one.set(K.DEMO_MASK, nxt >= 0)
+                check_graph_batch(one, "data")
+            graphs.append(one)
         except (TypeError, ValueError) as err:  # name the Data object (edges = edge_index.t(), cost = edge_attr)
             raise type(err)(f"data[{idx}]: {err}") from err
     out = stack(graphs)
