@@ -179,7 +179,7 @@ def test_pyg_round_trip_of_features_and_the_hidden_cost():
     g2 = tg.graphs.from_edge_list([[0, 1]], cost=[5.0], goal=1, expert_cost=[6.0], x=[[7.0], [8.0]],
                                   edge_attr=[[2.0, 2.0]])
     gb = tg.graphs.stack([tg.graphs.from_paths(g1, [[0, 1, 2]]), tg.graphs.from_paths(g2, [[0, 1]])])
-X
+    gb = tg.graphs.pad(gb, 4, 3)  # the padding is dropped in the Data and restored by stack
     data = tg.graphs.to_pyg(gb)
     assert data.demo_next.tolist() == [1, 2, -1, 1, -1]
     assert data.x.shape == (5, 1) and data.edge_attr.shape == (5, 2) and data.expert_cost.tolist()[:2] == [3.0, 3.0]
