@@ -166,7 +166,7 @@ class ImitationTrainerConfig:
     eval_steps: Optional[int] = None
     eval_nodes: str = "all"  # validation Acc on "all" reachable nodes or on the "demo" paths' nodes
     eval_starts: str = "all"  # validation rollouts (Succ, Diff) from "all" reachable nodes or the "demo" paths
-    threshold: float = 3.0
+    threshold: Any = 3.0  # cost units, or a percentage of the optimal cost such as "5%"
     patience: Optional[int] = None
     min_delta: float = 0.0
     target: Optional[float] = None
