@@ -82,8 +82,16 @@ def route_cost(edges: np.ndarray, weight: np.ndarray, path: Sequence[int]) -> fl
     return float(total)
 
 
+#: the share of the expert's cost (in given-cost units) that breaks ties between naive routes
+_NAIVE_TIE_SHARE = 1e-7
+
+
 def naive_and_optimal_routes(sample: GraphSample, start: int) -> dict:
     """The naive (given-cost) and optimal (expert-cost) routes from ``start`` to ``sample.goal``.
+
+    The naive route is a shortest route in the given cost, and among those the fastest in the expert's cost
+    (ties of the given cost are broken by :math:`10^{-7}` of the expert's cost), so it does not depend on
+    the order of the edges.
 
     Returns a dict with ``"naive"`` and ``"optimal"`` (node lists, ``None`` if unreachable) and
     ``"naive_cost"``, ``"optimal_cost"`` (both in the expert's cost; ``inf`` if unreachable).
@@ -99,7 +107,13 @@ def naive_and_optimal_routes(sample: GraphSample, start: int) -> dict:
         raise ValueError("sample has no expert_cost: its naive and optimal routes are the same")
     n = len(sample.pos)
     out: dict = {}
-    for name, w in (("naive", sample.cost), ("optimal", sample.expert_cost)):
+    cost, expert = np.asarray(sample.cost, dtype=np.float64), np.asarray(sample.expert_cost, dtype=np.float64)
+    # among the many routes of equal given cost (a grid has plenty), the naive route is the one the expert
+    # likes best: a tiny share of the expert's cost breaks the ties, so the route is unique and the naive
+    # baseline is as good as a planner on the given cost can be
+    scale = cost.mean() / max(expert.mean(), np.finfo(np.float64).tiny) if len(cost) else 1.0
+    naive = cost + _NAIVE_TIE_SHARE * scale * expert
+    for name, w in (("naive", naive), ("optimal", expert)):
         path = shortest_route(sample.edges, w, n, start, sample.goal)
         out[name] = path
         out[f"{name}_cost"] = np.inf if path is None else route_cost(sample.edges, sample.expert_cost, path)
