@@ -51,6 +51,8 @@ MAINTAINER_COMMANDS = {
              "grmpn ship grmpn-gat-maze12 t1_grmpn_gat_5000_maze12"),
     "scale": ("torchrl_grmpn.cli.scale:main", "evaluate shipped planners at scale (docs/results.md, planning at scale)",
               "grmpn scale --only grmpn-bf-general"),
+    "hidden": ("torchrl_grmpn.cli.hidden:main", "train and score the hidden-cost rows (docs/results.md, learning costs "
+               "the graph does not give)", "grmpn hidden --only hidden_grmpn_bf_terrain"),
     "analysis": ("torchrl_grmpn.cli.analysis:main", "measurements of a dataset or a planner: hops, gaps, readout, scale",
                  "grmpn analysis hops --data data/maze16"),
 }

@@ -1,10 +1,12 @@
 """``grmpn reproduce TABLE``: train a paper table's rows and write docs/results.md
-(:mod:`torchrl_grmpn.report.paper.reproduce`); ``grmpn reproduce scale`` is ``grmpn scale``."""
+(:mod:`torchrl_grmpn.report.paper.reproduce`); ``grmpn reproduce scale`` is ``grmpn scale``, ``grmpn reproduce hidden``
+the hidden-cost section (:mod:`torchrl_grmpn.cli.hidden`)."""
 from __future__ import annotations
 
 from typing import Sequence
 
 from torchrl_grmpn.cli.common import command_parser
+from torchrl_grmpn.cli.hidden import main as hidden_main
 from torchrl_grmpn.cli.scale import main as scale_main
 from torchrl_grmpn.report.paper.reproduce import reproduce
 from torchrl_grmpn.report.paper.results import results_markdown
@@ -17,6 +19,8 @@ def main(argv: Sequence[str]) -> int:
     """``grmpn reproduce TABLE [--quick] [--rows REGEX] [--epochs N] [--patience N] [--workers N] [--fresh]``."""
     if list(argv)[:1] == ["scale"]:  # planning at scale: evaluations of shipped planners, no training
         return scale_main(list(argv)[1:])
+    if list(argv)[:1] == ["hidden"]:  # learning costs the graph does not give: its own rows and baselines
+        return hidden_main(list(argv)[1:])
     p = command_parser("grmpn reproduce", "Train the rows of one of the paper's tables (skipping finished rows, "
                        "resuming interrupted ones) and write its section of docs/results.md, the paper's numbers "
                        "beside ours; --collect trains nothing and rewrites the section, and the summary table of "
@@ -24,7 +28,8 @@ def main(argv: Sequence[str]) -> int:
                        ["grmpn reproduce table1 --quick", "grmpn reproduce table7 --workers 2",
                         "grmpn reproduce table1 --rows 'GrMPN-GAT-200' --epochs 20",
                         "grmpn reproduce table4 --collect",
-                        "grmpn reproduce scale            # planning at scale: see grmpn reproduce scale --help"])
+                        "grmpn reproduce scale            # planning at scale: see grmpn reproduce scale --help",
+                        "grmpn reproduce hidden           # costs the graph does not give: see grmpn reproduce hidden --help"])
     p.add_argument("table", choices=sorted(TABLES))
     p.add_argument("--quick", action="store_true", help="tiny splits, one epoch, GrMPN rows only")
     p.add_argument("--rows", default=None, metavar="REGEX", help="only rows whose label or preset matches")

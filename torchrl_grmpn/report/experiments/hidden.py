@@ -1,0 +1,245 @@
+r"""Learning costs the graph does not give: planners trained where the expert's cost is hidden, and their baselines.
+
+Each row of :data:`HIDDEN_ROWS` trains one planner preset on one hidden-cost domain
+(:mod:`~torchrl_grmpn.domains.terrain`, :mod:`~torchrl_grmpn.domains.terrain_types`, the clearance roadmaps,
+the swamp probe) and scores it on test splits at the training size and at 4× and 16× (and more) the nodes,
+in the expert's cost. Beside every learned row stand two planners that learn nothing: Dijkstra on the
+given cost (what a planner that trusts the graph walks) and Dijkstra on the true cost (the ceiling: it
+reads the hidden cost).
+
+For GrMPN-BF the learned edge costs :math:`\hat c` are compared with the true ones :math:`c^*`. A cost is
+only defined up to a factor (a planner's choice does not change when every cost is doubled), so each
+graph's costs are put on the true scale first,
+
+.. math::
+    s_b = \exp\big(\operatorname{median}_{ik}(\log c^*_{bik} - \log \hat c_{bik})\big), \qquad
+    e_{bik} = \lvert s_b \hat c_{bik} - c^*_{bik} \rvert / c^*_{bik},
+
+and the table gives the mean and the 90th percentile of :math:`e` over every real slot.
+
+``grmpn reproduce hidden`` trains the rows that have no finished run (under ``runs/``), evaluates every row,
+saves ``docs/hidden.json`` after each, and rewrites the section of ``docs/results.md`` between the
+:data:`MARKER` lines with its table and two figures (learned against true costs; a map with the naive,
+learned and optimal routes).
+"""
+from __future__ import annotations
+
+import json
+import logging
+import os
+import pathlib
+from dataclasses import dataclass
+from typing import Any, Mapping, Sequence
+
+import matplotlib.pyplot as plt
+import numpy as np
+import torch
+from tensordict import TensorDictBase
+
+from torchrl_grmpn import metrics
+from torchrl_grmpn.data.atomic import write_text_atomic
+from torchrl_grmpn.graphs import keys as K
+from torchrl_grmpn.graphs.expert import with_expert
+from torchrl_grmpn.modules.bellman import BellmanGrMPN, learned_edge_costs
+from torchrl_grmpn.report.paper.runs import finished_run, selected_model
+from torchrl_grmpn.report.plots.figures import farthest_start, save_figure
+from torchrl_grmpn.report.plots.hidden_plot import plot_clearance, plot_swamp, plot_terrain, plot_terrain_types
+from torchrl_grmpn.trainers.build import load_splits
+from torchrl_grmpn.trainers.config import compose
+from torchrl_grmpn.trainers.evaluation import planner_logits
+from torchrl_grmpn.trainers.imitation import as_graph_batch
+from torchrl_grmpn.trainers.run import run_training
+
+__all__ = ["HiddenRow", "HIDDEN_ROWS", "MARKER", "row_config", "dijkstra_logits", "cost_error", "evaluate_row",
+           "run_hidden", "hidden_markdown", "cost_figure", "route_figure", "write_section"]
+
+log = logging.getLogger(__name__)
+
+MARKER = "<!-- hidden -->"
+
+_PLOTS = {"terrain": plot_terrain, "terrain_types": plot_terrain_types, "prm2d_clearance": plot_clearance,
+          "swamp": plot_swamp}
+
+
+@dataclass(frozen=True)
+class HiddenRow:
+    """One trained planner on one hidden-cost domain, scored on ``sets`` (``(label, split)`` of its env)."""
+
+    domain: str
+    planner: str
+    preset: str
+    sets: tuple[tuple[str, str], ...]
+    threshold: str = "5%"
+
+
+HIDDEN_ROWS = (
+    HiddenRow("Terrain, Tobler hiking time", "GrMPN-BF", "hidden_grmpn_bf_terrain",
+              (("16×16 (train)", "test"), ("32×32 (4×)", "test32"), ("64×64 (16×)", "test64"),
+               ("128×128 (64×)", "test128"), ("256×256 (256×)", "test256"), ("64×64, steeper family", "steep64"))),
+)
+
+
+def row_config(row: HiddenRow, root: str = "runs"):
+    """The row's training config, its run directory moved from ``runs/`` under ``root``."""
+    cfg = compose([f"trainer={row.preset}"])
+    for key in ("checkpoint_dir", "log_dir"):
+        parts = pathlib.PurePosixPath(str(cfg.trainer[key])).parts
+        if parts and parts[0] == "runs":
+            cfg.trainer[key] = str(pathlib.Path(root, *parts[1:]))
+    return cfg
+
+
+def dijkstra_logits(gb: TensorDictBase, cost: str) -> torch.Tensor:
+    """Slot logits ``[B, N, K]`` of Dijkstra's (acyclic) move on the ``"given"`` or the ``"true"`` (expert's) cost.
+
+    Examples:
+        >>> import torchrl_grmpn as tg
+        >>> g = tg.graphs.from_edge_list([[0, 1], [1, 2], [0, 2]], cost=[1.0, 1.0, 1.5], goal=2,
+        ...                              expert_cost=[1.0, 1.0, 5.0])
+        >>> dijkstra_logits(g, "given").argmax(-1)[0, 0].item(), dijkstra_logits(g, "true").argmax(-1)[0, 0].item()
+        (1, 0)
+    """
+    if cost not in ("given", "true"):
+        raise ValueError(f"cost must be 'given' or 'true', got {cost!r}")
+    graph = gb.exclude(K.EXPERT, "demo")
+    if cost == "true":
+        graph.set(K.EDGE_COST, gb.get(K.EXPERT_COST) if K.EXPERT_COST in gb.keys(True) else gb.get(K.EDGE_COST))
+    action = with_expert(graph).get(K.EXPERT_ACTION)
+    logits = torch.zeros(gb.get(K.NBR_MASK).shape).masked_fill(~gb.get(K.NBR_MASK), float("-inf"))
+    return logits.scatter(-1, action.clamp_min(0).unsqueeze(-1), 1.0).masked_fill(~gb.get(K.NBR_MASK), float("-inf"))
+
+
+def cost_error(net: BellmanGrMPN, gb: TensorDictBase, batch_size: int = 16) -> dict[str, float]:
+    """Relative error of GrMPN-BF's learned edge costs against the expert's, after a per-graph scale (module docstring)."""
+    errors = []
+    with torch.no_grad():
+        for start in range(0, gb.batch_size[0], batch_size):
+            chunk = gb[start:start + batch_size]
+            learned = learned_edge_costs(net, chunk.exclude(K.EXPERT, "demo")).double()
+            true = chunk.get(K.EXPERT_COST).double()
+            for b in range(chunk.batch_size[0]):
+                m = chunk.get(K.NBR_MASK)[b] & (true[b] > 0) & (learned[b] > 0)
+                ratio = torch.log(true[b][m]) - torch.log(learned[b][m])
+                scaled = learned[b][m] * torch.exp(ratio.median())
+                errors.append(((scaled - true[b][m]).abs() / true[b][m]).float())
+    e = torch.cat(errors)
+    return {"cost_err_mean": float(e.mean()), "cost_err_p90": float(e.quantile(0.9) if e.numel() <= 2 ** 24
+                                                                     else e[torch.randperm(e.numel())[:2 ** 24]].quantile(0.9))}
+
+
+def evaluate_row(row: HiddenRow, net, splits: Mapping[str, TensorDictBase]) -> dict[str, Any]:
+    """Learned planner, Dijkstra on the given cost and Dijkstra on the true cost, on every set of ``row``."""
+    out = {}
+    for label, split in row.sets:
+        gb = splits[split]
+        learned = metrics.evaluate(planner_logits(net, gb, steps="auto", batch_size=16), gb, threshold=row.threshold)
+        entry = {"split": split, "nodes": int(gb.get(K.NODE_MASK).sum(1).max()), "graphs": gb.batch_size[0],
+                 "learned": learned,
+                 "given": metrics.evaluate(dijkstra_logits(gb, "given"), gb, threshold=row.threshold),
+                 "true": metrics.evaluate(dijkstra_logits(gb, "true"), gb, threshold=row.threshold)}
+        if isinstance(net, BellmanGrMPN):
+            entry.update(cost_error(net, gb))
+        out[label] = entry
+        log.info("%s / %s / %s: learned Acc %.4f Succ %.4f, given-cost Dijkstra Succ %.4f", row.domain, row.planner,
+                 label, learned["acc"], learned["succ"], entry["given"]["succ"])
+    return out
+
+
+def run_hidden(out: str | os.PathLike = "docs/hidden.json", *, root: str = "runs", only: Sequence[str] | None = None,
+               rows: Sequence[HiddenRow] = HIDDEN_ROWS, workers: int = 1) -> dict[str, Any]:
+    """Train what is not trained, evaluate every row, save ``out`` after each row; returns the results."""
+    out = pathlib.Path(out)
+    results = json.loads(out.read_text()) if out.exists() else {}
+    for row in rows:
+        if only and row.preset not in only:
+            continue
+        cfg = row_config(row, root)
+        if finished_run(cfg) is None:
+            log.info("training %s", row.preset)
+            run_training(cfg, evaluate_test=False, workers=workers)
+        net = selected_model(cfg)
+        names = sorted({split for _, split in row.sets})
+        splits = {k: as_graph_batch(v, k) for k, v in load_splits(cfg.env, names, workers=workers).items()}
+        results[row.preset] = {"domain": row.domain, "planner": row.planner, "threshold": row.threshold,
+                               "sets": evaluate_row(row, net, splits)}
+        write_text_atomic(out, json.dumps(results, indent=1, sort_keys=True))
+    return results
+
+
+def _pct(x: float) -> str:
+    return "-" if x is None or x != x else f"{100 * x:.2f}"
+
+
+def hidden_markdown(results: Mapping[str, Any]) -> str:
+    """The results table: per row and test set, the learned planner beside the two Dijkstras."""
+    lines = ["| domain | planner | test set | nodes | Acc | Succ | %Opt | Dijkstra, given cost: Acc / Succ | "
+             "Dijkstra, true cost: Acc / Succ | learned cost error, mean / p90 |",
+             "|---|---|---|---|---|---|---|---|---|---|"]
+    for preset, r in results.items():
+        for label, e in r["sets"].items():
+            err = f"{100 * e['cost_err_mean']:.1f}% / {100 * e['cost_err_p90']:.1f}%" if "cost_err_mean" in e else "-"
+            m, g, t = e["learned"], e["given"], e["true"]
+            lines.append(f"| {r['domain']} | {r['planner']} | {label} | {e['nodes']} | {_pct(m['acc'])} | "
+                         f"{_pct(m['succ'])} | {_pct(m['opt'])} | {_pct(g['acc'])} / {_pct(g['succ'])} | "
+                         f"{_pct(t['acc'])} / {_pct(t['succ'])} | {err} |")
+    return "\n".join(lines)
+
+
+def cost_figure(rows: Sequence[HiddenRow], path: str | os.PathLike, *, root: str = "runs", points: int = 4000) -> pathlib.Path:
+    """Learned against true edge costs on each GrMPN-BF row's training-size test split (log-log scatter)."""
+    bf = [(row, row_config(row, root)) for row in rows]
+    fig, axes = plt.subplots(1, len(bf), figsize=(4.2 * len(bf), 4), squeeze=False)
+    rng = np.random.default_rng(0)
+    for ax, (row, cfg) in zip(axes[0], bf):
+        net = selected_model(cfg)
+        split = row.sets[0][1]
+        gb = as_graph_batch(load_splits(cfg.env, (split,))[split], split)[:32]
+        with torch.no_grad():
+            learned = learned_edge_costs(net, gb.exclude(K.EXPERT, "demo")).double()
+        m = gb.get(K.NBR_MASK)
+        true, lc = gb.get(K.EXPERT_COST).double()[m].numpy(), learned[m].numpy()
+        scale = np.exp(np.median(np.log(true) - np.log(lc)))
+        pick = rng.choice(len(true), size=min(points, len(true)), replace=False)
+        ax.scatter(true[pick], scale * lc[pick], s=3, alpha=0.4)
+        lo, hi = true.min(), true.max()
+        ax.plot([lo, hi], [lo, hi], "k--", lw=1, label="learned = true")
+        ax.set(xscale="log", yscale="log", xlabel="true edge cost", ylabel="learned edge cost (scaled)",
+               title=f"{row.domain}\n{row.planner}, {row.sets[0][0]}")
+        ax.legend(loc="upper left", fontsize=8)
+    return save_figure(fig, path)
+
+
+def route_figure(rows: Sequence[HiddenRow], path: str | os.PathLike, *, root: str = "runs") -> pathlib.Path:
+    """One map per row (its largest test set that draws quickly): the naive, learned and optimal routes."""
+    fig, axes = plt.subplots(1, len(rows), figsize=(5.2 * len(rows), 5), squeeze=False)
+    for ax, row in zip(axes[0], rows):
+        cfg = row_config(row, root)
+        net = selected_model(cfg)
+        label, split = next(((lab, s) for lab, s in row.sets if "64" in s), row.sets[0])
+        gb = as_graph_batch(load_splits(cfg.env, (split,))[split], split)[:1]
+        logits = planner_logits(net, gb, steps="auto")
+        start = farthest_start(gb)
+        path_nodes, node = [start], start
+        nbr, slot = gb.get(K.NBR)[0], logits[0].argmax(-1)
+        while node != int(gb.get(K.GOAL)[0]) and len(path_nodes) <= nbr.shape[0]:
+            node = int(nbr[node, slot[node]])
+            path_nodes.append(node)
+        _PLOTS[cfg.env.generator](gb, start, learned=path_nodes, ax=ax)
+        ax.set_title(f"{row.domain}: {label}")
+    return save_figure(fig, path)
+
+
+def write_section(results: Mapping[str, Any], path: str | os.PathLike, figures: Mapping[str, str]) -> pathlib.Path:
+    """Rewrite the block between the :data:`MARKER` lines of ``path`` (appended as a new section if absent)."""
+    path = pathlib.Path(path)
+    text = path.read_text() if path.exists() else ""
+    block = (f"{MARKER}\n{hidden_markdown(results)}\n\n"
+             f"![Learned against true edge costs]({figures['costs']})\n\n"
+             f"![Naive, learned and optimal routes]({figures['routes']})\n\n"
+             f"Written by `grmpn reproduce hidden` from docs/hidden.json.\n{MARKER}")
+    parts = text.split(MARKER)
+    if len(parts) == 3:
+        text = parts[0] + block + parts[2]
+    else:
+        text = text.rstrip("\n") + "\n\n## Learning costs the graph does not give\n\n" + block + "\n"
+    return write_text_atomic(path, text)
