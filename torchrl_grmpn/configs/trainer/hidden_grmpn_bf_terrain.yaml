@@ -14,7 +14,7 @@ model:
   edge_inputs: cost
   node_features: 1
   feature_inputs: rate
-  cost_range: 4.0
+  cost_range: 6.0
 loss:
   nodes: all
   deep_supervision: false
