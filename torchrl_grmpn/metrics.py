@@ -13,13 +13,18 @@ graphs** of the batch (never a mean of per-graph or per-batch means).
         \mathbb{1}\big[\pi(i) \in \mathcal{O}(i)\big],
 
 where :math:`\mathcal{O}(i)` is the set of every optimal slot (ties within a relative
-:data:`~torchrl_grmpn.graphs.expert.TIE_RTOL` count).
+:data:`~torchrl_grmpn.graphs.expert.TIE_RTOL` count), except a tied move that closes a cycle of tied
+moves: where zero-cost edges tie two nodes' cost-to-go, each may point at the other, every move on the
+cycle is optimal and the walk still circles. A node whose optimal greedy moves lead round such a cycle
+back to itself counts as wrong (:func:`~torchrl_grmpn.graphs.hops.policy_loops` on the greedy moves that
+are optimal); with positive costs no cycle of optimal moves exists and this changes nothing.
 
 *Greedy rollouts* start at every real non-goal node :math:`s` with :math:`d(s) < \infty` (the set
 :math:`\mathcal{S}`), all of them at once, and follow :math:`\pi` for at most ``max_steps`` steps
 (default ``N``). A rollout stops when it reaches the goal, picks a padded slot (stuck) or runs out of
-steps. :math:`C_s` is the cost walked until the goal is first reached and
-:math:`e_s = C_s - d(s)` its excess. Success:
+steps. A rollout *loops* when its walk enters a cycle without the goal (it would circle forever, at
+any ``max_steps``); ``evaluate`` reports the share of such starts as ``"loops"``. :math:`C_s` is the
+cost walked until the goal is first reached and :math:`e_s = C_s - d(s)` its excess. Success:
 
 .. math::
     \mathrm{succ}(s) = \mathbb{1}[\text{goal reached}] \cdot \mathbb{1}[e_s \le \tau],
@@ -70,6 +75,7 @@ from tensordict import TensorDictBase
 
 from torchrl_grmpn.graphs import keys as K
 from torchrl_grmpn.graphs.expert import cost_to_go, optimal_slots
+from torchrl_grmpn.graphs.hops import policy_loops
 from torchrl_grmpn.graphs.validation import check_graph_batch
 from torchrl_grmpn.modules.base import PlannerModule
 
@@ -180,6 +186,18 @@ def _hits(logits: torch.Tensor, optimal: torch.Tensor) -> torch.Tensor:
     return torch.gather(optimal, -1, pred).squeeze(-1) & torch.isfinite(logits.max(-1).values)
 
 
+def _without_tie_cycles(logits: torch.Tensor, optimal: torch.Tensor, gb: TensorDictBase) -> torch.Tensor:
+    """``optimal`` without the greedy slot of the nodes on a cycle of optimal greedy moves (module docstring)."""
+    pred = logits.argmax(-1, keepdim=True)
+    hit = _hits(logits, optimal)
+    action = torch.where(hit, pred.squeeze(-1), torch.full_like(hit, -1, dtype=torch.long))
+    _, on_cycle = policy_loops(gb.get(K.NBR), gb.get(K.NBR_MASK), gb.get(K.GOAL), action)
+    if not bool(on_cycle.any()):
+        return optimal
+    closes = torch.zeros_like(optimal).scatter_(-1, pred, on_cycle.unsqueeze(-1))
+    return optimal & ~closes
+
+
 def optimal_moves(policy_or_logits: Callable[..., Any] | torch.Tensor, gb: TensorDictBase, *,
                   dist: torch.Tensor | None = None, **call_kwargs: Any) -> tuple[torch.Tensor, torch.Tensor]:
     """Per node: is the planner's greedy move optimal, and does the node count for Acc.
@@ -203,7 +221,7 @@ def optimal_moves(policy_or_logits: Callable[..., Any] | torch.Tensor, gb: Tenso
     gb = check_graph_batch(gb, "gb")
     logits = _logits_of(policy_or_logits, gb, call_kwargs)
     dist = cost_to_go(gb) if dist is None else dist
-    return _hits(logits, optimal_slots(gb, dist)), counted_nodes(gb, dist)
+    return _hits(logits, _without_tie_cycles(logits, optimal_slots(gb, dist), gb)), counted_nodes(gb, dist)
 
 
 def greedy_rollout(
@@ -225,7 +243,8 @@ def greedy_rollout(
     within ``max_steps``), ``cost`` (walked cost when the goal was first reached, or at the end),
     ``excess`` (``cost - d``), ``abandon`` (the failure excess :math:`f_s` of the module docstring),
     ``reached_open`` (the goal reached by a step that began with the walked excess below
-    ``threshold``: the GrMPN code's success) and ``steps``.
+    ``threshold``: the GrMPN code's success), ``looped`` (the walk enters a cycle without the goal:
+    it would circle forever, whatever ``max_steps``) and ``steps``.
 
     Shapes:
         - **logits**: [B, N, K]; **dist**: [B, N]; every output: [B, N].
@@ -236,6 +255,9 @@ def greedy_rollout(
         >>> out = greedy_rollout(torch.tensor([[[0.0, 1.0], [1.0, 0.0], [0.0, 0.0]]]), g)
         >>> out["reached"].tolist(), out["excess"].tolist()
         ([[True, True, False]], [[1.0, 0.0, 0.0]])
+        >>> line = tg.graphs.from_edge_list([[0, 1], [1, 2]], cost=[1.0, 1.0], goal=2, directed=False)
+        >>> greedy_rollout(torch.tensor([[[1.0, 0.0], [1.0, 0.0], [0.0, 0.0]]]), line)["looped"].tolist()  # 0 <-> 1
+        [[True, True, False]]
     """
     gb = check_graph_batch(gb, "gb")
     logits = _masked(logits, gb)
@@ -284,10 +306,11 @@ def greedy_rollout(
         reached = reached | at_goal
         reached_open = reached_open | (at_goal & open_)
         active = active & ~at_goal
+    looped, _ = policy_loops(nbr, mask, gb.get(K.GOAL), torch.where(legal, pred.squeeze(-1), -1))
     excess = torch.where(start, walked - d0, torch.zeros_like(walked))
     abandon = torch.where(crossed, abandon, torch.clamp(excess, min=0.0))
     return {"start": start, "reached": reached, "reached_open": reached_open, "cost": walked, "excess": excess,
-            "abandon": abandon, "steps": steps}
+            "abandon": abandon, "looped": start & looped, "steps": steps}
 
 
 def evaluate(
@@ -322,7 +345,8 @@ def evaluate(
 
     Returns:
         ``{"acc", "succ", "succ_grmpn", "diff", "diff_grmpn", "diff_gvin", "opt", "gppn_succ", "num_nodes",
-        "num_starts", "num_success"}``, and ``"steps"`` (the processing steps it ran) for a planner of
+        "num_starts", "num_success", "loops"}`` (``"loops"``: the share of starts whose greedy walk circles
+        forever), and ``"steps"`` (the processing steps it ran) for a planner of
         this package; rates are fractions in ``[0, 1]``.
 
     Examples:
@@ -345,7 +369,7 @@ def evaluate(
         raise ValueError(f"threshold must be a number >= 0, got {threshold!r}")
     logits = _logits_of(policy_or_logits, gb, call_kwargs)
     dist = cost_to_go(gb)
-    optimal = optimal_slots(gb, dist)
+    optimal = _without_tie_cycles(logits, optimal_slots(gb, dist), gb)
     counted = counted_nodes(gb, dist)
     demo = gb.get(K.DEMO_MASK) if "demo" in (nodes, starts) else None
     hits, num_nodes = accuracy(logits, optimal, counted & demo if nodes == "demo" else counted)
@@ -369,6 +393,7 @@ def evaluate(
         "num_nodes": num_nodes,
         "num_starts": n_start,
         "num_success": n_succ,
+        "loops": int(roll["looped"].sum()) / n_start if n_start else nan,
     }
     out["diff"] = out[f"diff_{convention}"]
     if isinstance(policy_or_logits, PlannerModule):

@@ -45,7 +45,7 @@ def test_metrics_are_bounded_on_arbitrary_logits(examples):
 def test_the_exact_planner_scores_one(examples):
     """The expert's policy scores Acc = Succ = %Opt = 1, Diff = 0; so does greedy on the exact
     Q-values c_ij + d(j) where every cost is positive (with zero-cost ties greedy may loop: a -> b -> a
-    at cost 0, which Succ rightly counts as a failure)."""
+    at cost 0, which Succ rightly counts as a failure, "loops" reports, and Acc counts wrong on the cycle)."""
 
     @fuzz_settings(examples)
     @given(graph_batches(max_graphs=3, max_nodes=8), st.sampled_from([0.0, 0.1, 3.0]))
@@ -63,7 +63,8 @@ def test_the_exact_planner_scores_one(examples):
             m = tg.metrics.evaluate(logits, gb, threshold=threshold)
             if not m["num_nodes"]:
                 continue
-            assert m["acc"] == 1.0, name
+            assert m["loops"] == 0.0 or (name == "q" and not positive), (name, m)
+            assert (m["acc"] == 1.0) == (m["loops"] == 0.0), (name, m)  # every move optimal: only cycles are wrong
             if name == "expert" or positive:
                 assert m["succ"] == 1.0 and m["opt"] == 1.0, (name, m)
                 assert m["diff_grmpn"] == pytest.approx(0.0, abs=1e-5), name

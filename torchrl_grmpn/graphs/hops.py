@@ -19,7 +19,7 @@ from tensordict import TensorDictBase
 from torchrl_grmpn.graphs import keys as K
 from torchrl_grmpn.graphs.validation import check_graph_batch
 
-__all__ = ["goal_hops", "expert_hops", "fewest_hops", "policy_cost"]
+__all__ = ["goal_hops", "expert_hops", "fewest_hops", "policy_cost", "policy_loops"]
 
 
 def goal_hops(gb: TensorDictBase, mode: str = "auto") -> torch.Tensor:
@@ -138,3 +138,38 @@ def policy_cost(nbr: torch.Tensor, nbr_mask: torch.Tensor, edge_cost: torch.Tens
         cost = cost + torch.gather(cost, 1, nxt)
         nxt = torch.gather(nxt, 1, nxt)
     return torch.where(nxt == goal.view(B, 1), cost, torch.full_like(cost, math.inf))
+
+
+def policy_loops(nbr: torch.Tensor, nbr_mask: torch.Tensor, goal: torch.Tensor,
+                 action: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+    r"""Which walks of a deterministic policy circle forever, and which nodes lie on those circles.
+
+    With :math:`\mathrm{next}` as in :func:`policy_cost` (the goal and a node without a legal action point
+    to themselves: the walk stops there), :math:`e(i) = \mathrm{next}^{m}(i)` for an :math:`m \ge N`
+    (pointer doubling) lies on the cycle the walk from :math:`i` ends in. The walk *loops* when that
+    cycle is not a stop, :math:`\mathrm{next}(e(i)) \ne e(i)`; the nodes on such cycles are the
+    :math:`e(i)` of the looping walks (no validation).
+
+    Shapes:
+        - **nbr**, **nbr_mask**: ``[B, N, K]``; **goal**: ``[B]``; **action**: ``[B, N]`` slots (``-1``: none)
+        - **output**: ``(looped, on_cycle)``, both ``[B, N]`` bool
+
+    Examples:
+        >>> nbr = torch.tensor([[[1, 2], [0, 2], [2, 2], [1, 1]]])  # 0 <-> 1 (both could go on to 2); 3 -> 1
+        >>> mask = torch.tensor([[[True, True], [True, True], [False, False], [True, False]]])
+        >>> looped, on_cycle = policy_loops(nbr, mask, torch.tensor([2]), torch.tensor([[0, 0, -1, 0]]))
+        >>> looped.tolist(), on_cycle.tolist()
+        ([[True, True, False, True]], [[True, True, False, False]])
+    """
+    B, N, _ = nbr.shape
+    a = action.clamp(min=0).unsqueeze(-1)
+    legal = torch.gather(nbr_mask, 2, a).squeeze(-1) & (action >= 0)
+    me = torch.arange(N, device=nbr.device).expand(B, N)
+    at_goal = me == goal.view(B, 1)
+    step = torch.where(at_goal | ~legal, me, torch.gather(nbr, 2, a).squeeze(-1))
+    end = step
+    for _ in range(max(1, math.ceil(math.log2(max(N, 2)))) + 1):
+        end = torch.gather(end, 1, end)
+    looped = torch.gather(step, 1, end) != end
+    on_cycle = torch.zeros_like(looped).scatter_(1, end, looped)
+    return looped, on_cycle

@@ -32,6 +32,23 @@ control. Where the expert's cost is the given edge cost, the best it can do is r
 learn that dependence, and then plans on larger graphs with it. It trains on its fixed point alone, with
 Boltzmann targets over the expert's excess costs (:data:`torchrl_grmpn.objectives.BELLMAN_LOSS`), which the
 true costs fit exactly; one-hot targets would reward distorting the costs to break the expert's ties.
+
+Ties. Across a zero-cost edge (duplicate points) both ends have the same value, so both may find the
+other among their best moves and a greedy walk would circle. Every node therefore keeps Bellman-Ford's
+predecessor, the best slot of the last step at which its value *strictly* rose,
+
+.. math::
+    p^{(t)}_i = \begin{cases} \arg\max_k q^{(t)}_{ik} & V^{(t)}_i > V^{(t-1)}_i \\
+    p^{(t-1)}_i & \text{otherwise,} \end{cases}
+
+and its logit is raised by one ulp (:func:`keep_predecessor`), which decides exact ties and nothing
+else: :math:`q_{ip_i}` is always a largest :math:`q_{ik}` (the values only rise), so the arg-max is the
+predecessor, the values and the loss are those without the raise. The predecessor graph has no cycle at
+any step :math:`t`: along a kept move :math:`i \to j`, set at step :math:`t_i`,
+:math:`V^{(t)}_i = V^{(t_i-1)}_j - \hat c_{ij} \le V^{(t_i-1)}_j \le V^{(t)}_j` (rounding is monotone),
+so around a cycle all these are equal, :math:`V^{(t_i-1)}_j = V^{(t)}_j`, i.e. :math:`j` last rose
+before :math:`i` did, :math:`t_j < t_i`, which cannot hold all the way round. At the fixed point the
+greedy walk therefore reaches the goal from every node that can reach it, whatever ties the costs have.
 """
 from __future__ import annotations
 
@@ -45,7 +62,7 @@ from torchrl_grmpn.modules.inputs import edge_input_dim, edge_inputs, node_input
 from torchrl_grmpn.modules.mlp import MLP
 from torchrl_grmpn.modules.ops import flat_index, gather_nodes, mean_edge_cost
 
-__all__ = ["BellmanGrMPN", "BellmanGrMPNCore", "learned_edge_costs", "COST_INITS"]
+__all__ = ["BellmanGrMPN", "BellmanGrMPNCore", "learned_edge_costs", "keep_predecessor", "COST_INITS"]
 
 #: how the cost correction starts: zero (``"given"``: the given costs, Dijkstra's plan) or PyTorch's default
 #: initialisation (``"random"``: costs off by random factors, an ablation of what imitation recovers)
@@ -150,13 +167,37 @@ class BellmanGrMPNCore(PlannerCore):
 
         def iterate():
             v = torch.where(is_goal, zero, floor).expand(B, N)
+            pred = torch.full((B, N), -1, dtype=torch.long, device=nbr.device)  # no move kept yet
             while True:
                 q = gather_nodes(v, index, nbr.shape) - costs  # finite on empty slots too: no NaN gradient
-                best = q.masked_fill(~nbr_mask, float("-inf")).amax(-1)
-                v = torch.where(is_goal, zero, torch.maximum(floor, best))
-                yield v * scale, (q / temperature).masked_fill(~nbr_mask, float("-inf"))
+                best, arg = q.masked_fill(~nbr_mask, float("-inf")).max(-1)
+                new = torch.where(is_goal, zero, torch.maximum(floor, best))
+                with torch.no_grad():  # Bellman-Ford's predecessor: the move of the last strict improvement
+                    pred = torch.where((new > v) & ~is_goal, arg, pred)
+                v = new
+                yield v * scale, keep_predecessor((q / temperature).masked_fill(~nbr_mask, float("-inf")), pred)
 
         return iterate()
+
+
+def keep_predecessor(logits: torch.Tensor, pred: torch.Tensor) -> torch.Tensor:
+    """``logits`` ``[B, N, K]`` with the kept slot ``pred`` ``[B, N]`` (``-1``: none) raised by one ulp.
+
+    The kept slot is always among a node's largest logits (module docstring), so one ulp decides exact
+    ties for it and changes nothing else: the arg-max, and so the greedy policy, is the predecessor's
+    move. The raise is a constant: gradients are those of ``logits``.
+
+    Examples:
+        >>> lg = torch.tensor([[[-1.0, -1.0], [0.5, -2.0]]])
+        >>> keep_predecessor(lg, torch.tensor([[1, -1]])).argmax(-1).tolist()
+        [[1, 0]]
+    """
+    has = pred >= 0
+    slot = pred.clamp_min(0).unsqueeze(-1)
+    kept = logits.detach().gather(-1, slot)
+    raise_ = torch.nextafter(kept, torch.full_like(kept, math.inf)) - kept
+    raise_ = torch.where(has.unsqueeze(-1) & torch.isfinite(raise_), raise_, torch.zeros_like(raise_))
+    return logits + torch.zeros_like(logits).scatter(-1, slot, raise_)
 
 
 def learned_edge_costs(net: "BellmanGrMPN", gb) -> torch.Tensor:

@@ -15,7 +15,8 @@ from __future__ import annotations
 
 import torch
 
-__all__ = ["flat_index", "gather_nodes", "masked_softmax", "slot_logits", "goal_flag", "gather_goal", "mean_edge_cost"]
+__all__ = ["flat_index", "gather_nodes", "masked_softmax", "slot_logits", "goal_flag", "gather_goal", "mean_edge_cost",
+           "MIN_UNIT"]
 
 
 def flat_index(nbr: torch.Tensor) -> torch.Tensor:
@@ -110,16 +111,32 @@ def gather_goal(x: torch.Tensor, goal: torch.Tensor) -> torch.Tensor:
     return x.gather(1, goal.view(-1, 1, 1).expand(-1, 1, x.shape[-1]))
 
 
-def mean_edge_cost(edge_cost: torch.Tensor, nbr_mask: torch.Tensor) -> torch.Tensor:
-    r"""Each graph's mean edge cost over its real slots, :math:`\bar c_b`, ``[B]`` (1 where it is not positive).
+#: the smallest length unit :func:`mean_edge_cost` returns: below it, positions of order 1 in units of the
+#: mean edge cost would overflow float32 through a network (a graph whose positive edge costs average less
+#: than this is planned in units of ``MIN_UNIT``: finite, no longer free of its scale)
+MIN_UNIT = 1e-6
 
-    The length unit of a graph drawn at any scale (``length_scale="edge"``, GrMPN-BF, soft targets in
-    ``temperature_unit="edge"``).
+
+def mean_edge_cost(edge_cost: torch.Tensor, nbr_mask: torch.Tensor) -> torch.Tensor:
+    r"""Each graph's mean **positive** edge cost over its real slots, :math:`\bar c_b`, ``[B]``.
+
+    .. math::
+        \bar c_b = \max\Big(\frac{\sum_{ik} m_{bik}\, c_{bik}}{\sum_{ik} m_{bik}\, \mathbb 1[c_{bik} > 0]},\;
+        c_{\min}\Big), \qquad \bar c_b = 1 \text{ without a positive cost,}
+
+    with :math:`c_{\min}` = :data:`MIN_UNIT`. Zero-cost edges (duplicate points, zero-length links) do
+    not count, so they cannot drag the unit towards zero, and a denormal or zero mean never becomes a
+    divisor: everything divided by :math:`\bar c` stays finite. The length unit of a graph drawn at any
+    scale (``length_scale="edge"``, GrMPN-BF, soft targets in ``temperature_unit="edge"``).
 
     Examples:
-        >>> mean_edge_cost(torch.tensor([[[2.0, 9.0], [4.0, 0.0]]]), torch.tensor([[[True, False], [True, False]]]))
+        >>> mean_edge_cost(torch.tensor([[[2.0, 9.0], [4.0, 0.0]]]), torch.tensor([[[True, False], [True, True]]]))
         tensor([3.])
+        >>> mean_edge_cost(torch.tensor([[[1.2e-38], [0.0]]]), torch.ones(1, 2, 1, dtype=torch.bool))
+        tensor([1.0000e-06])
     """
     real = nbr_mask.to(edge_cost.dtype if edge_cost.is_floating_point() else torch.float32)
-    mean = (edge_cost.to(real.dtype) * real).sum((-2, -1)) / real.sum((-2, -1)).clamp_min(1.0)
-    return torch.where(mean > 0, mean, torch.ones_like(mean))
+    cost = edge_cost.to(real.dtype) * real
+    count = (cost > 0).to(real.dtype).sum((-2, -1))
+    mean = cost.sum((-2, -1)) / count.clamp_min(1.0)
+    return torch.where(count > 0, mean.clamp_min(MIN_UNIT), torch.ones_like(mean))
