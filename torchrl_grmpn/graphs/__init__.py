@@ -7,6 +7,7 @@ from torchrl_grmpn.graphs.hops import goal_hops
 from torchrl_grmpn.graphs.expert import cost_to_go, cost_through_slots, optimal_slots, shortest_path, with_expert
 from torchrl_grmpn.graphs.pyg import HAS_PYG, from_pyg, to_pyg
 from torchrl_grmpn.graphs.validation import check_graph_batch
+from torchrl_grmpn.graphs.walk import GreedyWalk, greedy_walk
 
 __all__ = [
     "keys",
@@ -29,4 +30,6 @@ __all__ = [
     "to_pyg",
     "from_pyg",
     "HAS_PYG",
+    "GreedyWalk",
+    "greedy_walk",
 ]

@@ -12,9 +12,15 @@ at every step, takes the proposal at the nodes where it is strictly cheaper,
 
 With positive edge costs the acceptance always holds: :math:`V' = \min(V^*, C_{\pi_t})` satisfies
 :math:`V'(i) \ge c_{i\pi'(i)} + V'(\pi'(i))`, so the walk of :math:`\pi'` from :math:`i` costs at most
-:math:`V'(i)` (policy improvement); the check guards zero-cost cycles. So the kept policy's cost never
-rises with more steps, at any node: Succ and Diff of the greedy walk are monotone in :math:`k`. The
-outputs at a node are those of the step whose move is kept.
+:math:`V'(i)` (policy improvement), unless it circles: a cycle of :math:`\pi'` can only be one of zero
+cost (duplicate points, zero-length edges) that mixes kept and proposed moves. Such a merge is not thrown
+away: the proposed moves of the nodes whose merged walk is not cheaper than the kept one (it circles, or
+leads into a dropped proposal) fall back to the kept moves, round after round, until every remaining
+proposal is cheaper (a node without one then walks the kept moves into cheaper walks, so it costs no
+more), and a step's progress elsewhere is kept. So the kept policy's cost never rises
+with more steps, at any node: Succ and Diff of the greedy walk are monotone in :math:`k`; a circling walk
+costs :math:`\infty`, so any step's walk that reaches the goal replaces it. The outputs at a node are
+those of the step whose move is kept.
 """
 from __future__ import annotations
 
@@ -59,10 +65,16 @@ class AnytimeKeeper:
         """``(better [B, N], merged action, its cost)``, or ``None`` when no node has a cheaper proposal."""
         action = logits.argmax(-1)
         better = self._cost(action) < self.cost * (1 - _RTOL)
-        if not bool(better.any()):
-            return None
-        merged = torch.where(better, action, self.action)
-        return better, merged, self._cost(merged)
+        while bool(better.any()):
+            merged = torch.where(better, action, self.action)
+            cost = self._cost(merged)
+            # a proposal whose merged walk is no cheaper: it circles (a zero-cost cycle of kept and proposed
+            # moves) or leads into a proposal dropped before; the others keep the step's progress
+            worse = better & ~(cost < self.cost * (1 - _RTOL))
+            if not bool(worse.any()):
+                return better, merged, cost
+            better = better & ~worse
+        return None
 
     def update(self, value: torch.Tensor, logits: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, bool]:
         """Offer one step's outputs; return the kept ``(value, logits)`` and whether any node's cost fell."""

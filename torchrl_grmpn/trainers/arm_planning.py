@@ -11,7 +11,7 @@ r"""Plan a Baxter right-arm motion with a learned graph planner, checked exactly
 
    .. math:: v_{t+1} = \mathcal N(v_t)\bigl[\arg\max_k \ell_{v_t k}\bigr], \qquad v_0 = 0,
 
-   until the goal, a dead end or a revisit (:func:`~torchrl_grmpn.trainers.planning.greedy_path`);
+   until the goal, a dead end or a revisit (:func:`~torchrl_grmpn.graphs.greedy_walk`);
 3. **exact check**: every state of the joint path at the edge resolution
    (:func:`~torchrl_grmpn.domains.baxter.prm.motion_states`: each joint moves at most ``resolution`` of
    its range between checked states) goes through the FCL checker
@@ -126,6 +126,8 @@ class ArmPlan:
         dijkstra_path: ``[T', 7]`` Dijkstra's motion; dijkstra_nodes: its roadmap nodes.
         ompl_path: ``[T'', 7]`` OMPL's raw solution, or ``None``.
         fallback: ``None`` (the learned motion) or ``"dijkstra"`` (Dijkstra's, replacing a failed learned one).
+        learned_looped: the learned planner's greedy walk circled (it stops before the repeat,
+            :func:`torchrl_grmpn.graphs.greedy_walk`: a returned motion never circles).
     """
 
     path: np.ndarray
@@ -152,6 +154,7 @@ class ArmPlan:
     dijkstra_nodes: list[int]
     ompl_path: np.ndarray | None = None
     fallback: str | None = None
+    learned_looped: bool = False
 
     @property
     def success(self) -> bool:
@@ -162,7 +165,7 @@ class ArmPlan:
         """The scalar fields (no paths) as plain Python values, e.g. for JSON."""
         keys = ("reached", "collision_free", "learned_reached", "learned_collision_free", "cost", "dijkstra_cost", "excess", "plan_time_s", "roadmap_time_s",
                 "dijkstra_time_s", "check_time_s", "ompl_cost", "ompl_time_s", "ompl_milestones", "steps",
-                "num_nodes", "num_edges", "checked_states", "fallback")
+                "num_nodes", "num_edges", "checked_states", "fallback", "learned_looped")
         return {"nodes": list(self.nodes), **{k: getattr(self, k) for k in keys}}
 
 
@@ -342,7 +345,6 @@ def plan_arm_motion(
     """
     from torchrl_grmpn.domains.baxter.prm import batched_prm, motion_states
     from torchrl_grmpn.modules.base import PlannerModule
-    from torchrl_grmpn.trainers.planning import greedy_path
 
     if not callable(net):
         raise TypeError(f"net must be a planner module (callable on a graph batch), got {type(net).__name__}")
@@ -405,10 +407,11 @@ def plan_arm_motion(
     if logits.shape != td.get(K.NBR).shape:
         raise ValueError(f"net's {K.LOGITS!r} have shape {list(logits.shape)}, the roadmap's slots "
                          f"{list(td.get(K.NBR).shape)}")
-    nodes, _, reached = greedy_path(logits, td, 0)
+    nodes, _, reached, looped = G.greedy_walk(logits, td, 0)
     plan_time = time.perf_counter() - t0
     ran = net.last_steps if isinstance(net, PlannerModule) else None
-    log.info("planner: %s in %.3f s (%s steps)", "reached" if reached else "missed", plan_time, ran)
+    log.info("planner: %s in %.3f s (%s steps)", "reached" if reached else "loops" if looped else "missed",
+             plan_time, ran)
 
     # 4. the exact check
     t0 = time.perf_counter()
@@ -416,7 +419,8 @@ def plan_arm_motion(
     free = not bool(fcl.check(states).any())
     used, learned = None, (bool(reached), free)
     if fallback == "dijkstra" and not (reached and free):
-        log.info("learned motion %s: Dijkstra's replaces it", "collides" if reached else "misses the goal")
+        log.info("learned motion %s: Dijkstra's replaces it",
+                 "collides" if reached else "loops" if looped else "misses the goal")
         nodes, reached, used = list(opt), True, "dijkstra"
         states = motion_states(opt_path, arm.joint_range, resolution)
         free = not bool(fcl.check(states).any())
@@ -443,7 +447,7 @@ def plan_arm_motion(
         roadmap_time_s=roadmap_time, dijkstra_time_s=dijkstra_time, check_time_s=check_time,
         ompl_cost=o_cost, ompl_time_s=o_time, ompl_milestones=o_ms, steps=ran, num_nodes=len(pos),
         num_edges=len(edges) // 2, checked_states=len(states), dijkstra_path=opt_path,
-        dijkstra_nodes=[int(v) for v in opt], ompl_path=o_path, fallback=used,
+        dijkstra_nodes=[int(v) for v in opt], ompl_path=o_path, fallback=used, learned_looped=bool(looped),
     )
 
 

@@ -1,6 +1,7 @@
 """Plan on one graph with a trained planner: read a graph file, roll the greedy policy out."""
 from __future__ import annotations
 
+import logging
 import pathlib
 from typing import Any
 
@@ -14,6 +15,8 @@ from torchrl_grmpn.graphs import keys as K
 from torchrl_grmpn.modules.base import PlannerModule
 
 __all__ = ["read_graph_file", "greedy_path", "plan"]
+
+log = logging.getLogger(__name__)
 
 
 def _label(G_: nx.Graph, node: str | int):
@@ -86,40 +89,33 @@ def _has_third_column(path: pathlib.Path) -> bool:
     return False
 
 
-@torch.no_grad()
 def greedy_path(logits: torch.Tensor, td: TensorDictBase, start: int) -> tuple[list[int], float, bool]:
     """Follow the arg-max slot of ``logits`` ``[1, N, K]`` from ``start``; returns (path, cost, reached).
 
-    Stops at the goal, at a node without real slots, on revisiting a node, or after ``N`` steps.
+    Stops at the goal, at a node without real slots, or before revisiting a node
+    (:func:`torchrl_grmpn.graphs.greedy_walk`, which also says whether the walk circled).
     """
-    nbr, mask, cost = td.get(K.NBR)[0], td.get(K.NBR_MASK)[0], td.get(K.EDGE_COST)[0]
-    goal = int(td.get(K.GOAL)[0])
-    slots = logits[0].argmax(-1)
-    path, node, total, seen = [start], start, 0.0, {start}
-    while node != goal and len(path) <= nbr.shape[0]:
-        k = int(slots[node])
-        if not bool(mask[node, k]):
-            break
-        total += float(cost[node, k])
-        node = int(nbr[node, k])
-        path.append(node)
-        if node in seen:
-            break
-        seen.add(node)
-    return path, total, node == goal
+    walk = G.greedy_walk(logits, td, start)
+    return walk.path, walk.cost, walk.reached
 
 
 def plan(net, graph: nx.Graph, start: Any, goal: Any, *, steps: int | str | None = None,
-         anytime: bool | None = None) -> dict[str, Any]:
+         anytime: bool | None = None, fallback: str | None = None) -> dict[str, Any]:
     """Plan from ``start`` to ``goal`` on ``graph`` with ``net``, beside Dijkstra's optimum.
 
     ``steps`` (an int, ``"auto"``, or ``None`` for the planner's default) and ``anytime`` (keep the best
     move found at every node, :mod:`~torchrl_grmpn.modules.anytime`) are passed to a planner of this
-    package, which keeps only its last step.
+    package, which keeps only its last step. The walk never circles (:func:`torchrl_grmpn.graphs.greedy_walk`):
+    where the planner's policy loops it stops before the repeat, says so in one log line and in
+    ``"looped"``, and, with ``fallback="dijkstra"``, returns Dijkstra's path instead of any walk that misses
+    the goal (``"fallback": "dijkstra"``).
 
-    Returns ``{"path", "cost", "reached", "optimal_path", "optimal_cost", "excess", "steps"}`` with node
-    labels of ``graph`` (``"steps"``: the processing steps the planner ran, ``None`` for other modules).
+    Returns ``{"path", "cost", "reached", "looped", "fallback", "optimal_path", "optimal_cost", "excess",
+    "steps"}`` with node labels of ``graph`` (``"steps"``: the processing steps the planner ran, ``None`` for
+    other modules; ``"looped"``, ``"fallback"``: of the planner's own walk).
     """
+    if fallback not in (None, "dijkstra"):
+        raise ValueError(f"fallback must be None or 'dijkstra', got {fallback!r}")
     nodes = list(graph.nodes)
     s, g = _label(graph, start), _label(graph, goal)
     has_pos = bool(nx.get_node_attributes(graph, "pos"))
@@ -135,13 +131,21 @@ def plan(net, graph: nx.Graph, start: Any, goal: Any, *, steps: int | str | None
         if anytime is not None:
             call["anytime"] = anytime
     out = net(td.copy(), **call)
-    path, cost, reached = greedy_path(out.get(K.LOGITS), td, si)
+    path, cost, reached, looped = G.greedy_walk(out.get(K.LOGITS), td, si)
     opt = G.shortest_path(td, si)
     opt_cost = float(td.get(K.EXPERT_DIST)[0, si])
+    used = None
+    if looped:
+        log.warning("plan: the planner's policy loops at node %r after %d moves%s", nodes[path[-1]], len(path) - 1,
+                    "; returning Dijkstra's path" if fallback and opt is not None else "")
+    if fallback == "dijkstra" and not reached and opt is not None:
+        path, cost, reached, used = opt, opt_cost, True, "dijkstra"
     return {
         "path": [nodes[i] for i in path],
         "cost": cost,
         "reached": reached,
+        "looped": looped,
+        "fallback": used,
         "optimal_path": None if opt is None else [nodes[i] for i in opt],
         "optimal_cost": opt_cost,
         "excess": cost - opt_cost if reached else float("inf"),
