@@ -6,7 +6,13 @@ Every builder funnels into :func:`from_edge_list`, which fixes the conventions o
 * duplicate edges ``(i, j)`` are merged into one edge with the **minimum** cost;
 * out-neighbours of a node are stored in increasing node order, so the same graph always gives
   the same bytes;
-* padding slots point to the node itself with ``nbr_mask=False`` and cost 0.
+* padding slots point to the node itself with ``nbr_mask=False`` and cost 0;
+* duplicate points (two nodes at one position) and zero-cost edges are **accepted** and kept as they
+  are: an edge between duplicate points has Euclidean length 0, and a given cost of 0 stays 0. Every
+  planner and walk plans through them (the Dijkstra expert's ``action`` never circles,
+  :func:`~torchrl_grmpn.graphs.with_expert`; GrMPN-BF keeps Bellman-Ford's predecessor,
+  :mod:`~torchrl_grmpn.modules.bellman`; a greedy walk that circles says so,
+  :func:`~torchrl_grmpn.graphs.greedy_walk`). Only self-loops are dropped, as above.
 """
 from __future__ import annotations
 
@@ -98,6 +104,9 @@ def from_edge_list(
         [[1], [2], [2]]
         >>> g["graph", "edge_cost"][0, 1].tolist()   # duplicate merged with the minimum cost
         [2.0]
+        >>> twins = from_edge_list([[0, 1], [1, 2]], pos=[[0, 0], [1, 0], [1, 0]], goal=2)  # 1 and 2 at one point
+        >>> twins["graph", "edge_cost"][0, :, 0].tolist()   # a zero-length edge, kept
+        [1.0, 0.0, 0.0]
         >>> g["graph", "nbr_mask"][0, 2].tolist()    # node 2 has no out-edge: a padded slot
         [False]
     """

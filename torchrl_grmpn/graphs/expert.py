@@ -10,6 +10,15 @@ A slot :math:`k` of node :math:`i` with neighbour :math:`j` is optimal when
 
 .. math::
     c_{ij} + d(j) \le d(i) + 10^{-9} \max(d(i), 1).
+
+Ties and zero costs. Zero-cost edges are allowed (duplicate points in map data give them): Dijkstra is
+exact on non-negative costs. ``("expert", "optimal")`` holds *every* optimal slot, ties included, so
+across a zero-cost edge both ends may list each other. ``("expert", "action")`` is the lowest optimal
+slot, except at the nodes whose chain of lowest optimal slots would circle (a cycle of tied moves, at cost
+0 or within the tolerance): those take the slot of Dijkstra's shortest-path tree, which is acyclic
+(:func:`_acyclic`). So following ``action`` reaches the goal from every node that can reach it, and
+:func:`shortest_path` never loops. Acc counts a tied move optimal only where it closes no such cycle
+(:mod:`torchrl_grmpn.metrics`).
 """
 from __future__ import annotations
 

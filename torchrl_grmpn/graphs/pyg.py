@@ -91,7 +91,8 @@ def from_pyg(data: Any, goal: int | None = None, *, with_expert: bool = False) -
 
     Edge costs come from ``edge_attr`` (``[E]`` or ``[E, 1]``) and default to Euclidean lengths of
     ``pos``; duplicate edges are merged with the minimum cost and self-loops are dropped, as in
-    :func:`~torchrl_grmpn.graphs.from_edge_list`. The goal comes from ``data.goal`` or ``goal``.
+    :func:`~torchrl_grmpn.graphs.from_edge_list`; duplicate points and zero-cost edges are kept and planned
+    through, as there. The goal comes from ``data.goal`` or ``goal``.
 
     Args:
         data: a ``torch_geometric.data.Data`` or ``Batch``.
