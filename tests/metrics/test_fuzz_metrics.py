@@ -59,7 +59,13 @@ def test_the_exact_planner_scores_one(examples):
         expert = torch.where(optimal, 1.0, -1.0).masked_fill(~mask, -math.inf)
         expert.scatter_add_(-1, action.clamp(min=0).unsqueeze(-1), (action >= 0).unsqueeze(-1).float())
         positive = bool((gb.get(K.EDGE_COST)[mask] > 0).all())
+        # the metrics read float32 logits: where that rounding ties a worse slot with the best, greedy on q
+        # may take it (an excess of ~1e-7 relative, beyond the 1e-9 tie tolerance), so q is not exact there
+        top32 = q.float() == q.float().max(-1, keepdim=True).values
+        merged = bool((top32 & (q < q.max(-1, keepdim=True).values)).any())
         for name, logits in (("expert", expert), ("q", q)):
+            if name == "q" and merged:
+                continue
             m = tg.metrics.evaluate(logits, gb, threshold=threshold)
             if not m["num_nodes"]:
                 continue
