@@ -14,7 +14,7 @@ from hypothesis import strategies as st
 import torchrl_grmpn as tg
 from torchrl_grmpn.graphs import keys as K
 from torchrl_grmpn.graphs.hops import fewest_hops, policy_cost, policy_loops
-from torchrl_grmpn.trainers.planning import plan
+from torchrl_grmpn.planning.graph import plan
 from tests.fuzzing import fuzz_settings, graph_batches, runs
 from tests.modules.test_fuzz_planners import GRAPH_PLANNERS
 from tests.zero_costs import greedy_loops, hand_built_loop, tie_batch
@@ -156,7 +156,7 @@ def test_plan_never_returns_a_circling_walk_and_falls_back_only_when_asked(caplo
     def circling(td, **_):  # a planner whose moves are optimal and tie into 1 -> 2 -> 1
         return td.set(K.LOGITS, _lowest_slot_logits(tg.graphs.with_expert(td.clone())))
 
-    with caplog.at_level(logging.WARNING, logger="torchrl_grmpn.trainers.planning"):
+    with caplog.at_level(logging.WARNING, logger="torchrl_grmpn.planning.graph"):
         res = plan(circling, g, 0, 3)
     assert res["looped"] and not res["reached"] and res["fallback"] is None
     assert len(set(res["path"])) == len(res["path"])  # stops before the repeat

@@ -3,8 +3,9 @@ import json
 
 import pytest
 
-from torchrl_grmpn.report.paper_tables import rows
-from torchrl_grmpn.report.reproduce import main, select_rows
+from torchrl_grmpn.report.paper.tables import rows
+from torchrl_grmpn.cli.reproduce import main
+from torchrl_grmpn.report.paper.reproduce import select_rows
 
 
 def test_quick_table1_writes_every_row_with_paper_beside_ours(tmp_path, capsys):
@@ -91,7 +92,7 @@ def test_a_done_row_gains_the_test_sets_added_to_its_preset_without_retraining(t
     # the Tree-like row is retrained (here: its selected checkpoint changes): the zero-shot row follows it
     import torch
 
-    from torchrl_grmpn.trainers.checkpoints import content_digest
+    from torchrl_grmpn.checkpoints import content_digest
 
     best = trained.parent / "best.pt"
     ck = torch.load(best, weights_only=True)

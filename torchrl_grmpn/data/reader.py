@@ -25,6 +25,7 @@ from tensordict import TensorDict, TensorDictBase
 from torchrl_grmpn.graphs import keys as K
 from torchrl_grmpn.graphs.batching import trim as _trim
 from torchrl_grmpn.data.manifest import read_manifest, verify as _verify
+from torchrl_grmpn.data.samplers import size_buckets
 
 __all__ = ["load", "GraphDataset", "GraphSplit", "WASTE_THRESHOLD"]
 
@@ -121,7 +122,6 @@ class GraphSplit:
             ...     [b.batch_size[0] for b in sp.batches(2)]
             [2, 2, 1]
         """
-        from torchrl_grmpn.data.samplers import size_buckets
 
         if not isinstance(batch_size, int) or batch_size < 1:
             raise ValueError(f"batch_size must be an int >= 1, got {batch_size!r}")
@@ -162,6 +162,23 @@ class GraphDataset:
     def splits(self) -> list[str]:
         """Split names (sorted)."""
         return list(self._splits)
+
+    @property
+    def keys(self) -> list[tuple[str, ...] | str]:
+        """The entries the dataset stores, as graph-batch keys (``("graph", "x")``, ``("expert", "cost")``, ...).
+
+        From the manifest's ``"keys"``; a dataset written before that field read them from its first
+        non-empty split.
+        """
+        names = self.manifest.get("keys")
+        if names is None:
+            split = next((sp for sp in self._splits.values() if len(sp)), None)
+            return [] if split is None else sorted(split.storage.keys(include_nested=True, leaves_only=True), key=str)
+        return [tuple(n.split("/")) if "/" in n else n for n in names]
+
+    def has(self, key) -> bool:
+        """Whether the dataset stores ``key`` (e.g. ``tg.graphs.keys.EXPERT_COST``: a hidden cost)."""
+        return key in self.keys
 
     @property
     def default_split(self) -> str:

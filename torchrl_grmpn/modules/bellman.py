@@ -10,11 +10,16 @@ with the max over out-neighbours that the Bellman equation has, and no learned u
     V^{(t)}_i = \max\Big(-M,\ \max_{j \in \mathcal N(i)} \big(V^{(t-1)}_j - \hat c_{ij}\big)\Big) \\
     \ell^{(t)}_{ij} &= \big(V^{(t-1)}_j - \hat c_{ij}\big) / \tau
 
-:math:`u` are the node inputs and :math:`w` the edge inputs (:mod:`~torchrl_grmpn.modules.inputs`), both in
+:math:`u` are the node inputs and :math:`w` the edge inputs (:mod:`~torchrl_grmpn.modules.inputs`); where
+the cost lives in what the planner observes, :math:`u` and :math:`w` also hold the observed node and edge
+features, and ``perception_layers`` rounds of neighbourhood aggregation refine :math:`h` before the cost MLP
+(:mod:`~torchrl_grmpn.modules.features`). Positions and costs enter in
 units of the graph's mean edge cost :math:`\bar c` (:func:`~torchrl_grmpn.modules.ops.mean_edge_cost`),
 so nothing the network sees grows with the graph; ``node_inputs="config"`` and ``"position"`` see the raw
 configurations, for costs that depend on where a node is (a joint angle, a region of the plane).
-:math:`\rho` bounds how far a learned cost may stray from the given one (a factor :math:`e^{\pm\rho}`),
+:math:`\rho` bounds how far a learned cost may stray from the given one (a factor :math:`e^{\pm\rho}`;
+``cost_range=None`` drops the bound, :math:`\hat c_{ij} = (c_{ij}/\bar c)\, e^{f_c}`, for costs that grow
+exponentially with an input and must extrapolate past the training range),
 :math:`\tau` is a learned temperature, and
 :math:`M = n\,\max \hat c + 1` (``n`` real nodes, no gradient) is below the value of any simple path, so
 :math:`V_i = -M` means "no path found yet" and a node with a found path always prefers it.
@@ -57,7 +62,17 @@ import math
 import torch
 from torch import nn
 
-from torchrl_grmpn.modules.base import PlannerCore, PlannerModule
+from torchrl_grmpn.modules.base import GRAPH_IN_KEYS, PlannerCore, PlannerModule
+from torchrl_grmpn.modules.features import (
+    Perception,
+    feature_count,
+    feature_edge_dim,
+    feature_edge_inputs,
+    observed_keys,
+    observed_trailing,
+    parse_feature_inputs,
+    split_observed,
+)
 from torchrl_grmpn.modules.inputs import edge_input_dim, edge_inputs, node_input_dim, node_inputs
 from torchrl_grmpn.modules.mlp import MLP
 from torchrl_grmpn.modules.ops import flat_index, gather_nodes, mean_edge_cost
@@ -67,6 +82,9 @@ __all__ = ["BellmanGrMPN", "BellmanGrMPNCore", "learned_edge_costs", "keep_prede
 #: how the cost correction starts: zero (``"given"``: the given costs, Dijkstra's plan) or PyTorch's default
 #: initialisation (``"random"``: costs off by random factors, an ablation of what imitation recovers)
 COST_INITS = ("given", "random")
+
+#: with ``cost_range=None`` the log-factor f_c is clamped here, only to keep costs finite in float32
+_LOG_FACTOR_CAP = 30.0
 
 #: node inputs that see the raw configurations, not positions in units of the mean edge cost
 _RAW_INPUTS = ("config", "position")
@@ -99,9 +117,13 @@ class BellmanGrMPNCore(PlannerCore):
         pos_dim: int = 2,
         node_inputs: str = "goal",
         edge_inputs: str = "cost_rel",
-        cost_range: float = 2.0,
+        cost_range: float | None = 2.0,
         temperature: float = 0.5,
         cost_init: str = "given",
+        node_features: int = 0,
+        edge_features: int = 0,
+        feature_inputs: str = "node",
+        perception_layers: int = 0,
     ) -> None:
         super().__init__(steps)
         if cost_init not in COST_INITS:
@@ -111,9 +133,17 @@ class BellmanGrMPNCore(PlannerCore):
         if isinstance(pos_dim, bool) or not isinstance(pos_dim, int) or pos_dim < 0:
             raise ValueError(f"pos_dim must be a non-negative int, got {pos_dim!r}")
         self.pos_dim, self.node_mode, self.edge_mode = pos_dim, node_inputs, edge_inputs
-        self.cost_range = _positive("cost_range", cost_range)
-        self.encode_node = MLP(node_input_dim(node_inputs, pos_dim), hidden, hidden, layers, activation)
-        self.edge_cost_net = MLP(edge_input_dim(edge_inputs, pos_dim) + 2 * hidden, 1, hidden, layers, activation)
+        self.node_features = feature_count("node_features", node_features)
+        self.edge_features = feature_count("edge_features", edge_features)
+        self.feature_modes = parse_feature_inputs(feature_inputs)
+        self._trailing = PlannerCore._trailing + observed_trailing(node_features, edge_features)
+        self.cost_range = None if cost_range is None else _positive("cost_range", cost_range)
+        node_in = node_input_dim(node_inputs, pos_dim) + node_features * ("node" in self.feature_modes)
+        edge_in = edge_input_dim(edge_inputs, pos_dim) + feature_edge_dim(self.feature_modes, node_features,
+                                                                          edge_features)
+        self.encode_node = MLP(node_in, hidden, hidden, layers, activation)
+        self.perception = Perception(hidden, perception_layers, layers, activation)
+        self.edge_cost_net = MLP(edge_in + 2 * hidden, 1, hidden, layers, activation)
         if cost_init == "given":  # learning starts from the given costs: Dijkstra's plan
             nn.init.zeros_(self.edge_cost_net[-1].weight)
             nn.init.zeros_(self.edge_cost_net[-1].bias)
@@ -125,20 +155,31 @@ class BellmanGrMPNCore(PlannerCore):
         coordinates, of any dimension (``node_inputs="goal"`` with ``edge_inputs="cost"`` or ``"ones"``)."""
         return self.node_mode != "goal" or self.edge_mode not in ("cost", "ones")
 
-    def edge_costs(self, pos, node_mask, nbr, nbr_mask, edge_cost, goal) -> tuple[torch.Tensor, torch.Tensor]:
-        """The learned costs :math:`\\hat c` ``[B, N, K]`` (in units of :math:`\\bar c`) and :math:`\\bar c` ``[B]``."""
+    def edge_costs(self, pos, node_mask, nbr, nbr_mask, edge_cost, goal, *observed) -> tuple[torch.Tensor, torch.Tensor]:
+        """The learned costs :math:`\\hat c` ``[B, N, K]`` (in units of :math:`\\bar c`) and :math:`\\bar c` ``[B]``.
+
+        ``observed`` holds ``("graph", "x")`` when the model has ``node_features``, then ``("graph", "edge_attr")``
+        when it has ``edge_features``.
+        """
         if pos.shape[-1] != self.pos_dim and self.uses_positions:
             raise ValueError(f"('graph', 'pos') has {pos.shape[-1]} coordinates but the model was built with "
                              f"pos_dim={self.pos_dim}")
+        x, edge_attr = split_observed(observed, self.node_features, self.edge_features, nbr.shape)
         pos = pos if pos.is_floating_point() else pos.float()
         unit = mean_edge_cost(edge_cost, nbr_mask).to(pos.dtype)
         scaled, cost = pos / unit.view(-1, 1, 1), edge_cost.to(pos.dtype) / unit.view(-1, 1, 1)
         index = flat_index(nbr)
-        h = self.encode_node(node_inputs(self.node_mode, pos if self.node_mode in _RAW_INPUTS else scaled, goal))
+        u = node_inputs(self.node_mode, pos if self.node_mode in _RAW_INPUTS else scaled, goal)
+        if x is not None and "node" in self.feature_modes:
+            u = torch.cat([u, x], -1)
+        h = self.perception(self.encode_node(u), nbr, nbr_mask, index)
         # f_c runs on the real slots only, its first layer split as W [w, h_i, h_j] = W_w w + W_i h_i + W_j h_j:
         # the node terms are computed per node (N rows, not N K) and gathered
         first, H = self.edge_cost_net[0], h.shape[-1]
         w = edge_inputs(self.edge_mode, scaled, cost, index)
+        if self.node_features or self.edge_features:
+            given = edge_cost.to(pos.dtype)
+            w = torch.cat([w, feature_edge_inputs(self.feature_modes, x, edge_attr, given, unit, index).to(w.dtype)], -1)
         F = w.shape[-1]
         b, i, k = nbr_mask.nonzero(as_tuple=True)
         j = nbr[b, i, k]
@@ -147,14 +188,16 @@ class BellmanGrMPNCore(PlannerCore):
         z = nn.functional.linear(w[b, i, k], first.weight[:, :F]) + node_i[b, i] + node_j[b, j]
         for layer in list(self.edge_cost_net)[1:]:
             z = layer(z)
-        factor = torch.exp(self.cost_range * torch.tanh(z.squeeze(-1)))
+        z = z.squeeze(-1)
+        factor = torch.exp(z.clamp(-_LOG_FACTOR_CAP, _LOG_FACTOR_CAP) if self.cost_range is None
+                           else self.cost_range * torch.tanh(z))
         costs = torch.zeros_like(cost)
         costs[b, i, k] = cost[b, i, k].clamp_min(0) * factor
         return costs, unit
 
-    def _iterate(self, pos, node_mask, nbr, nbr_mask, edge_cost, goal):
+    def _iterate(self, pos, node_mask, nbr, nbr_mask, edge_cost, goal, *observed):
         B, N, K = nbr.shape
-        costs, unit = self.edge_costs(pos, node_mask, nbr, nbr_mask, edge_cost, goal)
+        costs, unit = self.edge_costs(pos, node_mask, nbr, nbr_mask, edge_cost, goal, *observed)
         index = flat_index(nbr)
         with torch.no_grad():  # below the value of every simple path of the graph
             floor = -(node_mask.sum(1).to(costs.dtype) * costs.flatten(1).amax(1) + 1.0)
@@ -230,10 +273,20 @@ class BellmanGrMPN(PlannerModule):
         node_inputs: what the node encoder sees (:mod:`~torchrl_grmpn.modules.inputs`); ``"goal"``
             (the goal flag) keeps the costs free of where the goal is.
         edge_inputs: what the cost MLP sees of an edge, besides both nodes' encodings.
-        cost_range: :math:`\\rho`, a learned cost lies within :math:`e^{\\pm\\rho}` of the given one.
+        cost_range: :math:`\\rho`, a learned cost lies within :math:`e^{\\pm\\rho}` of the given one; ``None``
+            leaves the log-factor unbounded, :math:`\\hat c = c\\, e^{f_c}` (clamped at :math:`e^{\\pm 30}` for float
+            safety), so that a cost that grows exponentially with an input (Tobler's time with the slope)
+            extrapolates past the inputs training saw instead of saturating.
         temperature: initial :math:`\\tau` of the slot logits.
         cost_init: ``"given"`` (the cost correction starts at zero: the planner starts as Dijkstra on the
             given costs) or ``"random"`` (default initialisation: an ablation).
+        node_features: width ``F`` of the observed node features ``("graph", "x")`` it reads (0: none).
+        edge_features: width ``F'`` of the observed edge features ``("graph", "edge_attr")`` it reads (0: none).
+        feature_inputs: what of the node features enters (:mod:`~torchrl_grmpn.modules.features`):
+            ``"node"`` (into the node encoder), ``"diff"`` / ``"rate"`` (their change along an edge, per unit of
+            given cost for ``"rate"``), joined with ``+``.
+        perception_layers: rounds of neighbourhood aggregation over the node encodings before the cost MLP
+            (:class:`~torchrl_grmpn.modules.features.Perception`), for costs that depend on a neighbourhood.
 
     Examples:
         >>> import torchrl_grmpn as tg
@@ -258,9 +311,15 @@ class BellmanGrMPN(PlannerModule):
         pos_dim: int = 2,
         node_inputs: str = "goal",
         edge_inputs: str = "cost_rel",
-        cost_range: float = 2.0,
+        cost_range: float | None = 2.0,
         temperature: float = 0.5,
         cost_init: str = "given",
+        node_features: int = 0,
+        edge_features: int = 0,
+        feature_inputs: str = "node",
+        perception_layers: int = 0,
     ) -> None:
-        super().__init__(BellmanGrMPNCore(hidden, steps, layers, activation, pos_dim, node_inputs, edge_inputs,
-                                          cost_range, temperature, cost_init))
+        core = BellmanGrMPNCore(hidden, steps, layers, activation, pos_dim, node_inputs, edge_inputs, cost_range,
+                                temperature, cost_init, node_features, edge_features, feature_inputs,
+                                perception_layers)
+        super().__init__(core, in_keys=GRAPH_IN_KEYS + observed_keys(node_features, edge_features))

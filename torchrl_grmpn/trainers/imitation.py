@@ -15,15 +15,17 @@ from tensordict import TensorDictBase
 from torch import optim
 from torchrl.checkpoint import Checkpoint, CheckpointRotation, resolve_checkpoint_path
 from torchrl.record.loggers import Logger
+from torchrl.record.loggers import get_logger
 from torchrl.trainers import Trainer
 
+from torchrl_grmpn.checkpoints import save_model
 from torchrl_grmpn.graphs.validation import check_graph_batch
 from torchrl_grmpn.objectives.imitation import GrMPNImitationLoss
-from torchrl_grmpn.trainers.checkpoints import save_model
 from torchrl_grmpn.trainers.evaluation import evaluate_planner
 from torchrl_grmpn.trainers.hooks import (LRSchedulerHook, MinibatchSampler, ProgressHook, TrainingClock,
                                           ValidationHook)
 from torchrl_grmpn.trainers.source import EpochSource
+from torchrl_grmpn.trainers.stepper import ImitationStepper
 
 __all__ = ["ImitationTrainer", "as_graph_batch", "make_logger", "seed_everything"]
 
@@ -58,7 +60,6 @@ def make_logger(kind: str | Logger | None, log_dir: str | os.PathLike, exp_name:
         return kind
     if kind == "none":
         return None
-    from torchrl.record.loggers import get_logger
 
     needs = {"tensorboard": "tensorboard", "wandb": "wandb"}
     if kind in needs and importlib.util.find_spec(needs[kind]) is None:
@@ -142,7 +143,7 @@ class ImitationTrainer(Trainer):
         replay_buffer: an empty replay buffer to hold the training graphs (default: a
             ``TensorDictReplayBuffer`` over a ``LazyTensorStorage``).
         model_spec: the planner's config (``_target_`` + kwargs), stored in ``best.pt`` so that
-            ``grmpn eval`` and :func:`~torchrl_grmpn.trainers.checkpoints.load_model` rebuild it.
+            ``grmpn eval`` and :func:`~torchrl_grmpn.checkpoints.load_model` rebuild it.
         seed: seeds Python/NumPy/torch and the minibatch generator. deterministic: torch
             deterministic algorithms. The planner exists before the trainer, so its initial weights
             are not covered: call :func:`seed_everything` with the same seed before building it, as
@@ -218,7 +219,6 @@ class ImitationTrainer(Trainer):
         if isinstance(seed, bool) or not isinstance(seed, int):
             raise TypeError(f"seed must be an int, got {type(seed).__name__}")
         seed_everything(seed, deterministic)
-        from torchrl_grmpn.trainers.stepper import ImitationStepper
 
         self.distributed = dist.is_available() and dist.is_initialized() and dist.get_world_size() > 1
         rank = dist.get_rank() if self.distributed else 0

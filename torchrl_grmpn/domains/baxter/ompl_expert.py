@@ -10,7 +10,7 @@ resolution (a fraction of the space's maximum extent :math:`\\sqrt{\\sum_j r_j^2
 ``PlannerData`` has no edge-weight accessor, so edge costs are recomputed as joint-space lengths.
 
 :func:`ompl_prm_star_solve` answers one start-goal query with PRM* in a wall-time budget (the baseline of
-:func:`~torchrl_grmpn.trainers.arm_planning.plan_arm_motion`).
+:func:`~torchrl_grmpn.planning.plan_arm_motion`).
 
 Examples:
     >>> import numpy as np
@@ -29,6 +29,7 @@ from typing import Tuple
 import numpy as np
 
 from torchrl_grmpn.domains.baxter.fcl_checker import FCLChecker
+from torchrl_grmpn.domains.baxter.prm import prm_star_k
 from torchrl_grmpn.domains.baxter.scene import Scene
 
 __all__ = ["ompl_prm_star", "ompl_prm_star_solve", "OMPLSolution"]
@@ -117,7 +118,6 @@ def ompl_prm_star(
             dst.append(int(w))
     if len(fixed):
         # connect the fixed states like PRM* connects a query: k nearest milestones, OMPL's motion check
-        from torchrl_grmpn.domains.baxter.prm import prm_star_k
 
         def state(q):
             return _state(space, q)
