@@ -45,7 +45,7 @@ def test_metrics_are_bounded_on_arbitrary_logits(examples):
 def test_the_exact_planner_scores_one(examples):
     """The expert's policy scores Acc = Succ = %Opt = 1, Diff = 0; so does greedy on the exact
     Q-values c_ij + d(j) where every cost is positive (with zero-cost ties greedy may loop: a -> b -> a
-    at cost 0, which Succ rightly counts as a failure)."""
+    at cost 0, which Succ rightly counts as a failure, "loops" reports, and Acc counts wrong on the cycle)."""
 
     @fuzz_settings(examples)
     @given(graph_batches(max_graphs=3, max_nodes=8), st.sampled_from([0.0, 0.1, 3.0]))
@@ -59,11 +59,18 @@ def test_the_exact_planner_scores_one(examples):
         expert = torch.where(optimal, 1.0, -1.0).masked_fill(~mask, -math.inf)
         expert.scatter_add_(-1, action.clamp(min=0).unsqueeze(-1), (action >= 0).unsqueeze(-1).float())
         positive = bool((gb.get(K.EDGE_COST)[mask] > 0).all())
+        # the metrics read float32 logits: where that rounding ties a worse slot with the best, greedy on q
+        # may take it (an excess of ~1e-7 relative, beyond the 1e-9 tie tolerance), so q is not exact there
+        top32 = q.float() == q.float().max(-1, keepdim=True).values
+        merged = bool((top32 & (q < q.max(-1, keepdim=True).values)).any())
         for name, logits in (("expert", expert), ("q", q)):
+            if name == "q" and merged:
+                continue
             m = tg.metrics.evaluate(logits, gb, threshold=threshold)
             if not m["num_nodes"]:
                 continue
-            assert m["acc"] == 1.0, name
+            assert m["loops"] == 0.0 or (name == "q" and not positive), (name, m)
+            assert (m["acc"] == 1.0) == (m["loops"] == 0.0), (name, m)  # every move optimal: only cycles are wrong
             if name == "expert" or positive:
                 assert m["succ"] == 1.0 and m["opt"] == 1.0, (name, m)
                 assert m["diff_grmpn"] == pytest.approx(0.0, abs=1e-5), name

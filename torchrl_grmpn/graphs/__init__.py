@@ -9,6 +9,7 @@ from torchrl_grmpn.graphs.expert import (cost_to_go, cost_through_slots, expert_
                                          with_expert)
 from torchrl_grmpn.graphs.pyg import HAS_PYG, from_pyg, to_pyg
 from torchrl_grmpn.graphs.validation import check_graph_batch
+from torchrl_grmpn.graphs.walk import GreedyWalk, greedy_walk
 
 __all__ = [
     "keys",
@@ -34,4 +35,6 @@ __all__ = [
     "to_pyg",
     "from_pyg",
     "HAS_PYG",
+    "GreedyWalk",
+    "greedy_walk",
 ]

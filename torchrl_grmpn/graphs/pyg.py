@@ -112,7 +112,8 @@ def from_pyg(data: Any, goal: int | None = None, *, with_expert: bool = False) -
     ``expert_cost`` [E] the expert's hidden cost ``("expert","cost")`` and ``demo_next`` [n] the
     recorded routes ``("demo","next")`` (with ``("demo","mask")``). Duplicate edges are merged
     with the minimum cost (keeping that copy's features and expert cost) and self-loops are dropped,
-    as in :func:`~torchrl_grmpn.graphs.from_edge_list`. The goal comes from ``data.goal`` or ``goal``.
+    as in :func:`~torchrl_grmpn.graphs.from_edge_list`; duplicate points and zero-cost edges are kept and
+    planned through, as there. The goal comes from ``data.goal`` or ``goal``.
 
     Args:
         data: a ``torch_geometric.data.Data`` or ``Batch``.

@@ -11,7 +11,7 @@ r"""Plan a Baxter right-arm motion with a learned graph planner, checked exactly
 
    .. math:: v_{t+1} = \mathcal N(v_t)\bigl[\arg\max_k \ell_{v_t k}\bigr], \qquad v_0 = 0,
 
-   until the goal, a dead end or a revisit (:func:`~torchrl_grmpn.planning.graph.greedy_path`;
+   until the goal, a dead end or a revisit (:func:`~torchrl_grmpn.graphs.greedy_walk`;
    :mod:`~torchrl_grmpn.planning.arm.rollout`);
 3. **exact check** (:mod:`~torchrl_grmpn.planning.arm.check`): every state of the joint path at the edge resolution
    (:func:`~torchrl_grmpn.domains.baxter.prm.motion_states`: each joint moves at most ``resolution`` of
@@ -108,6 +108,8 @@ class ArmPlan:
         dijkstra_path: ``[T', 7]`` Dijkstra's motion; dijkstra_nodes: its roadmap nodes.
         ompl_path: ``[T'', 7]`` OMPL's raw solution, or ``None``.
         fallback: ``None`` (the learned motion) or ``"dijkstra"`` (Dijkstra's, replacing a failed learned one).
+        learned_looped: the learned planner's greedy walk circled (it stops before the repeat,
+            :func:`torchrl_grmpn.graphs.greedy_walk`: a returned motion never circles).
     """
 
     path: np.ndarray
@@ -134,6 +136,7 @@ class ArmPlan:
     dijkstra_nodes: list[int]
     ompl_path: np.ndarray | None = None
     fallback: str | None = None
+    learned_looped: bool = False
 
     @property
     def success(self) -> bool:
@@ -144,7 +147,7 @@ class ArmPlan:
         """The scalar fields (no paths) as plain Python values, e.g. for JSON."""
         keys = ("reached", "collision_free", "learned_reached", "learned_collision_free", "cost", "dijkstra_cost", "excess", "plan_time_s", "roadmap_time_s",
                 "dijkstra_time_s", "check_time_s", "ompl_cost", "ompl_time_s", "ompl_milestones", "steps",
-                "num_nodes", "num_edges", "checked_states", "fallback")
+                "num_nodes", "num_edges", "checked_states", "fallback", "learned_looped")
         return {"nodes": list(self.nodes), **{k: getattr(self, k) for k in keys}}
 
 
@@ -249,14 +252,15 @@ def plan_arm_motion(
     opt_cost = _length(opt_path)
 
     # 3. the learned plan: one forward pass, then the greedy rollout from node 0
-    nodes, reached, plan_time, ran = learned_rollout(net, td, steps=steps, anytime=anytime)
+    nodes, reached, plan_time, ran, looped = learned_rollout(net, td, steps=steps, anytime=anytime)
 
     # 4. the exact check
     t0 = time.perf_counter()
     states, free = checked_states(fcl, pos[nodes], resolution)
     used, learned = None, (bool(reached), free)
     if fallback == "dijkstra" and not (reached and free):
-        log.info("learned motion %s: Dijkstra's replaces it", "collides" if reached else "misses the goal")
+        log.info("learned motion %s: Dijkstra's replaces it",
+                 "collides" if reached else "loops" if looped else "misses the goal")
         nodes, reached, used = list(opt), True, "dijkstra"
         states, free = checked_states(fcl, opt_path, resolution)
     check_time = time.perf_counter() - t0
@@ -277,7 +281,7 @@ def plan_arm_motion(
         roadmap_time_s=roadmap_time, dijkstra_time_s=dijkstra_time, check_time_s=check_time,
         ompl_cost=o_cost, ompl_time_s=o_time, ompl_milestones=o_ms, steps=ran, num_nodes=len(pos),
         num_edges=len(edges) // 2, checked_states=len(states), dijkstra_path=opt_path,
-        dijkstra_nodes=[int(v) for v in opt], ompl_path=o_path, fallback=used,
+        dijkstra_nodes=[int(v) for v in opt], ompl_path=o_path, fallback=used, learned_looped=bool(looped),
     )
 
 

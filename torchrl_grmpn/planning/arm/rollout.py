@@ -2,7 +2,8 @@ r"""The learned plan on a roadmap: one forward pass of the planner, then its gre
 
 .. math:: v_{t+1} = \mathcal N(v_t)\bigl[\arg\max_k \ell_{v_t k}\bigr], \qquad v_0 = 0,
 
-until the goal, a dead end or a revisit (:func:`~torchrl_grmpn.planning.graph.greedy_path`).
+until the goal, a dead end or a revisit (:func:`~torchrl_grmpn.graphs.greedy_walk`: the walk stops before
+the repeat, so it never circles, and says that it looped).
 
 Shapes:
     - the graph batch ``batch_size=[1]`` with ``N`` nodes; the planner's ``"logits"`` ``[1, N, K]``.
@@ -16,10 +17,10 @@ from typing import Any, Callable
 import torch
 from tensordict import TensorDictBase
 
+from torchrl_grmpn import graphs as G
 from torchrl_grmpn.graphs import keys as K
 from torchrl_grmpn.modules.base import PlannerModule
 from torchrl_grmpn.planning.arm.inputs import _net_device
-from torchrl_grmpn.planning.graph import greedy_path
 
 __all__ = ["learned_rollout"]
 
@@ -27,8 +28,9 @@ log = logging.getLogger(__name__)
 
 
 def learned_rollout(net: Callable, td: TensorDictBase, *, steps: int | str | None,
-                    anytime: bool | None) -> tuple[list[int], bool, float, int | None]:
-    """The planner's greedy path from node 0 of ``td``: (nodes, reached, wall time of pass and rollout, steps run)."""
+                    anytime: bool | None) -> tuple[list[int], bool, float, int | None, bool]:
+    """The planner's greedy path from node 0 of ``td``: (nodes, reached, wall time of pass and rollout, steps run,
+    whether the walk looped)."""
     call: dict[str, Any] = {}
     if isinstance(net, PlannerModule):
         call["history"] = False
@@ -48,8 +50,9 @@ def learned_rollout(net: Callable, td: TensorDictBase, *, steps: int | str | Non
     if logits.shape != td.get(K.NBR).shape:
         raise ValueError(f"net's {K.LOGITS!r} have shape {list(logits.shape)}, the roadmap's slots "
                          f"{list(td.get(K.NBR).shape)}")
-    nodes, _, reached = greedy_path(logits, td, 0)
+    nodes, _, reached, looped = G.greedy_walk(logits, td, 0)
     plan_time = time.perf_counter() - t0
     ran = net.last_steps if isinstance(net, PlannerModule) else None
-    log.info("planner: %s in %.3f s (%s steps)", "reached" if reached else "missed", plan_time, ran)
-    return nodes, reached, plan_time, ran
+    log.info("planner: %s in %.3f s (%s steps)", "reached" if reached else "loops" if looped else "missed",
+             plan_time, ran)
+    return nodes, reached, plan_time, ran, looped
