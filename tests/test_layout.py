@@ -16,14 +16,8 @@ MAX_LINES = 450
 #: in-function imports of optional (or platform) dependencies: loaded where the part that needs them runs
 OPTIONAL = {"torch_geometric", "tensorboard", "wandb", "ompl", "fcntl", "yourdfpy", "pytorch_kinematics", "trimesh"}
 
-#: the in-function imports left in lower-floor files other helpers were editing during the layout change;
-#: (file, imported module) -> why. The lead clears these after merging.
-ALLOWED_IN_FUNCTION = {
-    ("data/writer.py", "torchrl_grmpn"): "__version__ for the manifest (writer.py: edited by another branch)",
-    ("data/writer.py", "torchrl_grmpn.progress"): "the progress bar (writer.py: edited by another branch)",
-    ("domains/registry.py", "importlib"): "imports the built-in generators on first use (registry.py: another branch)",
-    ("graphs/pyg.py", "torchrl_grmpn.graphs.expert"): "labels a converted PyG graph (pyg.py: another branch)",
-}
+#: in-function imports the project keeps on purpose, (file, imported module) -> why (none today)
+ALLOWED_IN_FUNCTION: dict[tuple[str, str], str] = {}
 
 #: deprecated re-exports kept at their old place; they import upwards by design
 SHIMS = {"torchrl_grmpn.trainers.planning", "torchrl_grmpn.trainers.arm_planning"}

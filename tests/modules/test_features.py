@@ -75,5 +75,6 @@ def test_planners_without_features_keep_their_keys_and_weights():
     for net in (tg.modules.BellmanGrMPN(), tg.modules.GrMPN()):
         assert K.NODE_X not in net.in_keys and K.EDGE_ATTR not in net.in_keys
     assert not any("perception" in name for name, _ in tg.modules.BellmanGrMPN().named_parameters())
-    for name in tg.list_pretrained():  # shipped checkpoints load into the new signatures unchanged
-        assert K.NODE_X not in tg.load_pretrained(name).in_keys
+    for name in tg.list_pretrained():  # shipped checkpoints load; those that read no features read no x
+        net = tg.load_pretrained(name)
+        assert (K.NODE_X in net.in_keys) == bool(getattr(net.module, "node_features", 0))

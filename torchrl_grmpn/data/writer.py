@@ -31,8 +31,10 @@ from typing import Any, Iterable, Iterator, Mapping
 
 import numpy as np
 
+from torchrl_grmpn import __version__
 from torchrl_grmpn.domains.registry import GraphSample, get_generator
 from torchrl_grmpn.data.collate import collate, sizes
+from torchrl_grmpn.progress import progress_bar
 from torchrl_grmpn.data.manifest import (
     FORMAT,
     FORMAT_VERSION,
@@ -279,8 +281,6 @@ def generate(
 
 def _generate_locked(out, config, counts, per_split, generator, seed, workers, start_method, chunk_size,
                      progress, overwrite) -> Path:
-    from torchrl_grmpn.progress import progress_bar
-
     if out.exists():
         try:
             man = read_manifest(out)
@@ -316,8 +316,6 @@ def _generate_locked(out, config, counts, per_split, generator, seed, workers, s
             Kk = max(max(r[2] for r in items), 1)
             stored.update(_write_split([r[0] for r in items], N, Kk, tmp / s, chunk_size))
             split_info[s] = {"count": len(items), "num_nodes": int(N), "num_slots": int(Kk), "params": per_split[s]}
-        from torchrl_grmpn import __version__
-
         manifest = {
             "format": FORMAT,
             "format_version": FORMAT_VERSION,

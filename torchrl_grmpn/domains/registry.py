@@ -8,6 +8,7 @@ and marks the demonstration trajectories that start at ``demo_starts``.
 """
 from __future__ import annotations
 
+import importlib
 from dataclasses import dataclass, field
 from typing import Callable, Dict, Optional
 
@@ -77,8 +78,6 @@ _BUILTIN = ("maze", "irregular", "prm2d", "baxter", "families", "terrain", "terr
 
 def _load_builtin() -> None:
     # importing a domain module registers its generators
-    import importlib
-
     for name in _BUILTIN:
         try:
             importlib.import_module(f"torchrl_grmpn.domains.{name}")

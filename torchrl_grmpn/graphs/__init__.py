@@ -1,7 +1,8 @@
 """Graph batches: the padded neighbour-list schema, conversions, and the Dijkstra expert."""
 from torchrl_grmpn.graphs import keys
 from torchrl_grmpn.graphs.batching import pad, stack, trim
-from torchrl_grmpn.graphs.build import from_edge_list, from_networkx, from_scipy, to_edge_list, to_networkx
+from torchrl_grmpn.graphs.build import from_edge_list, from_scipy, to_edge_list
+from torchrl_grmpn.graphs.networkx_conversion import from_networkx, to_networkx
 from torchrl_grmpn.graphs.demos import demo_slots, from_paths
 from torchrl_grmpn.graphs.flat import from_flat, to_flat
 from torchrl_grmpn.graphs.hops import goal_hops

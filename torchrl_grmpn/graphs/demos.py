@@ -21,7 +21,7 @@ import torch
 from tensordict import TensorDictBase
 
 from torchrl_grmpn.graphs import keys as K
-from torchrl_grmpn.graphs.build import from_networkx
+from torchrl_grmpn.graphs.networkx_conversion import from_networkx
 from torchrl_grmpn.graphs.validation import check_graph_batch
 
 __all__ = ["from_paths", "demo_slots"]

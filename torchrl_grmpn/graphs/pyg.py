@@ -21,6 +21,7 @@ from tensordict import TensorDictBase
 from torchrl_grmpn.graphs import keys as K
 from torchrl_grmpn.graphs.batching import stack
 from torchrl_grmpn.graphs.build import from_edge_list
+from torchrl_grmpn.graphs.expert import with_expert as label_with_expert
 from torchrl_grmpn.graphs.flat import to_flat
 from torchrl_grmpn.graphs.validation import check_graph_batch
 
@@ -181,7 +182,5 @@ def from_pyg(data: Any, goal: int | None = None, *, with_expert: bool = False) -
             raise type(err)(f"data[{idx}]: {err}") from err
     out = stack(graphs)
     if with_expert:
-        from torchrl_grmpn.graphs.expert import with_expert as _label
-
-        out = _label(out)
+        out = label_with_expert(out)
     return out

@@ -5,7 +5,7 @@ name: prm2d_clearance_200
 generator: prm2d_clearance
 params: {num_nodes: 200, weight: 4.0, scale: 0.05, cost_resolution: 0.005, num_rays: 8, max_range: 0.25,
          min_obstacles: 4, max_obstacles: 10, robot_radius: 0.0, resolution: 0.005, planner: batched}
-splits: {train: 2000, val: 200, test: 200, test800: 200}
+splits: {train: 500, val: 50, test: 100, test800: 50}
 split_params: {test800: {num_nodes: 800}}
 seed: 0
 root: data/prm2d_clearance_200

@@ -152,7 +152,7 @@ def prm2d_clearance(
 
     Shapes:
         - **output**: ``pos`` ``[N, 2]``; ``x`` ``[N, num_rays]``; ``cost`` (length) and ``expert_cost``
-          ``[E]``; ``extra`` as for ``prm2d``
+          ``[E]``; ``edge_attr`` ``[E, 1]`` (the length, in workspace units); ``extra`` as for ``prm2d``
 
     Examples:
         >>> s = prm2d_clearance(np.random.default_rng(0), num_nodes=40)
@@ -163,4 +163,7 @@ def prm2d_clearance(
     scene = Scene.from_extra(s.extra)
     s.expert_cost = clearance_cost(s.pos, s.edges, scene, weight, scale, float(s.extra["robot_radius"][0]), cost_resolution)
     s.x = range_readings(s.pos, scene, num_rays, max_range)
+    # the edge's length in workspace units, as observed: a planner that measures costs in units of each
+    # roadmap's mean edge (GrMPN-BF) still knows how far an edge reaches beside the sensors' fixed range
+    s.edge_attr = np.asarray(s.cost, dtype=np.float64)[:, None].copy()
     return s

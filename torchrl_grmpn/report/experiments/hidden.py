@@ -50,7 +50,8 @@ from torchrl_grmpn.trainers.evaluation import planner_logits
 from torchrl_grmpn.trainers.imitation import as_graph_batch
 from torchrl_grmpn.trainers.run import run_training
 
-__all__ = ["HiddenRow", "HIDDEN_ROWS", "MARKER", "row_config", "dijkstra_logits", "cost_error", "evaluate_row",
+__all__ = ["HiddenRow", "HIDDEN_ROWS", "MARKER", "row_config", "dijkstra_logits", "cost_error", "learned_cost_ratio",
+           "evaluate_row",
            "run_hidden", "hidden_markdown", "cost_figure", "route_figure", "write_section"]
 
 log = logging.getLogger(__name__)
@@ -76,6 +77,13 @@ HIDDEN_ROWS = (
     HiddenRow("Terrain, Tobler hiking time", "GrMPN-BF", "hidden_grmpn_bf_terrain",
               (("16×16 (train)", "test"), ("32×32 (4×)", "test32"), ("64×64 (16×)", "test64"),
                ("128×128 (64×)", "test128"), ("256×256 (256×)", "test256"), ("64×64, steeper family", "steep64"))),
+    HiddenRow("Terrain types, noisy colours", "GrMPN-BF", "hidden_grmpn_bf_terrain_types",
+              (("12×12 (train)", "test"), ("18×18", "test18"), ("24×24 (4×)", "test24"), ("30×30", "test30"),
+               ("96×96 (64×)", "test96"))),
+    HiddenRow("Clearance from obstacles, range sensors", "GrMPN-BF", "hidden_grmpn_bf_clearance",
+              (("200 nodes (train)", "test"), ("800 nodes (4×)", "test800"))),
+    HiddenRow("Swamp probe (4× cost in half the square)", "GrMPN-BF", "hidden_grmpn_bf_swamp",
+              (("15 nodes (train)", "test"), ("60 nodes (4×)", "test60"))),
 )
 
 
@@ -127,6 +135,28 @@ def cost_error(net: BellmanGrMPN, gb: TensorDictBase, batch_size: int = 16) -> d
                                                                      else e[torch.randperm(e.numel())[:2 ** 24]].quantile(0.9))}
 
 
+def learned_cost_ratio(net: BellmanGrMPN, gb: TensorDictBase, batch_size: int = 16) -> float | None:
+    r"""Where the expert's cost is one of two multiples of the given cost (the swamp: 1× and 4×), the ratio of the
+    median learned factors :math:`\hat c / c` of the dearer and the cheaper edges; ``None`` for other domains.
+
+    The true answer is the ratio of the two multiples (4 for the swamp), whatever unit the learned costs have.
+    """
+    learned, factor = [], []
+    with torch.no_grad():
+        for start in range(0, gb.batch_size[0], batch_size):
+            chunk = gb[start:start + batch_size]
+            m = chunk.get(K.NBR_MASK) & (chunk.get(K.EDGE_COST) > 0)
+            lc = learned_edge_costs(net, chunk.exclude(K.EXPERT, "demo")).double()[m]
+            given = chunk.get(K.EDGE_COST).double()[m]
+            learned.append(lc / given)
+            factor.append(chunk.get(K.EXPERT_COST).double()[m] / given)
+    learned, factor = torch.cat(learned), torch.cat(factor).round(decimals=6)
+    levels = factor.unique()
+    if len(levels) != 2:
+        return None
+    return float(learned[factor == levels[1]].median() / learned[factor == levels[0]].median())
+
+
 def evaluate_row(row: HiddenRow, net, splits: Mapping[str, TensorDictBase]) -> dict[str, Any]:
     """Learned planner, Dijkstra on the given cost and Dijkstra on the true cost, on every set of ``row``."""
     out = {}
@@ -139,6 +169,7 @@ def evaluate_row(row: HiddenRow, net, splits: Mapping[str, TensorDictBase]) -> d
                  "true": metrics.evaluate(dijkstra_logits(gb, "true"), gb, threshold=row.threshold)}
         if isinstance(net, BellmanGrMPN):
             entry.update(cost_error(net, gb))
+            entry["cost_ratio"] = learned_cost_ratio(net, gb)
         out[label] = entry
         log.info("%s / %s / %s: learned Acc %.4f Succ %.4f, given-cost Dijkstra Succ %.4f", row.domain, row.planner,
                  label, learned["acc"], learned["succ"], entry["given"]["succ"])

@@ -1,0 +1,39 @@
+# @package _global_
+# GrMPN-BF (ours) on hidden costs: terrain types seen through noisy colours (issue 36). A cell's cost is its
+# type's, which the planner must read from its own colour and its neighbours' (4 rounds of perception over the
+# colours and their differences along an edge). Trained on 12x12 maps only; shipped as grmpn-bf-terrain-types.
+defaults:
+  - /trainer/grmpn_imitation@trainer
+  - override /env: terrain_types12
+  - override /model: grmpn_bf
+  - _self_
+model:
+  steps: auto
+  hidden: 32
+  node_inputs: goal
+  edge_inputs: cost
+  node_features: 3
+  feature_inputs: node+diff
+  perception_layers: 4
+  cost_range: 3.0
+loss:
+  nodes: all
+  deep_supervision: false
+  target: optimal
+trainer:
+  optimizer: adam
+  lr: 0.003
+  lr_schedule: cosine
+  batch_size: 16
+  epochs: 10
+  patience: 10
+  threshold: 5%
+  exp_name: hidden_grmpn_bf_terrain_types
+  log_dir: runs/hidden/hidden_grmpn_bf_terrain_types/logs
+  checkpoint_dir: runs/hidden/hidden_grmpn_bf_terrain_types
+test_sets:
+  val30: {env: terrain_types12, split: val30, steps: auto}
+  test18: {env: terrain_types12, split: test18, steps: auto}
+  test24: {env: terrain_types12, split: test24, steps: auto}
+  test30: {env: terrain_types12, split: test30, steps: auto}
+  test96: {env: terrain_types12, split: test96, steps: auto}
