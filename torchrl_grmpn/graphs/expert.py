@@ -58,6 +58,15 @@ def expert_edge_cost(td: TensorDictBase) -> torch.Tensor:
     return td.get(K.EDGE_COST) if cost is None else cost
 
 
+def _repeats_a_neighbour(nbr: torch.Tensor, mask: torch.Tensor) -> bool:
+    """Whether some node lists one neighbour in two real slots (``[B, N, K]`` inputs)."""
+    if nbr.shape[-1] < 2:
+        return False
+    ids = torch.where(mask, nbr, -1 - torch.arange(nbr.shape[-1], device=nbr.device))  # empty slots never match
+    ids = ids.sort(-1).values
+    return bool((ids[..., 1:] == ids[..., :-1]).any())
+
+
 def _reversed(td: TensorDictBase):
     """The block-diagonal reversed adjacency (CSR, float64) and the global goal indices."""
     nbr, mask = td.get(K.NBR), td.get(K.NBR_MASK)
@@ -66,12 +75,15 @@ def _reversed(td: TensorDictBase):
     src = (b * N + i).numpy()
     dst = (b * N + nbr[b, i, k]).numpy()
     w = expert_edge_cost(td)[b, i, k].double().numpy()
-    # reversed graph: an edge i -> j becomes j -> i; duplicates keep the minimum cost
-    order = np.lexsort((w, src, dst))
-    dst, src, w = dst[order], src[order], w[order]
-    first = np.ones(len(w), dtype=bool)
-    first[1:] = (dst[1:] != dst[:-1]) | (src[1:] != src[:-1])
-    rev = sp.csr_matrix((w[first], (dst[first], src[first])), shape=(B * N, B * N))
+    # reversed graph: an edge i -> j becomes j -> i; duplicates keep the minimum cost. The builders never
+    # store a neighbour twice, so the sort that finds duplicates runs only for a batch that does
+    if _repeats_a_neighbour(nbr, mask):
+        order = np.lexsort((w, src, dst))
+        dst, src, w = dst[order], src[order], w[order]
+        first = np.ones(len(w), dtype=bool)
+        first[1:] = (dst[1:] != dst[:-1]) | (src[1:] != src[:-1])
+        dst, src, w = dst[first], src[first], w[first]
+    rev = sp.csr_matrix((w, (dst, src)), shape=(B * N, B * N))
     goals = (torch.arange(B) * N + td.get(K.GOAL)).numpy()
     return rev, goals
 

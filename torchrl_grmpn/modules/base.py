@@ -16,6 +16,9 @@ that iteration and decides, per call, how many steps run and what is kept:
 - ``warmup=n`` first runs :math:`n` steps without gradient and returns the :math:`k` steps after
   them (progressive training: the update learns to improve a state that iteration reached, not a
   step index);
+- a core that converges and can solve its fixed point at once (:meth:`PlannerCore._solve`) does so where
+  only the fixed point is wanted (``steps="auto"``, ``history=False``, no gradient): GrMPN-BF then costs one
+  Dijkstra on its learned costs instead of one sweep over every edge per hop of the longest path;
 - ``anytime=True`` keeps, at every node, the move of the step whose policy reaches the goal at the
   lowest exact cost so far (:mod:`~torchrl_grmpn.modules.anytime`): more steps never make the greedy
   walk costlier, and ``steps="auto"`` then stops once that cost has stopped falling.
@@ -119,7 +122,14 @@ class PlannerCore(nn.Module):
             if t is None:
                 raise KeyError(f"{type(self).__name__}: input {i} of the graph batch is missing")
         lead, flat = self.flatten_graphs(tensors)
-        outs = self._drive(self._iterate(*flat), flat, steps, history, warmup, anytime)
+        solve = (steps == "auto" and self.converges and history is False and not warmup and not anytime
+                 and not torch.is_grad_enabled())
+        solved = self._solve(*flat) if solve else None
+        if solved is not None:  # the fixed point at once, as inference wants it
+            v, lg, self.last_steps = solved
+            outs = (v, v.unsqueeze(1), lg, lg.unsqueeze(1))
+        else:
+            outs = self._drive(self._iterate(*flat), flat, steps, history, warmup, anytime)
         if len(lead) == 1:
             return outs
         return tuple(o.reshape(*lead, *o.shape[1:]) for o in outs)
@@ -182,6 +192,16 @@ class PlannerCore(nn.Module):
                 break
         self.last_steps = t
         return v, torch.stack(values, 1), lg, torch.stack(logits, 1)
+
+    def _solve(self, *tensors: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, int] | None:
+        """The outputs at the fixed point, computed at once: ``(value [B, N], logits [B, N, K], steps)``, or ``None``.
+
+        A core that :attr:`converges` may solve its fixed point directly (GrMPN-BF: Dijkstra on its learned
+        costs); :meth:`forward` asks for it only where nothing but the fixed point is wanted (``steps="auto"``,
+        ``history=False``, no warm-up, no anytime, no gradient). ``steps`` is the number of steps the iteration
+        would have run. The default solves nothing, and the iteration runs.
+        """
+        return None
 
     def _iterate(self, *tensors: torch.Tensor) -> Iterator[tuple[torch.Tensor, torch.Tensor]]:  # pragma: no cover
         """Encode the graph now; return an iterator of ``(value [B, N], logits [B, N, K])`` after each step.

@@ -73,6 +73,7 @@ from torchrl_grmpn.modules.features import (
     parse_feature_inputs,
     split_observed,
 )
+from torchrl_grmpn.modules.fixed_point import bellman_fixed_point, prefer_slot
 from torchrl_grmpn.modules.inputs import edge_input_dim, edge_inputs, node_input_dim, node_inputs
 from torchrl_grmpn.modules.mlp import MLP
 from torchrl_grmpn.modules.ops import flat_index, gather_nodes, mean_edge_cost
@@ -195,13 +196,32 @@ class BellmanGrMPNCore(PlannerCore):
         costs[b, i, k] = cost[b, i, k].clamp_min(0) * factor
         return costs, unit
 
+    @staticmethod
+    def _floor(costs: torch.Tensor, node_mask: torch.Tensor) -> torch.Tensor:
+        """:math:`-M` ``[B, 1]``, below the value of every simple path of the graph (no gradient)."""
+        with torch.no_grad():
+            return -(node_mask.sum(1).to(costs.dtype) * costs.flatten(1).amax(1) + 1.0).view(-1, 1)
+
+    def _solve(self, pos, node_mask, nbr, nbr_mask, edge_cost, goal, *observed):
+        """The fixed point by Dijkstra on :math:`\\hat c` (:func:`~torchrl_grmpn.modules.fixed_point.bellman_fixed_point`).
+
+        Values are those of the iteration to float rounding; the slot of Dijkstra's acyclic optimal move is
+        lifted just above the node's largest logit (:func:`~torchrl_grmpn.modules.fixed_point.prefer_slot`), so
+        the greedy policy is that move, optimal under :math:`\\hat c`, and never circles.
+        """
+        costs, unit = self.edge_costs(pos, node_mask, nbr, nbr_mask, edge_cost, goal, *observed)
+        dist, action, steps = bellman_fixed_point(costs, nbr, nbr_mask, node_mask, goal)
+        floor = self._floor(costs, node_mask)
+        v = torch.where(torch.isfinite(dist), -dist, floor.double()).to(costs.dtype)
+        q = gather_nodes(v, flat_index(nbr), nbr.shape) - costs
+        logits = prefer_slot((q / self.log_temperature.exp()).masked_fill(~nbr_mask, float("-inf")), action)
+        return v * unit.view(-1, 1) * node_mask.to(costs.dtype), logits, steps
+
     def _iterate(self, pos, node_mask, nbr, nbr_mask, edge_cost, goal, *observed):
         B, N, K = nbr.shape
         costs, unit = self.edge_costs(pos, node_mask, nbr, nbr_mask, edge_cost, goal, *observed)
         index = flat_index(nbr)
-        with torch.no_grad():  # below the value of every simple path of the graph
-            floor = -(node_mask.sum(1).to(costs.dtype) * costs.flatten(1).amax(1) + 1.0)
-        floor = floor.view(B, 1)
+        floor = self._floor(costs, node_mask)
         is_goal = torch.nn.functional.one_hot(goal, N).bool()
         scale = unit.view(B, 1) * node_mask.to(costs.dtype)
         temperature = self.log_temperature.exp()

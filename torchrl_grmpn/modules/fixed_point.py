@@ -21,7 +21,7 @@ from tensordict import TensorDict
 from torchrl_grmpn.graphs import keys as K
 from torchrl_grmpn.graphs.expert import with_expert
 
-__all__ = ["bellman_fixed_point", "tree_depth"]
+__all__ = ["bellman_fixed_point", "tree_depth", "prefer_slot"]
 
 
 def tree_depth(nbr: torch.Tensor, action: torch.Tensor, goal: torch.Tensor) -> torch.Tensor:
@@ -74,3 +74,25 @@ def bellman_fixed_point(costs: torch.Tensor, nbr: torch.Tensor, nbr_mask: torch.
     action = graph.get(K.EXPERT_ACTION)
     depth = tree_depth(nbr, action, goal)
     return graph.get(K.EXPERT_DIST), action, int(depth.max()) + 1 if depth.numel() else 1
+
+
+def prefer_slot(logits: torch.Tensor, slot: torch.Tensor) -> torch.Tensor:
+    """``logits`` ``[B, N, K]`` with ``slot`` ``[B, N]`` (``-1``: none) lifted one ulp above the node's largest logit.
+
+    Where ``slot`` is already the largest this is one ulp, as
+    :func:`~torchrl_grmpn.modules.bellman.keep_predecessor`; where float rounding left it an ulp or two below a
+    tied slot, it is lifted past it, so the arg-max is ``slot`` either way. The lift is a constant: gradients are
+    those of ``logits``.
+
+    Examples:
+        >>> lg = torch.tensor([[[-1.0, -1.0000001], [0.5, -2.0]]])
+        >>> prefer_slot(lg, torch.tensor([[1, -1]])).argmax(-1).tolist()
+        [[1, 0]]
+    """
+    has = slot >= 0
+    index = slot.clamp_min(0).unsqueeze(-1)
+    kept = logits.detach().gather(-1, index)
+    top = torch.maximum(logits.detach().amax(-1, keepdim=True), kept)
+    lift = torch.nextafter(top, torch.full_like(top, float("inf"))) - kept
+    lift = torch.where(has.unsqueeze(-1) & torch.isfinite(lift), lift, torch.zeros_like(lift))
+    return logits + torch.zeros_like(logits).scatter(-1, index, lift)
