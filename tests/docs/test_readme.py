@@ -33,6 +33,11 @@ def test_readme_arm_example_runs(capsys):
     assert "Dijkstra" in out and "OMPL" in out and "reached" in out
 
 
+def test_readme_terrain_example_runs(capsys):
+    out = _run_readme_block("Learn a cost from demonstrations", capsys)
+    assert "learned" in out and "naive" in out and "fastest" in out and "goal not reached" not in out
+
+
 def test_summary_blocks_are_generated_from_the_results_tables():
     results = RESULTS.read_text()
     for path in (README, RESULTS):

@@ -71,19 +71,21 @@ class HiddenRow:
     preset: str
     sets: tuple[tuple[str, str], ...]
     threshold: str = "5%"
+    figure_split: str = "test"  # the split whose first graph the route figure draws
 
 
 HIDDEN_ROWS = (
     HiddenRow("Terrain, Tobler hiking time", "GrMPN-BF", "hidden_grmpn_bf_terrain",
               (("16×16 (train)", "test"), ("32×32 (4×)", "test32"), ("64×64 (16×)", "test64"),
-               ("128×128 (64×)", "test128"), ("256×256 (256×)", "test256"), ("64×64, steeper family", "steep64"))),
+               ("128×128 (64×)", "test128"), ("256×256 (256×)", "test256"), ("64×64, steeper family", "steep64")),
+              figure_split="test64"),
     HiddenRow("Terrain types, noisy colours", "GrMPN-BF", "hidden_grmpn_bf_terrain_types",
               (("12×12 (train)", "test"), ("18×18", "test18"), ("24×24 (4×)", "test24"), ("30×30", "test30"),
-               ("96×96 (64×)", "test96"))),
+               ("96×96 (64×)", "test96")), figure_split="test30"),
     HiddenRow("Clearance from obstacles, range sensors", "GrMPN-BF", "hidden_grmpn_bf_clearance",
-              (("200 nodes (train)", "test"), ("800 nodes (4×)", "test800"))),
+              (("200 nodes (train)", "test"), ("800 nodes (4×)", "test800")), figure_split="test"),
     HiddenRow("Swamp probe (4× cost in half the square)", "GrMPN-BF", "hidden_grmpn_bf_swamp",
-              (("15 nodes (train)", "test"), ("60 nodes (4×)", "test60"))),
+              (("15 nodes (train)", "test"), ("60 nodes (4×)", "test60")), figure_split="test60"),
 )
 
 
@@ -109,7 +111,8 @@ def dijkstra_logits(gb: TensorDictBase, cost: str) -> torch.Tensor:
     """
     if cost not in ("given", "true"):
         raise ValueError(f"cost must be 'given' or 'true', got {cost!r}")
-    graph = gb.exclude(K.EXPERT, "demo")
+    graph = gb.exclude(K.EXPERT, "demo").clone(recurse=False)
+    graph.set(K.GRAPH, gb.get(K.GRAPH).clone(recurse=False))  # a new ("graph") level: gb keeps its own costs
     if cost == "true":
         graph.set(K.EDGE_COST, gb.get(K.EXPERT_COST) if K.EXPERT_COST in gb.keys(True) else gb.get(K.EDGE_COST))
     action = with_expert(graph).get(K.EXPERT_ACTION)
@@ -150,7 +153,7 @@ def learned_cost_ratio(net: BellmanGrMPN, gb: TensorDictBase, batch_size: int = 
             given = chunk.get(K.EDGE_COST).double()[m]
             learned.append(lc / given)
             factor.append(chunk.get(K.EXPERT_COST).double()[m] / given)
-    learned, factor = torch.cat(learned), torch.cat(factor).round(decimals=6)
+    learned, factor = torch.cat(learned), torch.cat(factor).round(decimals=3)
     levels = factor.unique()
     if len(levels) != 2:
         return None
@@ -193,7 +196,7 @@ def run_hidden(out: str | os.PathLike = "docs/hidden.json", *, root: str = "runs
         splits = {k: as_graph_batch(v, k) for k, v in load_splits(cfg.env, names, workers=workers).items()}
         results[row.preset] = {"domain": row.domain, "planner": row.planner, "threshold": row.threshold,
                                "sets": evaluate_row(row, net, splits)}
-        write_text_atomic(out, json.dumps(results, indent=1, sort_keys=True))
+        write_text_atomic(out, json.dumps(results, indent=1))
     return results
 
 
@@ -202,17 +205,26 @@ def _pct(x: float) -> str:
 
 
 def hidden_markdown(results: Mapping[str, Any]) -> str:
-    """The results table: per row and test set, the learned planner beside the two Dijkstras."""
+    """The results table: per row and test set, the learned planner beside the two Dijkstras.
+
+    ``cost ratio`` is :func:`learned_cost_ratio` where the domain has two cost levels (the swamp: true 4).
+    """
     lines = ["| domain | planner | test set | nodes | Acc | Succ | %Opt | Dijkstra, given cost: Acc / Succ | "
-             "Dijkstra, true cost: Acc / Succ | learned cost error, mean / p90 |",
-             "|---|---|---|---|---|---|---|---|---|---|"]
-    for preset, r in results.items():
-        for label, e in r["sets"].items():
+             "Dijkstra, true cost: Acc / Succ | learned cost error, mean / p90 | cost ratio |",
+             "|---|---|---|---|---|---|---|---|---|---|---|"]
+    order = [row.preset for row in HIDDEN_ROWS]
+    for preset in sorted(results, key=lambda p: order.index(p) if p in order else len(order)):
+        r = results[preset]
+        row = next((row for row in HIDDEN_ROWS if row.preset == preset), None)
+        labels = [label for label, _ in row.sets if label in r["sets"]] if row else list(r["sets"])
+        for label in labels:
+            e = r["sets"][label]
             err = f"{100 * e['cost_err_mean']:.1f}% / {100 * e['cost_err_p90']:.1f}%" if "cost_err_mean" in e else "-"
             m, g, t = e["learned"], e["given"], e["true"]
+            ratio = "-" if e.get("cost_ratio") is None else f"{e['cost_ratio']:.2f}"
             lines.append(f"| {r['domain']} | {r['planner']} | {label} | {e['nodes']} | {_pct(m['acc'])} | "
                          f"{_pct(m['succ'])} | {_pct(m['opt'])} | {_pct(g['acc'])} / {_pct(g['succ'])} | "
-                         f"{_pct(t['acc'])} / {_pct(t['succ'])} | {err} |")
+                         f"{_pct(t['acc'])} / {_pct(t['succ'])} | {err} | {ratio} |")
     return "\n".join(lines)
 
 
@@ -241,12 +253,17 @@ def cost_figure(rows: Sequence[HiddenRow], path: str | os.PathLike, *, root: str
 
 
 def route_figure(rows: Sequence[HiddenRow], path: str | os.PathLike, *, root: str = "runs") -> pathlib.Path:
-    """One map per row (its largest test set that draws quickly): the naive, learned and optimal routes."""
-    fig, axes = plt.subplots(1, len(rows), figsize=(5.2 * len(rows), 5), squeeze=False)
-    for ax, row in zip(axes[0], rows):
+    """One map per row (the first graph of its ``figure_split``): the naive, learned and optimal routes."""
+    cols = min(2, len(rows))
+    fig, axes = plt.subplots((len(rows) + cols - 1) // cols, cols, figsize=(6.2 * cols, 5.6 * ((len(rows) + cols - 1) // cols)),
+                             squeeze=False)
+    for ax in axes.flat[len(rows):]:
+        ax.set_visible(False)
+    for ax, row in zip(axes.flat, rows):
         cfg = row_config(row, root)
         net = selected_model(cfg)
-        label, split = next(((lab, s) for lab, s in row.sets if "64" in s), row.sets[0])
+        split = row.figure_split
+        label = next((lab for lab, s in row.sets if s == split), split)
         gb = as_graph_batch(load_splits(cfg.env, (split,))[split], split)[:1]
         logits = planner_logits(net, gb, steps="auto")
         start = farthest_start(gb)
@@ -256,7 +273,7 @@ def route_figure(rows: Sequence[HiddenRow], path: str | os.PathLike, *, root: st
             node = int(nbr[node, slot[node]])
             path_nodes.append(node)
         _PLOTS[cfg.env.generator](gb, start, learned=path_nodes, ax=ax)
-        ax.set_title(f"{row.domain}: {label}")
+        ax.set_title(f"{row.domain}\n{label}", fontsize=10)
     return save_figure(fig, path)
 
 

@@ -1,0 +1,48 @@
+"""The hidden-cost experiment's parts: the two Dijkstra baselines, the learned-cost scores and the table."""
+from __future__ import annotations
+
+import numpy as np
+import torch
+
+import torchrl_grmpn as tg
+from torchrl_grmpn.domains.probes import swamp
+from torchrl_grmpn.data.collate import collate
+from torchrl_grmpn.graphs import keys as K
+from torchrl_grmpn.report.experiments.hidden import (HIDDEN_ROWS, cost_error, dijkstra_logits, hidden_markdown,
+                                                     learned_cost_ratio)
+
+
+def _hand_case():
+    # 0 -> 2 directly is shortest (1.5) but slow (5); 0 -> 1 -> 2 is the expert's way (2)
+    return tg.graphs.from_edge_list([[0, 1], [1, 2], [0, 2]], cost=[1.0, 1.0, 1.5], goal=2, expert_cost=[1.0, 1.0, 5.0])
+
+
+def test_the_two_dijkstras_plan_on_the_given_and_on_the_true_cost_and_leave_the_batch_alone():
+    g = _hand_case()
+    before = g.get(K.EDGE_COST).clone()
+    given, true = dijkstra_logits(g, "given"), dijkstra_logits(g, "true")
+    assert torch.equal(g.get(K.EDGE_COST), before)
+    assert given.argmax(-1)[0, 0] == 1 and true.argmax(-1)[0, 0] == 0  # node 0's slots: [1, 2]
+    assert tg.metrics.evaluate(true, g, threshold="5%")["succ"] == 1.0
+    assert tg.metrics.evaluate(given, g, threshold="5%")["succ"] == 0.5  # node 0 pays 5 for an optimum of 2
+
+
+def test_an_untrained_planner_has_the_given_costs_so_its_learned_ratio_is_one_and_its_error_the_swamp_s():
+    rng = np.random.default_rng(0)
+    gb = tg.graphs.with_expert(collate([swamp(rng, num_nodes=30) for _ in range(4)]))
+    net = tg.modules.BellmanGrMPN(node_inputs="position", edge_inputs="cost")  # cost_init="given": the lengths
+    assert abs(learned_cost_ratio(net, gb) - 1.0) < 1e-5  # the true answer would be 4
+    err = cost_error(net, gb)
+    assert 0.0 < err["cost_err_mean"] and err["cost_err_p90"] >= err["cost_err_mean"] * 0.5
+
+
+def test_the_table_lists_rows_in_their_order_with_both_baselines():
+    m = {"acc": 0.5, "succ": 0.25, "opt": 0.125}
+    row = HIDDEN_ROWS[0]
+    results = {row.preset: {"domain": row.domain, "planner": row.planner, "threshold": "5%",
+                            "sets": {label: {"split": split, "nodes": 10, "graphs": 1, "learned": m, "given": m,
+                                             "true": m, "cost_err_mean": 0.1, "cost_err_p90": 0.2, "cost_ratio": None}
+                                     for label, split in reversed(row.sets)}}}
+    lines = hidden_markdown(results).splitlines()
+    assert [line.split(" | ")[2] for line in lines[2:]] == [label for label, _ in row.sets]
+    assert "| 50.00 | 25.00 | 12.50 | 50.00 / 25.00 | 50.00 / 25.00 | 10.0% / 20.0% | - |" in lines[2]
