@@ -46,7 +46,7 @@ predecessor, the best slot of the last step at which its value *strictly* rose,
     p^{(t)}_i = \begin{cases} \arg\max_k q^{(t)}_{ik} & V^{(t)}_i > V^{(t-1)}_i \\
     p^{(t-1)}_i & \text{otherwise,} \end{cases}
 
-and its logit is raised by one ulp (:func:`keep_predecessor`), which decides exact ties and nothing
+and its logit is raised by one ulp (:func:`~torchrl_grmpn.modules.fixed_point.prefer_slot`), which decides exact ties and nothing
 else: :math:`q_{ip_i}` is always a largest :math:`q_{ik}` (the values only rise), so the arg-max is the
 predecessor, the values and the loss are those without the raise. The predecessor graph has no cycle at
 any step :math:`t`: along a kept move :math:`i \to j`, set at step :math:`t_i`,
@@ -78,7 +78,7 @@ from torchrl_grmpn.modules.inputs import edge_input_dim, edge_inputs, node_input
 from torchrl_grmpn.modules.mlp import MLP
 from torchrl_grmpn.modules.ops import flat_index, gather_nodes, mean_edge_cost
 
-__all__ = ["BellmanGrMPN", "BellmanGrMPNCore", "learned_edge_costs", "keep_predecessor", "COST_INITS"]
+__all__ = ["BellmanGrMPN", "BellmanGrMPNCore", "learned_edge_costs", "COST_INITS"]
 
 #: how the cost correction starts: zero (``"given"``: the given costs, Dijkstra's plan) or PyTorch's default
 #: initialisation (``"random"``: costs off by random factors, an ablation of what imitation recovers)
@@ -238,29 +238,9 @@ class BellmanGrMPNCore(PlannerCore):
                 with torch.no_grad():  # Bellman-Ford's predecessor: the move of the last strict improvement
                     pred = torch.where((new > v) & ~is_goal, arg, pred)
                 v = new
-                yield v * scale, keep_predecessor((q / temperature).masked_fill(~nbr_mask, float("-inf")), pred)
+                yield v * scale, prefer_slot((q / temperature).masked_fill(~nbr_mask, float("-inf")), pred)
 
         return iterate()
-
-
-def keep_predecessor(logits: torch.Tensor, pred: torch.Tensor) -> torch.Tensor:
-    """``logits`` ``[B, N, K]`` with the kept slot ``pred`` ``[B, N]`` (``-1``: none) raised by one ulp.
-
-    The kept slot is always among a node's largest logits (module docstring), so one ulp decides exact
-    ties for it and changes nothing else: the arg-max, and so the greedy policy, is the predecessor's
-    move. The raise is a constant: gradients are those of ``logits``.
-
-    Examples:
-        >>> lg = torch.tensor([[[-1.0, -1.0], [0.5, -2.0]]])
-        >>> keep_predecessor(lg, torch.tensor([[1, -1]])).argmax(-1).tolist()
-        [[1, 0]]
-    """
-    has = pred >= 0
-    slot = pred.clamp_min(0).unsqueeze(-1)
-    kept = logits.detach().gather(-1, slot)
-    raise_ = torch.nextafter(kept, torch.full_like(kept, math.inf)) - kept
-    raise_ = torch.where(has.unsqueeze(-1) & torch.isfinite(raise_), raise_, torch.zeros_like(raise_))
-    return logits + torch.zeros_like(logits).scatter(-1, slot, raise_)
 
 
 def learned_edge_costs(net: "BellmanGrMPN", gb) -> torch.Tensor:

@@ -79,9 +79,10 @@ def bellman_fixed_point(costs: torch.Tensor, nbr: torch.Tensor, nbr_mask: torch.
 def prefer_slot(logits: torch.Tensor, slot: torch.Tensor) -> torch.Tensor:
     """``logits`` ``[B, N, K]`` with ``slot`` ``[B, N]`` (``-1``: none) lifted one ulp above the node's largest logit.
 
-    Where ``slot`` is already the largest this is one ulp, as
-    :func:`~torchrl_grmpn.modules.bellman.keep_predecessor`; where float rounding left it an ulp or two below a
-    tied slot, it is lifted past it, so the arg-max is ``slot`` either way. The lift is a constant: gradients are
+    Where ``slot`` is already the largest (GrMPN-BF's kept predecessor during the iteration,
+    :mod:`~torchrl_grmpn.modules.bellman`) this is one ulp, which decides exact ties and nothing else; where float
+    rounding left it an ulp or two below a tied slot (Dijkstra's move on the solved fixed point), it is lifted past
+    it, so the arg-max is ``slot`` either way. The lift is a constant: gradients are
     those of ``logits``.
 
     Examples:

@@ -43,6 +43,7 @@ from torchrl_grmpn.graphs.expert import with_expert
 from torchrl_grmpn.modules.bellman import BellmanGrMPN, learned_edge_costs
 from torchrl_grmpn.report.paper.runs import finished_run, selected_model
 from torchrl_grmpn.report.plots.figures import farthest_start, save_figure
+from torchrl_grmpn.report.sections import write_marked_block
 from torchrl_grmpn.report.plots.hidden_plot import plot_clearance, plot_swamp, plot_terrain, plot_terrain_types
 from torchrl_grmpn.trainers.build import load_splits
 from torchrl_grmpn.trainers.config import compose
@@ -279,15 +280,7 @@ def route_figure(rows: Sequence[HiddenRow], path: str | os.PathLike, *, root: st
 
 def write_section(results: Mapping[str, Any], path: str | os.PathLike, figures: Mapping[str, str]) -> pathlib.Path:
     """Rewrite the block between the :data:`MARKER` lines of ``path`` (appended as a new section if absent)."""
-    path = pathlib.Path(path)
-    text = path.read_text() if path.exists() else ""
-    block = (f"{MARKER}\n{hidden_markdown(results)}\n\n"
-             f"![Learned against true edge costs]({figures['costs']})\n\n"
+    block = (f"{hidden_markdown(results)}\n\n![Learned against true edge costs]({figures['costs']})\n\n"
              f"![Naive, learned and optimal routes]({figures['routes']})\n\n"
-             f"Written by `grmpn reproduce hidden` from docs/hidden.json.\n{MARKER}")
-    parts = text.split(MARKER)
-    if len(parts) == 3:
-        text = parts[0] + block + parts[2]
-    else:
-        text = text.rstrip("\n") + "\n\n## Learning costs the graph does not give\n\n" + block + "\n"
-    return write_text_atomic(path, text)
+             f"Written by `grmpn reproduce hidden` from docs/hidden.json.")
+    return write_marked_block(path, MARKER, block, "Learning costs the graph does not give")

@@ -22,13 +22,11 @@ from __future__ import annotations
 
 import json
 import logging
-import os
 import pathlib
 import time
 from dataclasses import dataclass
 from typing import Any, Mapping, Sequence
 
-import matplotlib
 import matplotlib.pyplot as plt
 import numpy as np
 import torch
@@ -42,6 +40,7 @@ from torchrl_grmpn.data.atomic import write_text_atomic
 from torchrl_grmpn.data.collate import collate
 from torchrl_grmpn.domains import get_generator
 from torchrl_grmpn.graphs import keys as K
+from torchrl_grmpn.report.sections import write_marked_block
 from torchrl_grmpn.modules.steps import hop_eccentricity
 from torchrl_grmpn.pretrained import pretrained_index
 
@@ -302,14 +301,7 @@ def targets_markdown(results: Mapping[str, Any]) -> str:
 
 def write_section(results: Mapping[str, Any], path: str | pathlib.Path, figure: str) -> pathlib.Path:
     """Rewrite the block between the :data:`MARKER` lines of ``path`` (appended at the end if absent)."""
-    path = pathlib.Path(path)
-    text = path.read_text() if path.exists() else ""
-    block = (f"{MARKER}\n{targets_markdown(results)}\n\n{scale_markdown(results)}\n\n"
+    block = (f"{targets_markdown(results)}\n\n{scale_markdown(results)}\n\n"
              f"![Succ against the number of steps, solid as the planner is, dashed anytime]({figure})\n\n"
-             f"Written by `grmpn reproduce scale` from docs/scale.json.\n{MARKER}")
-    parts = text.split(MARKER)
-    if len(parts) == 3:
-        text = parts[0] + block + parts[2]
-    else:
-        text = text.rstrip("\n") + "\n\n## Planning at scale\n\n" + block + "\n"
-    return write_text_atomic(path, text)
+             f"Written by `grmpn reproduce scale` from docs/scale.json.")
+    return write_marked_block(path, MARKER, block, "Planning at scale")
