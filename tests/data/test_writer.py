@@ -115,3 +115,14 @@ def test_killed_run_leaves_no_dataset_and_rerun_succeeds(tmp_path):
     tg.data.generate("irregular", out, num=4, num_nodes=10, progress=False)
     assert len(tg.data.load(out)) == 4
     assert not list(tmp_path.glob(".k.tmp-*"))  # the stale folder was cleaned
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_chunks_with_fewer_demo_starts_than_the_first_are_padded(tmp_path, seed):
+    # issue 39: the store was shaped by the first chunk's demo starts; a later chunk with another count raised
+    path = tg.data.generate("maze", tmp_path / "m", size=4, cost="gppn", num=2, chunk_size=1, seed=seed,
+                            progress=False)
+    whole = tg.data.generate("maze", tmp_path / "w", size=4, cost="gppn", num=2, seed=seed, progress=False)
+    a, b = tg.data.load(path).split("train")[0:2], tg.data.load(whole).split("train")[0:2]
+    assert torch.equal(a["demo", "start"], b["demo", "start"]) and torch.equal(a["demo", "mask"], b["demo", "mask"])
+    assert (a["demo", "start"] == -1).any()  # the chunks did differ in their counts

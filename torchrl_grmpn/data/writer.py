@@ -30,10 +30,11 @@ from pathlib import Path
 from typing import Any, Iterable, Iterator, Mapping
 
 import numpy as np
+import torch
 
 from torchrl_grmpn import __version__
 from torchrl_grmpn.domains.registry import GraphSample, get_generator
-from torchrl_grmpn.data.collate import collate, sizes
+from torchrl_grmpn.data.collate import DEMO_START, collate, sizes
 from torchrl_grmpn.progress import progress_bar
 from torchrl_grmpn.data.manifest import (
     FORMAT,
@@ -193,10 +194,18 @@ def _clean_stale(parent: Path, name: str) -> None:
 
 
 def _write_split(samples: list[GraphSample], N: int, Kk: int, prefix: Path, chunk_size: int) -> list[str]:
-    """Write one split; return the keys it holds (``"graph/pos"``, ``"expert/cost"``, ...)."""
+    """Write one split; return the keys it holds (``"graph/pos"``, ``"expert/cost"``, ...).
+
+    The store is shaped by the first chunk, so every chunk's ``("demo", "start")`` is padded (with -1)
+    to the split's most demonstration starts, not the chunk's.
+    """
     store = None
+    S = max(len(s.demo_starts) for s in samples)
     for a in range(0, len(samples), chunk_size):
         td = collate(samples[a : a + chunk_size], N, Kk)
+        starts = td.get(DEMO_START)
+        if starts.shape[1] < S:
+            td.set(DEMO_START, torch.nn.functional.pad(starts, (0, S - starts.shape[1]), value=-1))
         if store is None:
             store = td[:1].expand(len(samples)).memmap_like(prefix=str(prefix))
         store[a : a + len(td)] = td
