@@ -21,17 +21,87 @@ more), and a step's progress elsewhere is kept. So the kept policy's cost never 
 with more steps, at any node: Succ and Diff of the greedy walk are monotone in :math:`k`; a circling walk
 costs :math:`\infty`, so any step's walk that reaches the goal replaces it. The outputs at a node are
 those of the step whose move is kept.
+
+**Loop repair.** Where no step proposes a walk that reaches the goal (the zero-cost cycles of twin points
+and zero-length edges), the kept walk may still circle. :func:`repair_loops`, which
+:class:`~torchrl_grmpn.modules.base.PlannerCore` applies to the logits it returns on request
+(``repair_loops=True``, with or without ``anytime``; the keeper itself and the step count are untouched),
+sends every such node to the goal if it can reach it: let :math:`A` be the nodes whose greedy walk arrives, :math:`D` the others.
+Each round, the nodes :math:`i \in D` with a real slot :math:`k` into :math:`A`
+(:math:`\mathrm{nbr}_{ik} \in A`) switch to the highest-logit such slot, by raising :math:`\ell_{ik}` to one
+ulp above :math:`\max_{k'} \ell_{ik'}` (as :func:`~torchrl_grmpn.modules.bellman.keep_predecessor` does; the
+values and every other logit are untouched). In a graph where a node on a cycle of the policy can switch,
+only those nodes do (breaking a cycle brings its tail along, so fewer moves change); otherwise every node
+of :math:`D` that can. Properties:
+
+- *Only nodes of* :math:`D` *change.* A node of :math:`A` keeps its logits, and its walk passes through
+  nodes of :math:`A` only (a walk through a node of :math:`D` would not arrive), so its walk, its cost and
+  its move stay as they were: so do Succ, Diff and Acc over those nodes (Acc's hits at the nodes of
+  :math:`D` may change: a circling walk's nodes get a new move, optimal or not).
+- *A switched node arrives.* Its new successor's walk lies in :math:`A`, which no switch changes, so
+  :math:`A` grows every round.
+- *Every node that can reach the goal ends in* :math:`A`. If a node of :math:`D` can reach the goal, its
+  path there leaves :math:`D` along some edge :math:`(u, v)`, :math:`u \in D`, :math:`v \in A`: some node
+  switches, so the rounds stop (at most one per node) only when no node of :math:`D` can reach the goal.
+
+It is off by default: the moves it gives are a backward reachability search's, not the network's, and
+the learned planners' circling walks are not ties (their logits there differ by about 1, not by an ulp),
+so with it a planner's Succ is 100 on every graph by construction and no longer measures the planner
+(docs/reliability.md, issue 39, has the numbers).
 """
 from __future__ import annotations
 
+import math
+
 import torch
 
-from torchrl_grmpn.graphs.hops import policy_cost
+from torchrl_grmpn.graphs.hops import policy_cost, policy_loops
 
-__all__ = ["AnytimeKeeper"]
+__all__ = ["AnytimeKeeper", "repair_loops"]
 
 #: relative margin by which a proposal must be cheaper to replace the kept move
 _RTOL = 1e-9
+
+
+def repair_loops(nbr: torch.Tensor, nbr_mask: torch.Tensor, goal: torch.Tensor, logits: torch.Tensor) -> torch.Tensor:
+    r"""The logits with every greedy walk that can reach the goal but does not sent there (module docstring).
+
+    A node whose greedy walk circles or gets stuck switches, round after round, to its highest-logit slot
+    whose successor's walk arrives, by a raise to one ulp above its largest logit; nodes whose walk
+    arrives keep their logits exactly, gradient included (a raised logit carries none; no validation).
+
+    Shapes:
+        - **nbr**, **nbr_mask**: ``[B, N, K]``; **goal**: ``[B]``; **logits**: ``[B, N, K]`` float32 or
+          float64 (masked slots ``-inf``); **output**: ``[B, N, K]``, the same dtype
+
+    Examples:
+        >>> nbr = torch.tensor([[[1, 2], [0, 2], [2, 2]]])  # 0 <-> 1 at cost 0, both also go on to 2 (goal)
+        >>> mask = torch.tensor([[[True, True], [True, True], [False, False]]])
+        >>> logits = torch.tensor([[[2.0, 1.0], [2.0, 0.5], [0.0, 0.0]]])  # greedy: 0 -> 1 -> 0 -> ...
+        >>> repaired = repair_loops(nbr, mask, torch.tensor([2]), logits)
+        >>> repaired.argmax(-1).tolist(), bool(repaired[0, 0, 1] > 2.0), repaired[0, 0, 0].item()
+        ([[1, 1, 0]], True, 2.0)
+    """
+    B, N, K = nbr.shape
+    lg, changed = logits.detach(), torch.zeros(nbr.shape, dtype=torch.bool, device=nbr.device)
+    zero = torch.zeros(nbr.shape, dtype=torch.float64, device=nbr.device)
+    flat = nbr.reshape(B, N * K)
+    for _ in range(N):
+        action = lg.argmax(-1)
+        arrive = torch.isfinite(policy_cost(nbr, nbr_mask, zero, goal, action))
+        into = torch.gather(arrive, 1, flat).view(B, N, K) & nbr_mask & ~arrive.unsqueeze(-1)
+        can = into.any(-1)
+        if not bool(can.any()):
+            break
+        _, on_cycle = policy_loops(nbr, nbr_mask, goal, action)
+        cyc = can & on_cycle
+        switch = torch.where(cyc.any(1, keepdim=True), cyc, can)
+        slot = lg.masked_fill(~into, -math.inf).argmax(-1, keepdim=True)
+        top = lg.max(-1, keepdim=True).values
+        raised = torch.nextafter(top, torch.full_like(top, math.inf))
+        hit = torch.zeros_like(changed).scatter(-1, slot, switch.unsqueeze(-1))
+        lg, changed = torch.where(hit, raised, lg), changed | hit
+    return torch.where(changed, lg, logits) if bool(changed.any()) else logits
 
 
 class AnytimeKeeper:

@@ -18,7 +18,12 @@ that iteration and decides, per call, how many steps run and what is kept:
   step index);
 - ``anytime=True`` keeps, at every node, the move of the step whose policy reaches the goal at the
   lowest exact cost so far (:mod:`~torchrl_grmpn.modules.anytime`): more steps never make the greedy
-  walk costlier, and ``steps="auto"`` then stops once that cost has stopped falling.
+  walk costlier, and ``steps="auto"`` then stops once that cost has stopped falling;
+- ``repair_loops`` sends every greedy walk that circles (or gets stuck) but could reach the goal there
+  (:func:`~torchrl_grmpn.modules.anytime.repair_loops`; the moves of the walks that arrive are untouched):
+  off by default, with or without ``anytime`` (with it, Succ is 100 by construction and stops measuring
+  the planner). It repairs every returned step's logits after the step loop, so the steps run and the
+  keeper's choices are those of the call without it.
 
 :class:`PlannerModule` reads those tensors from the graph batch (design.md §3), forwards the call-time
 keywords (``net(gb, steps=30)``) and writes the outputs under the keys of :mod:`torchrl_grmpn.graphs.keys`.
@@ -34,7 +39,7 @@ from tensordict.nn import TensorDictModule
 from torch import nn
 
 from torchrl_grmpn.graphs import keys as K
-from torchrl_grmpn.modules.anytime import AnytimeKeeper
+from torchrl_grmpn.modules.anytime import AnytimeKeeper, repair_loops
 from torchrl_grmpn.modules.steps import AutoSteps, hop_eccentricity
 
 __all__ = ["PlannerCore", "PlannerModule", "GRAPH_IN_KEYS", "PLANNER_OUT_KEYS", "Steps"]
@@ -106,12 +111,14 @@ class PlannerCore(nn.Module):
         return _check_count("steps", value, 1)
 
     def forward(self, *tensors: torch.Tensor, steps: Steps | None = None, history: bool = True, warmup: int = 0,
-                anytime: bool | None = None):
+                anytime: bool | None = None, repair_loops: bool = False):
         steps = self.steps if steps is None else self._check_steps(steps)
         warmup = _check_count("warmup", warmup, 0)
         anytime = self.anytime if anytime is None else anytime
         if not isinstance(anytime, bool):
             raise TypeError(f"anytime must be a bool, got {type(anytime).__name__}")
+        if not isinstance(repair_loops, bool):
+            raise TypeError(f"repair_loops must be a bool, got {type(repair_loops).__name__}")
         history = self._check_history(history, steps)
         if len(tensors) != len(self._trailing):
             raise TypeError(f"{type(self).__name__} takes {len(self._trailing)} graph tensors, got {len(tensors)}")
@@ -119,7 +126,7 @@ class PlannerCore(nn.Module):
             if t is None:
                 raise KeyError(f"{type(self).__name__}: input {i} of the graph batch is missing")
         lead, flat = self.flatten_graphs(tensors)
-        outs = self._drive(self._iterate(*flat), flat, steps, history, warmup, anytime)
+        outs = self._drive(self._iterate(*flat), flat, steps, history, warmup, anytime, repair_loops)
         if len(lead) == 1:
             return outs
         return tuple(o.reshape(*lead, *o.shape[1:]) for o in outs)
@@ -143,7 +150,8 @@ class PlannerCore(nn.Module):
             raise ValueError(f"history names step {max(keep)}, but the call runs {steps} steps")
         return keep
 
-    def _drive(self, it: Iterator, flat: list, steps: Steps, history: bool | frozenset, warmup: int, anytime: bool):
+    def _drive(self, it: Iterator, flat: list, steps: Steps, history: bool | frozenset, warmup: int, anytime: bool,
+               repair: bool = False):
         if warmup:
             with torch.no_grad():
                 for _ in range(warmup):
@@ -181,6 +189,10 @@ class PlannerCore(nn.Module):
             if fixed:
                 break
         self.last_steps = t
+        if repair:  # after the loop: the steps run and the keeper's choices are those of an unrepaired call
+            last = logits[-1] is lg
+            logits = [repair_loops(nbr, nbr_mask, goal, x) for x in logits]
+            lg = logits[-1] if last else repair_loops(nbr, nbr_mask, goal, lg)
         return v, torch.stack(values, 1), lg, torch.stack(logits, 1)
 
     def _iterate(self, *tensors: torch.Tensor) -> Iterator[tuple[torch.Tensor, torch.Tensor]]:  # pragma: no cover
@@ -196,7 +208,8 @@ class PlannerModule(TensorDictModule):
     """A :class:`~tensordict.nn.TensorDictModule` around a :class:`PlannerCore`.
 
     ``steps`` is an attribute (the core's default) and a call-time keyword, ``net(gb, steps=30)`` or
-    ``net(gb, steps="auto")``; so is ``anytime`` (keep the best move found so far at every node).
+    ``net(gb, steps="auto")``; so is ``anytime`` (keep the best move found so far at every node), and
+    ``repair_loops`` a call-time keyword (default off: send circling walks to the goal).
     ``history=False`` (keep only the last step's outputs) and ``warmup=n`` (run ``n`` steps without
     gradient first) are call-time keywords. :attr:`last_steps` is the number of steps
     the last call returned.
