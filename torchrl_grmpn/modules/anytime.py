@@ -26,9 +26,9 @@ those of the step whose move is kept.
 and zero-length edges), the kept walk may still circle. :func:`repair_loops`, which
 :class:`~torchrl_grmpn.modules.base.PlannerCore` applies to the logits it returns on request
 (``repair_loops=True``, with or without ``anytime``; the keeper itself and the step count are untouched),
-sends every such node to the goal if it can reach it: let :math:`A` be the nodes whose greedy walk arrives, :math:`D` the others.
-Each round, the nodes :math:`i \in D` with a real slot :math:`k` into :math:`A`
-(:math:`\mathrm{nbr}_{ik} \in A`) switch to the highest-logit such slot, by raising :math:`\ell_{ik}` to one
+sends every such node to the goal if it can reach it: let :math:`A` be the nodes whose greedy walk
+arrives, :math:`D` the others. Each round, the nodes :math:`i \in D` with a real slot :math:`k` into
+:math:`A` (:math:`\mathrm{nbr}_{ik} \in A`) switch to the highest-logit such slot, by raising :math:`\ell_{ik}` to one
 ulp above :math:`\max_{k'} \ell_{ik'}` (as :func:`~torchrl_grmpn.modules.bellman.keep_predecessor` does; the
 values and every other logit are untouched). In a graph where a node on a cycle of the policy can switch,
 only those nodes do (breaking a cycle brings its tail along, so fewer moves change); otherwise every node
@@ -46,8 +46,8 @@ of :math:`D` that can. Properties:
 
 It is off by default: the moves it gives are a backward reachability search's, not the network's, and
 the learned planners' circling walks are not ties (their logits there differ by about 1, not by an ulp),
-so with it a planner's Succ is 100 on every graph by construction and no longer measures the planner
-(docs/reliability.md, issue 39, has the numbers).
+so with it a planner's Succ is 100 wherever the goal is reachable, by construction, and no longer
+measures the planner (docs/reliability.md, issue 39, has the numbers).
 """
 from __future__ import annotations
 
