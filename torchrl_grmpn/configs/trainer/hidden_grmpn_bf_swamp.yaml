@@ -21,8 +21,8 @@ trainer:
   lr: 0.003
   lr_schedule: cosine
   batch_size: 16
-  epochs: 10
-  patience: 10
+  epochs: 30
+  patience: 30
   threshold: 5%
   exp_name: hidden_grmpn_bf_swamp
   log_dir: runs/hidden/hidden_grmpn_bf_swamp/logs
