@@ -40,6 +40,7 @@ from torchrl_grmpn import metrics
 from torchrl_grmpn.data.atomic import write_text_atomic
 from torchrl_grmpn.graphs import keys as K
 from torchrl_grmpn.graphs.expert import with_expert
+from torchrl_grmpn.graphs.walk import greedy_walk
 from torchrl_grmpn.modules.bellman import BellmanGrMPN, learned_edge_costs
 from torchrl_grmpn.report.paper.runs import finished_run, selected_model
 from torchrl_grmpn.report.plots.figures import farthest_start, save_figure
@@ -58,6 +59,9 @@ __all__ = ["HiddenRow", "HIDDEN_ROWS", "MARKER", "row_config", "dijkstra_logits"
 log = logging.getLogger(__name__)
 
 MARKER = "<!-- hidden -->"
+
+#: torch.quantile's input limit: larger error sets are subsampled (seeded) for the 90th percentile
+_QUANTILE_MAX = 2 ** 24
 
 _PLOTS = {"terrain": plot_terrain, "terrain_types": plot_terrain_types, "prm2d_clearance": plot_clearance,
           "swamp": plot_swamp}
@@ -135,8 +139,8 @@ def cost_error(net: BellmanGrMPN, gb: TensorDictBase, batch_size: int = 16) -> d
                 scaled = learned[b][m] * torch.exp(ratio.median())
                 errors.append(((scaled - true[b][m]).abs() / true[b][m]).float())
     e = torch.cat(errors)
-    return {"cost_err_mean": float(e.mean()), "cost_err_p90": float(e.quantile(0.9) if e.numel() <= 2 ** 24
-                                                                     else e[torch.randperm(e.numel())[:2 ** 24]].quantile(0.9))}
+    sample = e if e.numel() <= _QUANTILE_MAX else e[torch.randperm(e.numel(), generator=torch.Generator().manual_seed(0))[:_QUANTILE_MAX]]
+    return {"cost_err_mean": float(e.mean()), "cost_err_p90": float(sample.quantile(0.9))}
 
 
 def learned_cost_ratio(net: BellmanGrMPN, gb: TensorDictBase, batch_size: int = 16) -> float | None:
@@ -268,12 +272,7 @@ def route_figure(rows: Sequence[HiddenRow], path: str | os.PathLike, *, root: st
         gb = as_graph_batch(load_splits(cfg.env, (split,))[split], split)[:1]
         logits = planner_logits(net, gb, steps="auto")
         start = farthest_start(gb)
-        path_nodes, node = [start], start
-        nbr, slot = gb.get(K.NBR)[0], logits[0].argmax(-1)
-        while node != int(gb.get(K.GOAL)[0]) and len(path_nodes) <= nbr.shape[0]:
-            node = int(nbr[node, slot[node]])
-            path_nodes.append(node)
-        _PLOTS[cfg.env.generator](gb, start, learned=path_nodes, ax=ax)
+        _PLOTS[cfg.env.generator](gb, start, learned=greedy_walk(logits, gb, start).path, ax=ax)
         ax.set_title(f"{row.domain}\n{label}", fontsize=10)
     return save_figure(fig, path)
 
