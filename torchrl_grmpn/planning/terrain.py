@@ -11,6 +11,7 @@ and the fastest route under Tobler's hiking function (the optimum),
 """
 from __future__ import annotations
 
+import logging
 from dataclasses import dataclass
 from typing import Sequence
 
@@ -20,9 +21,11 @@ import torch
 from torchrl_grmpn.domains.terrain import from_elevation, terrain_routes
 from torchrl_grmpn.graphs import keys as K
 from torchrl_grmpn.modules.base import PlannerModule
-from torchrl_grmpn.planning.graph import greedy_path
+from torchrl_grmpn.graphs.walk import greedy_walk
 
 __all__ = ["TerrainPlan", "plan_terrain", "format_terrain_plan"]
+
+log = logging.getLogger(__name__)
 
 Cell = Sequence[int]
 
@@ -34,6 +37,7 @@ class TerrainPlan:
     Attributes:
         path: the planner's route, cells ``(row, col)`` from start to where it stopped.
         reached: whether it reached the goal.
+        looped: whether it stopped because its next move would revisit a cell (it circles).
         time: its hiking time in seconds (Tobler), ``inf`` if it did not reach the goal.
         naive_path, naive_time: the shortest route in horizontal length and its hiking time.
         optimal_path, optimal_time: the fastest route and its hiking time.
@@ -44,6 +48,7 @@ class TerrainPlan:
 
     path: list[tuple[int, int]]
     reached: bool
+    looped: bool
     time: float
     naive_path: list[tuple[int, int]]
     naive_time: float
@@ -109,15 +114,20 @@ def plan_terrain(net: torch.nn.Module, elevation: np.ndarray, start: Cell, goal:
         call["history"] = False
     with torch.no_grad():
         out = net(graph.exclude(K.EXPERT, "demo"), **call)
-    path, length, reached = greedy_path(out.get(K.LOGITS), graph, s[0] * W + s[1])
+    walk = greedy_walk(out.get(K.LOGITS), graph, s[0] * W + s[1])
+    if walk.looped:
+        log.warning("plan_terrain: the planner's walk circles at cell %s before the goal", divmod(walk.path[-1], W))
     routes = terrain_routes(elevation, s, g, cell_size=cell_size)
-    cells = lambda nodes: [divmod(int(n), W) for n in nodes or []]  # noqa: E731
+
+    def cells(nodes) -> list[tuple[int, int]]:
+        return [divmod(int(n), W) for n in nodes or []]
+
     return TerrainPlan(
-        path=cells(path), reached=reached,
-        time=_walked(graph, path) if reached else float("inf"),
+        path=cells(walk.path), reached=walk.reached, looped=walk.looped,
+        time=_walked(graph, walk.path) if walk.reached else float("inf"),
         naive_path=cells(routes["naive"]), naive_time=float(routes["naive_cost"]),
         optimal_path=cells(routes["optimal"]), optimal_time=float(routes["optimal_cost"]),
-        length=length, steps=net.last_steps if isinstance(net, PlannerModule) else None, graph=graph,
+        length=walk.cost, steps=net.last_steps if isinstance(net, PlannerModule) else None, graph=graph,
     )
 
 
@@ -125,13 +135,14 @@ def format_terrain_plan(plan: TerrainPlan) -> str:
     """Three lines: the planner's, the naive and the optimal route's hiking time and length in cells.
 
     Examples:
-        >>> print(format_terrain_plan(TerrainPlan([(0, 0), (0, 1)], True, 7.5, [(0, 0), (0, 1)], 7.5,
+        >>> print(format_terrain_plan(TerrainPlan([(0, 0), (0, 1)], True, False, 7.5, [(0, 0), (0, 1)], 7.5,
         ...                                       [(0, 0), (0, 1)], 7.5, 10.0, 3, None)))
         learned : 7.5 s (+0.0% over the fastest), 2 cells, 3 steps
         naive   : 7.5 s, 2 cells (shortest horizontal route)
         fastest : 7.5 s, 2 cells (Tobler)
     """
-    reach = f"{plan.time:.1f} s (+{100 * plan.excess:.1f}% over the fastest)" if plan.reached else "goal not reached"
+    reach = (f"{plan.time:.1f} s (+{100 * plan.excess:.1f}% over the fastest)" if plan.reached
+             else "goal not reached" + (" (the walk circles)" if plan.looped else ""))
     return (f"learned : {reach}, {len(plan.path)} cells, {plan.steps} steps\n"
             f"naive   : {plan.naive_time:.1f} s, {len(plan.naive_path)} cells (shortest horizontal route)\n"
             f"fastest : {plan.optimal_time:.1f} s, {len(plan.optimal_path)} cells (Tobler)")
