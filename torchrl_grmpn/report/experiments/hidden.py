@@ -236,9 +236,13 @@ def hidden_markdown(results: Mapping[str, Any]) -> str:
 def cost_figure(rows: Sequence[HiddenRow], path: str | os.PathLike, *, root: str = "runs", points: int = 4000) -> pathlib.Path:
     """Learned against true edge costs on each GrMPN-BF row's training-size test split (log-log scatter)."""
     bf = [(row, row_config(row, root)) for row in rows]
-    fig, axes = plt.subplots(1, len(bf), figsize=(4.2 * len(bf), 4), squeeze=False)
+    cols = min(2, len(bf))
+    grid = (len(bf) + cols - 1) // cols
+    fig, axes = plt.subplots(grid, cols, figsize=(5 * cols, 4.6 * grid), squeeze=False)
+    for ax in axes.flat[len(bf):]:
+        ax.set_visible(False)
     rng = np.random.default_rng(0)
-    for ax, (row, cfg) in zip(axes[0], bf):
+    for ax, (row, cfg) in zip(axes.flat, bf):
         net = selected_model(cfg)
         split = row.sets[0][1]
         gb = as_graph_batch(load_splits(cfg.env, (split,))[split], split)[:32]
@@ -253,7 +257,9 @@ def cost_figure(rows: Sequence[HiddenRow], path: str | os.PathLike, *, root: str
         ax.plot([lo, hi], [lo, hi], "k--", lw=1, label="learned = true")
         ax.set(xscale="log", yscale="log", xlabel="true edge cost", ylabel="learned edge cost (scaled)",
                title=f"{row.domain}\n{row.planner}, {row.sets[0][0]}")
+        ax.title.set_fontsize(10)
         ax.legend(loc="upper left", fontsize=8)
+    fig.tight_layout()
     return save_figure(fig, path)
 
 
@@ -274,6 +280,7 @@ def route_figure(rows: Sequence[HiddenRow], path: str | os.PathLike, *, root: st
         start = farthest_start(gb)
         _PLOTS[cfg.env.generator](gb, start, learned=greedy_walk(logits, gb, start).path, ax=ax)
         ax.set_title(f"{row.domain}\n{label}", fontsize=10)
+    fig.tight_layout()
     return save_figure(fig, path)
 
 
