@@ -39,7 +39,7 @@ def test_an_untrained_planner_has_the_given_costs_so_its_learned_ratio_is_one_an
 def test_the_table_lists_rows_in_their_order_with_both_baselines():
     m = {"acc": 0.5, "succ": 0.25, "opt": 0.125}
     row = HIDDEN_ROWS[0]
-    results = {row.preset: {"domain": row.domain, "planner": row.planner, "threshold": "5%",
+    results = {row.key: {"domain": row.domain, "planner": row.planner, "threshold": "5%",
                             "sets": {label: {"split": split, "nodes": 10, "graphs": 1, "learned": m, "given": m,
                                              "true": m, "cost_err_mean": 0.1, "cost_err_p90": 0.2, "cost_ratio": None}
                                      for label, split in reversed(row.sets)}}}

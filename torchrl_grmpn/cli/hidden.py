@@ -33,10 +33,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         results = json.loads(pathlib.Path(a.out).read_text())
     else:
         results = run_hidden(a.out, root=a.root, only=a.only, workers=a.workers)
-    rows = [r for r in HIDDEN_ROWS if r.preset in results]
+    rows = [r for r in HIDDEN_ROWS if r.key in results and r.planner == "GrMPN-BF"]  # the figures: one per domain
     figures = {"costs": pathlib.Path(a.figures, "hidden_costs.png"), "routes": pathlib.Path(a.figures, "hidden_routes.png")}
     if rows and not a.collect:
-        cost_figure([r for r in rows if r.planner.startswith("GrMPN-BF")], figures["costs"], root=a.root)
+        cost_figure(rows, figures["costs"], root=a.root)
         route_figure(rows, figures["routes"], root=a.root)
     if a.results:
         base = pathlib.Path(a.results).parent

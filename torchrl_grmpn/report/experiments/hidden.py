@@ -77,6 +77,12 @@ class HiddenRow:
     sets: tuple[tuple[str, str], ...]
     threshold: str = "5%"
     figure_split: str = "test"  # the split whose first graph the route figure draws
+    anytime: bool = False  # evaluate with anytime (each step's policy scored on the *given* cost)
+
+    @property
+    def key(self) -> str:
+        """The row's entry in the results file: its preset, and ``+anytime`` where it is evaluated so."""
+        return self.preset + ("+anytime" if self.anytime else "")
 
 
 HIDDEN_ROWS = (
@@ -84,6 +90,11 @@ HIDDEN_ROWS = (
               (("16×16 (train)", "test"), ("32×32 (4×)", "test32"), ("64×64 (16×)", "test64"),
                ("128×128 (64×)", "test128"), ("256×256 (256×)", "test256"), ("64×64, steeper family", "steep64")),
               figure_split="test64"),
+    HiddenRow("Terrain, Tobler hiking time", "GrMPN-GAT", "hidden_grmpn_gat_terrain",
+              (("16×16 (train)", "test"), ("32×32 (4×)", "test32"), ("64×64 (16×)", "test64")), figure_split="test64"),
+    HiddenRow("Terrain, Tobler hiking time", "GrMPN-GAT, anytime on the given cost", "hidden_grmpn_gat_terrain",
+              (("16×16 (train)", "test"), ("32×32 (4×)", "test32"), ("64×64 (16×)", "test64")), figure_split="test64",
+              anytime=True),
     HiddenRow("Terrain types, noisy colours", "GrMPN-BF", "hidden_grmpn_bf_terrain_types",
               (("12×12 (train)", "test"), ("18×18", "test18"), ("24×24 (4×)", "test24"), ("30×30", "test30"),
                ("96×96 (64×)", "test96")), figure_split="test30"),
@@ -170,7 +181,8 @@ def evaluate_row(row: HiddenRow, net, splits: Mapping[str, TensorDictBase]) -> d
     out = {}
     for label, split in row.sets:
         gb = splits[split]
-        learned = metrics.evaluate(planner_logits(net, gb, steps="auto", batch_size=16), gb, threshold=row.threshold)
+        logits = planner_logits(net, gb, steps="auto", batch_size=16, anytime=row.anytime)
+        learned = metrics.evaluate(logits, gb, threshold=row.threshold)
         entry = {"split": split, "nodes": int(gb.get(K.NODE_MASK).sum(1).max()), "graphs": gb.batch_size[0],
                  "learned": learned,
                  "given": metrics.evaluate(dijkstra_logits(gb, "given"), gb, threshold=row.threshold),
@@ -190,7 +202,7 @@ def run_hidden(out: str | os.PathLike = "docs/hidden.json", *, root: str = "runs
     out = pathlib.Path(out)
     results = json.loads(out.read_text()) if out.exists() else {}
     for row in rows:
-        if only and row.preset not in only:
+        if only and row.preset not in only and row.key not in only:
             continue
         cfg = row_config(row, root)
         if finished_run(cfg) is None:
@@ -199,7 +211,7 @@ def run_hidden(out: str | os.PathLike = "docs/hidden.json", *, root: str = "runs
         net = selected_model(cfg)
         names = sorted({split for _, split in row.sets})
         splits = {k: as_graph_batch(v, k) for k, v in load_splits(cfg.env, names, workers=workers).items()}
-        results[row.preset] = {"domain": row.domain, "planner": row.planner, "threshold": row.threshold,
+        results[row.key] = {"domain": row.domain, "planner": row.planner, "threshold": row.threshold,
                                "sets": evaluate_row(row, net, splits)}
         write_text_atomic(out, json.dumps(results, indent=1))
     return results
@@ -217,10 +229,10 @@ def hidden_markdown(results: Mapping[str, Any]) -> str:
     lines = ["| domain | planner | test set | nodes | Acc | Succ | %Opt | Dijkstra, given cost: Acc / Succ | "
              "Dijkstra, true cost: Acc / Succ | learned cost error, mean / p90 | cost ratio |",
              "|---|---|---|---|---|---|---|---|---|---|---|"]
-    order = [row.preset for row in HIDDEN_ROWS]
-    for preset in sorted(results, key=lambda p: order.index(p) if p in order else len(order)):
-        r = results[preset]
-        row = next((row for row in HIDDEN_ROWS if row.preset == preset), None)
+    order = [row.key for row in HIDDEN_ROWS]
+    for key in sorted(results, key=lambda k: order.index(k) if k in order else len(order)):
+        r = results[key]
+        row = next((row for row in HIDDEN_ROWS if row.key == key), None)
         labels = [label for label, _ in row.sets if label in r["sets"]] if row else list(r["sets"])
         for label in labels:
             e = r["sets"][label]
