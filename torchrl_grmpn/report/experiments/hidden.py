@@ -131,8 +131,8 @@ def dijkstra_logits(gb: TensorDictBase, cost: str) -> torch.Tensor:
     if cost == "true":
         graph.set(K.EDGE_COST, gb.get(K.EXPERT_COST) if K.EXPERT_COST in gb.keys(True) else gb.get(K.EDGE_COST))
     action = with_expert(graph).get(K.EXPERT_ACTION)
-    logits = torch.zeros(gb.get(K.NBR_MASK).shape).masked_fill(~gb.get(K.NBR_MASK), float("-inf"))
-    return logits.scatter(-1, action.clamp_min(0).unsqueeze(-1), 1.0).masked_fill(~gb.get(K.NBR_MASK), float("-inf"))
+    mask = gb.get(K.NBR_MASK)
+    return torch.zeros(mask.shape).scatter(-1, action.clamp_min(0).unsqueeze(-1), 1.0).masked_fill(~mask, float("-inf"))
 
 
 def cost_error(net: BellmanGrMPN, gb: TensorDictBase, batch_size: int = 16) -> dict[str, float]:
