@@ -1,5 +1,6 @@
 """The shipped checkpoints load (weights only) and plan on a graph of their domain."""
 import json
+import re
 
 import numpy as np
 import pytest
@@ -26,13 +27,27 @@ def test_index_lists_every_shipped_checkpoint():
 def test_maze_checkpoints_beat_random_on_a_fresh_maze(name):
     from torchrl_grmpn.domains import get_generator
 
-    size = int(name.rsplit("maze", 1)[1])
+    size = int(re.search(r"maze(\d+)", name).group(1))
     gb = _expert_batch([get_generator("maze")(np.random.default_rng(100 + i), size=size) for i in range(4)])
     net = tg.load_pretrained(name)
     assert not net.training
     with torch.no_grad():
         metrics = tg.metrics.evaluate(net, gb, threshold=3.0)
     assert metrics["acc"] > 0.75
+
+
+def test_the_deep_maze_checkpoint_plans_a_maze_twice_its_training_side_and_more_steps_do_not_hurt():
+    """``grmpn-gn-maze16-deep`` (16x16 mazes), as the planner is (no anytime), on 32x32 mazes: Succ at 4x the hop
+    eccentricity at least Succ at 1x, and at least 95% at ``steps="auto"``."""
+    from torchrl_grmpn.domains import get_generator
+    from torchrl_grmpn.modules.steps import hop_eccentricity
+
+    gb = _expert_batch([get_generator("maze")(np.random.default_rng(300 + i), size=32) for i in range(3)])
+    net = tg.load_pretrained("grmpn-gn-maze16-deep")
+    ecc = hop_eccentricity(gb["graph", "nbr"], gb["graph", "nbr_mask"], gb["graph", "node_mask"], gb["goal"])
+    succ = {k: tg.metrics.evaluate(net, gb, threshold=3.0, steps=k, anytime=False)["succ"] for k in (ecc, 4 * ecc)}
+    assert succ[4 * ecc] >= succ[ecc]
+    assert tg.metrics.evaluate(net, gb, threshold=3.0, steps="auto", anytime=False)["succ"] >= 0.95
 
 
 def test_index_steps_become_the_loaded_default_k():

@@ -19,6 +19,11 @@ GRAPH_MODELS = {
     "grmpn-gat-residual": lambda: tg.modules.GrMPN(variant="gat", steps=6, heads=2, state_update="residual"),
     "grmpn-gn-gru": lambda: tg.modules.GrMPN(variant="gn", steps=6, state_update="gru"),
     "grmpn-gn-max-residual": lambda: tg.modules.GrMPN(variant="gn", steps=6, aggregate="max", state_update="residual"),
+    "grmpn-gn-deep": lambda: tg.modules.GrMPN(variant="gn", steps=6, aggregate="max", norm="none",
+                                              node_inputs="goal", absorbing_goal=True),
+    "grmpn-gn-spectral": lambda: tg.modules.GrMPN(variant="gn", steps=6, aggregate="max", norm="spectral",
+                                                  gamma=1.0, edge_state=False, absorbing_goal=True),
+    "grmpn-gat-deep": lambda: tg.modules.GrMPN(variant="gat", steps=6, heads=2, norm="none", absorbing_goal=True),
     "grmpn-gn-parity": lambda: tg.modules.GrMPN(variant="gn", steps=6, edge_parity=True, node_inputs="goal"),
     "grmpn-bf": lambda: tg.modules.BellmanGrMPN(hidden=16, steps=6, cost_init="random"),
     "gvin": lambda: tg.modules.GVIN(steps=6),
@@ -193,6 +198,82 @@ def test_gn_max_aggregation_is_the_max_over_real_slots():
         GNStep(4, aggregate="mean")
     with pytest.raises(ValueError, match="aggregate"):
         tg.modules.GrMPN(variant="gat", aggregate="max")
+
+
+@pytest.mark.parametrize("variant", ["gn", "gat"])
+def test_norm_none_lets_the_decoded_value_grow_with_the_latent(variant):
+    """With ``norm="layer"`` (paper) the decoder saturates: along a ray of latents its output tends to a
+    constant. With ``norm="none"`` the step's MLPs and the decoder hold no LayerNorm, so the decoder is
+    piecewise linear and, far along the ray, exactly affine: equal steps of the latent add equal values."""
+    torch.manual_seed(0)
+    layer = tg.modules.GrMPN(variant=variant, hidden=8, steps=3, norm="layer").module
+    plain = tg.modules.GrMPN(variant=variant, hidden=8, steps=3, norm="none").module
+    assert any(isinstance(m, torch.nn.LayerNorm) for m in layer.step.modules())
+    assert not any(isinstance(m, torch.nn.LayerNorm) for m in (*plain.step.modules(), *plain.decode.modules()))
+    x = torch.randn(8)
+    ray = torch.tensor([1e3, 2e3, 3e3]).view(3, 1) * x
+    with torch.no_grad():
+        v_layer, v_plain = layer.decode(ray).squeeze(-1), plain.decode(ray).squeeze(-1)
+    assert (v_layer[2] - v_layer[1]).abs() < 1e-2 * (v_layer[1] - v_layer[0]).abs() + 1e-3  # saturated
+    torch.testing.assert_close(v_plain[2] - v_plain[1], v_plain[1] - v_plain[0], rtol=1e-4, atol=1e-2)  # affine
+    assert (v_plain[1] - v_plain[0]).abs() > 1.0
+    with pytest.raises(ValueError, match="norm"):
+        tg.modules.GrMPN(norm="batch")
+
+
+def test_spectral_norm_makes_the_step_mlps_non_expansive_and_edge_state_false_drops_the_edge_recurrence():
+    """``norm="spectral"``: every MLP of the step is 1-Lipschitz (its linear layers at spectral norm 1, ReLU);
+    ``edge_state=False``: the GN step's output does not depend on the previous edge state."""
+    from torchrl_grmpn.modules.ops import flat_index
+
+    torch.manual_seed(0)
+    core = tg.modules.GrMPN(variant="gn", hidden=8, steps=3, aggregate="max", norm="spectral", gamma=1.0,
+                            edge_state=False).module
+    for mlp in (core.step.edge_update, core.step.node_update):
+        x = torch.randn(256, mlp[0].in_features) * 10
+        y = x + torch.randn_like(x)
+        with torch.no_grad():
+            ratio = (mlp(x) - mlp(y)).norm(dim=-1) / (x - y).norm(dim=-1)
+        assert ratio.max() <= 1.0 + 1e-3
+    big = tg.modules.GrMPN(variant="gn", hidden=8, steps=3, norm="spectral").module.step.node_update[0]
+    with torch.no_grad():
+        big.parametrizations.weight.original.mul_(50.0)  # a trained weight may grow: its use stays at norm 1
+    torch.testing.assert_close(torch.linalg.matrix_norm(big.weight, ord=2), torch.tensor(1.0))
+    nbr = torch.tensor([[[1, 2], [0, 2], [0, 1]]]); mask = torch.ones(1, 3, 2, dtype=torch.bool)
+    h, e_hat = torch.randn(1, 3, 8), torch.randn(1, 3, 2, 8)
+    edges = core.step.prepare_edges(e_hat)
+    with torch.no_grad():
+        one = core.step(h, h, h, torch.randn(1, 3, 2, 8), edges, flat_index(nbr), mask, torch.tensor(1.0))[0]
+        two = core.step(h, h, h, torch.randn(1, 3, 2, 8), edges, flat_index(nbr), mask, torch.tensor(1.0))[0]
+    torch.testing.assert_close(one, two)
+    with pytest.raises(ValueError, match="edge_state"):
+        tg.modules.GrMPN(variant="gat", edge_state=False)
+
+
+@pytest.mark.parametrize("variant", ["gn", "gat"])
+def test_an_absorbing_goal_keeps_its_value_whatever_its_neighbours_hold(variant, graphs):
+    """``absorbing_goal=True``: the goal backs up nothing, so its value is the same at every step and does not
+    move when every edge cost of the graph does; the other nodes' values do."""
+    torch.manual_seed(0)
+    net = tg.modules.GrMPN(variant=variant, steps=5, norm="none", absorbing_goal=True, node_inputs="goal")
+    gb = graphs.clone()
+    goal = gb.get(K.GOAL)
+    rows = torch.arange(gb.batch_size[0])
+    with torch.no_grad():
+        values = net(gb.clone())["values"]
+        heavier = gb.clone()
+        heavier.set(K.EDGE_COST, heavier.get(K.EDGE_COST) * 3 + 1)
+        moved = net(heavier)["values"]
+    at_goal = values[rows, :, goal]
+    assert torch.allclose(at_goal, at_goal[:, :1].expand_as(at_goal))
+    torch.testing.assert_close(moved[rows, :, goal], at_goal)
+    assert not torch.allclose(moved[:, -1], values[:, -1])
+    paper = tg.modules.GrMPN(variant=variant, steps=5, norm="none", node_inputs="goal")
+    with torch.no_grad():
+        v = paper(gb.clone())["values"][rows, :, goal]
+    assert not torch.allclose(v, v[:, :1].expand_as(v))  # without it the goal's value moves with its neighbours
+    with pytest.raises(TypeError, match="absorbing_goal"):
+        tg.modules.GrMPN(absorbing_goal="yes")
 
 
 def test_gat_log_degree_attention_is_the_paper_attention_sharpened_by_the_degree():

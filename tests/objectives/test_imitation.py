@@ -268,3 +268,42 @@ def test_temperature_in_edge_units_scales_with_each_graphs_mean_edge_cost():
     assert torch.allclose(edge.soft_targets(big), edge.soft_targets(gb), atol=1e-6)
     with pytest.raises(ValueError, match="temperature_unit"):
         GrMPNImitationLoss(_net(), temperature_unit="metres")
+
+
+class DistanceValues(torch.nn.Module):
+    """A planner whose values are ``scale`` times the negated cost-to-go (a test double reading the labels)."""
+
+    def __init__(self, scale: float, k: int = 3):
+        super().__init__()
+        self.scale, self.k = torch.nn.Parameter(torch.tensor(float(scale))), k
+
+    def forward(self, dist, nbr, nbr_mask):
+        value = -self.scale * torch.where(torch.isfinite(dist), dist, torch.zeros_like(dist)) + 7.0  # any offset
+        values = value.unsqueeze(1).expand(-1, self.k, -1)
+        step_logits = tg.modules.ops.slot_logits(values, nbr, nbr_mask)
+        return step_logits[:, -1], step_logits, values
+
+
+def test_value_loss_is_zero_for_the_cost_to_go_in_edge_units_and_grows_with_a_wrong_scale():
+    """``value_weight``: Huber of V_s - V_goal against -d_s / (mean edge cost), times the weight, as ``loss_value``."""
+    gb = maze_batch(1)
+    unit = float(tg.modules.ops.mean_edge_cost(gb[K.EDGE_COST], gb[K.NBR_MASK]))
+    assert unit != 1.0  # diagonal moves: the unit is not the cost of a step
+
+    def loss(scale, weight=2.0):
+        net = TensorDictModule(DistanceValues(scale), in_keys=[K.EXPERT_DIST, K.NBR, K.NBR_MASK],
+                               out_keys=[K.LOGITS, K.STEP_LOGITS, K.VALUES])
+        return GrMPNImitationLoss(net, nodes="all", value_weight=weight)(gb)
+
+    assert float(loss(1.0 / unit)["loss_value"].detach()) < 1e-10
+    off = loss(1.2 / unit)
+    assert float(off["loss_value"].detach()) > 1e-3
+    torch.testing.assert_close(loss(1.2 / unit, weight=4.0)["loss_value"], 2 * off["loss_value"])
+    off["loss_value"].backward()  # it trains the values
+    net = TensorDictModule(DistanceValues(1.0), in_keys=[K.EXPERT_DIST, K.NBR, K.NBR_MASK],
+                           out_keys=[K.LOGITS, K.STEP_LOGITS, K.VALUES])
+    assert "loss_value" not in GrMPNImitationLoss(net, nodes="all")(gb).keys()
+    with pytest.raises(ValueError, match="value_weight"):
+        GrMPNImitationLoss(net, value_weight=-1.0)
+    with pytest.raises(ValueError, match="value_weight"):
+        GrMPNImitationLoss(net, value_weight=1.0, deep_supervision=False)

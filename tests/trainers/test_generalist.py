@@ -18,7 +18,7 @@ def test_mixed_batch_pads_every_family_into_one_labelled_batch():
     assert (gb == again).all()  # seeded
 
 
-@pytest.mark.parametrize("recipe, anytime", [("gat", True), ("bf", False)])
+@pytest.mark.parametrize("recipe, anytime", [("gat", True), ("bf", False), ("gn-deep", False)])
 def test_a_tiny_generalist_trains_ships_and_loads_at_auto(tmp_path, recipe, anytime):
     mix = (("maze", {"size": 5}, 8), ("delaunay", {"num_nodes": 20}, 8))
     trainer = generalist.train_generalist(tmp_path / "run", epochs=2, train_mix=mix, val_mix=mix[:1],
@@ -27,10 +27,12 @@ def test_a_tiny_generalist_trains_ships_and_loads_at_auto(tmp_path, recipe, anyt
     name = generalist.RECIPES[recipe].name
     target = tmp_path / "pretrained"
     scale = tmp_path / "scale.json"
-    scale.write_text(json.dumps({name: {"sets": {"knn2000": {"auto_anytime": {
-        "acc": 0.5, "succ": 0.9, "diff_grmpn": 0.01}}}}}))
+    scale.write_text(json.dumps({name: {"sets": {"knn2000": {  # the entry records the mode the planner loads in
+        "auto_anytime": {"acc": 0.5, "succ": 0.9, "diff_grmpn": 0.01},
+        "auto": {"acc": 0.4, "succ": 0.8, "diff_grmpn": 0.02}}}}}))
     entry = generalist.ship_generalist(tmp_path / "run", scale, target, recipe=recipe)
-    assert entry["anytime"] is anytime and entry["steps"] == "auto" and entry["test"]["knn2000"]["succ"] == 0.9
+    assert entry["anytime"] is anytime and entry["steps"] == "auto"
+    assert entry["test"]["knn2000"]["succ"] == (0.9 if anytime else 0.8)
     assert json.loads((target / "index.json").read_text())[name] == entry
     net = tg.trainers.load_model(target / f"{name}.pt")
     assert net.steps == "auto"

@@ -22,7 +22,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     p.add_argument("--model", type=json.loads, default=None, metavar="JSON",
                    help='overrides of the model, e.g. \'{"length_scale": "none"}\' (an ablation)')
     p.add_argument("--recipe", choices=sorted(RECIPES), default="gat",
-                   help="gat: GrMPN-GAT (grmpn-general); bf: GrMPN-BF, ours (grmpn-bf-general)")
+                   help="gat: GrMPN-GAT (grmpn-general); bf: GrMPN-BF, ours (grmpn-bf-general); gn-deep: GrMPN-GN past "
+                        "its training size (grmpn-gn-general-deep)")
     p.add_argument("--ship", action="store_true",
                    help="train nothing: ship OUT/best.pt under the recipe's name (with its docs/scale.json results)")
     a = p.parse_args(argv)

@@ -53,6 +53,8 @@ MAINTAINER_COMMANDS = {
               "grmpn scale --only grmpn-bf-general"),
     "hidden": ("torchrl_grmpn.cli.hidden:main", "train and score the hidden-cost rows (docs/results.md, learning costs "
                "the graph does not give)", "grmpn hidden --only hidden_grmpn_bf_terrain"),
+    "deep": ("torchrl_grmpn.cli.deep:main", "train and score the remedies of the learned updates past their training "
+             "size (docs/results.md)", "grmpn deep --only deep_gn"),
     "analysis": ("torchrl_grmpn.cli.analysis:main", "measurements of a dataset or a planner: hops, gaps, readout, scale",
                  "grmpn analysis hops --data data/maze16"),
 }

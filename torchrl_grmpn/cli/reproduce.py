@@ -1,11 +1,13 @@
 """``grmpn reproduce TABLE``: train a paper table's rows and write docs/results.md
 (:mod:`torchrl_grmpn.report.paper.reproduce`); ``grmpn reproduce scale`` is ``grmpn scale``, ``grmpn reproduce hidden``
-the hidden-cost section (:mod:`torchrl_grmpn.cli.hidden`)."""
+the hidden-cost section (:mod:`torchrl_grmpn.cli.hidden`), ``grmpn reproduce deep`` the learned updates past
+their training size (:mod:`torchrl_grmpn.cli.deep`)."""
 from __future__ import annotations
 
 from typing import Sequence
 
 from torchrl_grmpn.cli.common import command_parser
+from torchrl_grmpn.cli.deep import main as deep_main
 from torchrl_grmpn.cli.hidden import main as hidden_main
 from torchrl_grmpn.cli.scale import main as scale_main
 from torchrl_grmpn.report.paper.reproduce import reproduce
@@ -21,6 +23,8 @@ def main(argv: Sequence[str]) -> int:
         return scale_main(list(argv)[1:])
     if list(argv)[:1] == ["hidden"]:  # learning costs the graph does not give: its own rows and baselines
         return hidden_main(list(argv)[1:])
+    if list(argv)[:1] == ["deep"]:  # the learned updates past their training size: the remedies, one row each
+        return deep_main(list(argv)[1:])
     p = command_parser("grmpn reproduce", "Train the rows of one of the paper's tables (skipping finished rows, "
                        "resuming interrupted ones) and write its section of docs/results.md, the paper's numbers "
                        "beside ours; --collect trains nothing and rewrites the section, and the summary table of "
@@ -29,7 +33,8 @@ def main(argv: Sequence[str]) -> int:
                         "grmpn reproduce table1 --rows 'GrMPN-GAT-200' --epochs 20",
                         "grmpn reproduce table4 --collect",
                         "grmpn reproduce scale            # planning at scale: see grmpn reproduce scale --help",
-                        "grmpn reproduce hidden           # costs the graph does not give: see grmpn reproduce hidden --help"])
+                        "grmpn reproduce hidden           # costs the graph does not give: see grmpn reproduce hidden --help",
+                        "grmpn reproduce deep             # learned updates past their training size: see --help there"])
     p.add_argument("table", choices=sorted(TABLES))
     p.add_argument("--quick", action="store_true", help="tiny splits, one epoch, GrMPN rows only")
     p.add_argument("--rows", default=None, metavar="REGEX", help="only rows whose label or preset matches")

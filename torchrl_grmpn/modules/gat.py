@@ -38,7 +38,7 @@ from __future__ import annotations
 import torch
 from torch import nn
 
-from torchrl_grmpn.modules.mlp import MLP
+from torchrl_grmpn.modules.mlp import MLP, unit_spectral_norm
 from torchrl_grmpn.modules.ops import gather_nodes, masked_softmax
 
 __all__ = ["GATStep", "ATTENTION_SCALES"]
@@ -62,6 +62,10 @@ class GATStep(nn.Module):
         head_reduce: ``"sum"`` (paper) or ``"mean"`` (original code).
         negative_slope: slope of the attention LeakyReLU.
         attention_scale: ``"none"`` (paper) or ``"log_degree"`` (scores times :math:`\log(1 + d_i)`).
+        layer_norm: LayerNorm inside :math:`g^v` (paper); ``False`` keeps it piecewise linear (``norm="none"``
+            of :class:`~torchrl_grmpn.modules.GrMPN`).
+        spectral_norm: the head projections and :math:`g^v`'s linear layers at spectral norm 1
+            (``norm="spectral"``).
 
     Shapes:
         - **r**, **h**, **v**: ``[B, N, H]``; **edges**: the output of :meth:`prepare_edges`;
@@ -89,6 +93,8 @@ class GATStep(nn.Module):
         head_reduce: str = "sum",
         negative_slope: float = 0.2,
         attention_scale: str = "none",
+        layer_norm: bool = True,
+        spectral_norm: bool = False,
     ) -> None:
         super().__init__()
         if heads < 1:
@@ -101,11 +107,14 @@ class GATStep(nn.Module):
         self.attention_scale = attention_scale
         self.negative_slope = negative_slope
         self.lin = nn.Linear(hidden, heads * hidden)
+        if spectral_norm:
+            unit_spectral_norm(self.lin)
         self.lin_edge = nn.Linear(hidden, heads * hidden, bias=False)
         self.att_src = nn.Parameter(torch.empty(heads, hidden))
         self.att_dst = nn.Parameter(torch.empty(heads, hidden))
         self.att_edge = nn.Parameter(torch.empty(heads, hidden))
-        self.node_update = MLP(2 * hidden, hidden, hidden, layers, activation)
+        self.node_update = MLP(2 * hidden, hidden, hidden, layers, activation, layer_norm=layer_norm,
+                               spectral_norm=spectral_norm)
         self.reset_parameters()
 
     def reset_parameters(self) -> None:

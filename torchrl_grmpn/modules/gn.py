@@ -38,6 +38,14 @@ class GNStep(nn.Module):
         layers: layers of the update MLPs :math:`g^e`, :math:`g^v`.
         activation: activation of the MLPs.
         aggregate: ``"sum"`` (paper) or ``"max"`` over the out-neighbours.
+        layer_norm: LayerNorm inside :math:`g^e`, :math:`g^v` (paper); ``False`` keeps them piecewise linear,
+            so a message can grow with the value it carries (``norm="none"`` of
+            :class:`~torchrl_grmpn.modules.GrMPN`).
+        spectral_norm: every linear layer of :math:`g^e`, :math:`g^v` at spectral norm 1 (``norm="spectral"``).
+        edge_state: the edge update reads its previous state :math:`e^{(t-1)}_{ij}` (paper). ``False`` drops it,
+            :math:`e^{(t)}_{ij} = g^e([r_j + \gamma v^{(t-1)}_j, \hat e_{ij}])`: the node states are then the
+            whole recurrent state, and with ``spectral_norm`` a step cannot amplify a change of them by more
+            than the max over slots does.
 
     Shapes:
         - **r**, **h**, **v**: ``[B, N, H]``; **e**: ``[B, N, K, H]``; **edge_term**: ``[B, N, K, H]``
@@ -56,13 +64,15 @@ class GNStep(nn.Module):
         (torch.Size([1, 3, 8]), torch.Size([1, 3, 1, 8]))
     """
 
-    def __init__(self, hidden: int = 16, layers: int = 2, activation: str = "relu", aggregate: str = "sum") -> None:
+    def __init__(self, hidden: int = 16, layers: int = 2, activation: str = "relu", aggregate: str = "sum",
+                 layer_norm: bool = True, spectral_norm: bool = False, edge_state: bool = True) -> None:
         super().__init__()
         if aggregate not in AGGREGATES:
             raise ValueError(f"aggregate must be one of {AGGREGATES}, got {aggregate!r}")
-        self.aggregate = aggregate
-        self.edge_update = MLP(3 * hidden, hidden, hidden, layers, activation)
-        self.node_update = MLP(2 * hidden, hidden, hidden, layers, activation)
+        self.aggregate, self.edge_state = aggregate, edge_state
+        kw = {"layer_norm": layer_norm, "spectral_norm": spectral_norm}
+        self.edge_update = MLP(3 * hidden, hidden, hidden, layers, activation, **kw)
+        self.node_update = MLP(2 * hidden, hidden, hidden, layers, activation, **kw)
 
     def prepare_edges(self, e_hat: torch.Tensor) -> torch.Tensor:
         """Step-independent edge terms: the ``e_hat`` part of :math:`g^e`'s first layer, with its bias.
@@ -79,8 +89,10 @@ class GNStep(nn.Module):
         first = self.edge_update[0]
         H = v.shape[-1]
         backup = gather_nodes(nn.functional.linear(r + gamma * v, first.weight[:, :H]), index, mask.shape)
-        pre = backup + nn.functional.linear(e, first.weight[:, H:2 * H]) + edge_term
-        for layer in list(self.edge_update)[1:]:  # the rest of g^e (LayerNorm, activation, linear)
+        pre = backup + edge_term
+        if self.edge_state:
+            pre = pre + nn.functional.linear(e, first.weight[:, H:2 * H])
+        for layer in list(self.edge_update)[1:]:  # the rest of g^e ([LayerNorm,] activation, linear)
             pre = layer(pre)
         real = mask.unsqueeze(-1)
         e = pre * real.to(v.dtype)

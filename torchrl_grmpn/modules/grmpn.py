@@ -19,6 +19,14 @@ The step's output replaces the node state (``state_update="mlp"``, the paper's
 :math:`v^{(t)} = \mathrm{GRU}\big(\mathrm{Step}(\ldots),\, v^{(t-1)}\big)`. Both let a node keep
 what it knows while the values of far nodes are still arriving.
 
+Past the training size (docs/design.md, "Why the learned values fade"): with ``norm="none"`` the step's MLPs
+and the decoder hold no LayerNorm, so they are piecewise linear and the value can grow with the cost-to-go
+(a LayerNorm'd decoder maps any latent into a bounded range); ``norm="spectral"`` also holds every linear layer
+of the step at spectral norm 1, so that the step is non-expansive in the state (with :math:`\gamma \le 1`) and
+its iterates cannot grow geometrically; with ``absorbing_goal=True`` the goal has no
+out-neighbours inside the processor, :math:`\mathcal N(g) = \emptyset`, its state the terminal state of
+value iteration.
+
 :math:`u` are the node inputs (:mod:`~torchrl_grmpn.modules.inputs`; with a node encoder
 :math:`f_v`, the configuration of the node and of the goal are embedded first), :math:`w` the edge
 inputs, and Step is :class:`~torchrl_grmpn.modules.gn.GNStep` (Algorithm 1) or
@@ -48,12 +56,14 @@ from torchrl_grmpn.modules.inputs import edge_input_dim, edge_inputs, node_input
 from torchrl_grmpn.modules.mlp import MLP
 from torchrl_grmpn.modules.ops import flat_index, gather_goal, goal_flag, mean_edge_cost, slot_logits
 
-__all__ = ["GrMPNCore", "GrMPN", "STATE_UPDATES", "LENGTH_SCALES", "edge_length_units"]
+__all__ = ["GrMPNCore", "GrMPN", "STATE_UPDATES", "LENGTH_SCALES", "NORMS", "edge_length_units"]
 
 #: how a step's output becomes the next node state (see the module docstring)
 STATE_UPDATES = ("mlp", "residual", "gru")
 #: the unit of length of the inputs: as given, or each graph's mean edge cost
 LENGTH_SCALES = ("none", "edge")
+#: the normalisation inside the processing step's MLPs and the decoder (see the module docstring)
+NORMS = ("layer", "none", "spectral")
 
 
 def edge_length_units(pos: torch.Tensor, edge_cost: torch.Tensor, nbr_mask: torch.Tensor):
@@ -114,8 +124,17 @@ class GrMPNCore(PlannerCore):
         node_features: int = 0,
         edge_features: int = 0,
         feature_inputs: str = "node",
+        norm: str = "layer",
+        absorbing_goal: bool = False,
+        edge_state: bool = True,
     ) -> None:
         super().__init__(steps)
+        if norm not in NORMS:
+            raise ValueError(f"norm must be one of {NORMS}, got {norm!r}")
+        if not isinstance(absorbing_goal, bool):
+            raise TypeError(f"absorbing_goal must be a bool, got {type(absorbing_goal).__name__}")
+        self.norm, self.absorbing_goal = norm, absorbing_goal
+        layer_norm, spectral = norm == "layer", norm == "spectral"
         if length_scale not in LENGTH_SCALES:
             raise ValueError(f"length_scale must be one of {LENGTH_SCALES}, got {length_scale!r}")
         self.length_scale = length_scale
@@ -155,13 +174,17 @@ class GrMPNCore(PlannerCore):
         if variant == "gn":
             if attention_scale != "none":
                 raise ValueError(f"attention_scale={attention_scale!r} is a GrMPN-GAT option; GrMPN-GN has no attention")
-            self.step = GNStep(hidden, layers, activation, aggregate)
+            self.step = GNStep(hidden, layers, activation, aggregate, layer_norm=layer_norm, spectral_norm=spectral,
+                               edge_state=edge_state)
         elif aggregate != "sum":
             raise ValueError(f"aggregate={aggregate!r} is a GrMPN-GN option; GrMPN-GAT aggregates by attention")
+        elif not edge_state:
+            raise ValueError("edge_state=False is a GrMPN-GN option; GrMPN-GAT has no edge state")
         else:
-            self.step = GATStep(hidden, heads, layers, activation, head_reduce, attention_scale=attention_scale)
+            self.step = GATStep(hidden, heads, layers, activation, head_reduce, attention_scale=attention_scale,
+                                layer_norm=layer_norm, spectral_norm=spectral)
         self.gamma = Discount(gamma, learn_gamma)
-        self.decode = MLP(hidden, 1, hidden, layers, activation)
+        self.decode = MLP(hidden, 1, hidden, layers, activation, layer_norm=layer_norm)
         self.readout = readout
         self.edge_readout = nn.Linear(hidden, 1, bias=False) if readout == "q" else None
         self.state_update = state_update
@@ -206,11 +229,13 @@ class GrMPNCore(PlannerCore):
         edge_term = None if self.edge_readout is None else self.edge_readout(e_hat).squeeze(-1)
         gamma = self.gamma()
         node = node_mask.to(h.dtype)
+        # the slots messages flow through: with an absorbing goal, none out of the goal (it backs up nothing)
+        passing = nbr_mask & ~flag.bool() if self.absorbing_goal else nbr_mask
 
         def iterate():
             v, e = torch.zeros_like(h), e_hat
             while True:
-                update, e = self.step(r, h, v, e, edges, index, nbr_mask, gamma)
+                update, e = self.step(r, h, v, e, edges, index, passing, gamma)
                 v = self._update_state(v, update)
                 value = self.decode(v).squeeze(-1) * node
                 logits = slot_logits(value, nbr, nbr_mask)
@@ -259,6 +284,18 @@ class GrMPN(PlannerModule):
             ``[B, N, F]`` and ``("graph", "edge_attr")`` ``[B, N, K, F']`` (widths; 0: none), and what of the node
             features enters: ``"node"``, ``"diff"``, ``"rate"``, joined with ``+``
             (:mod:`~torchrl_grmpn.modules.features`), for costs that live in what the planner observes.
+        norm: LayerNorm inside the processing step's MLPs and the decoder (``"layer"``, paper) or none
+            (``"none"``): a LayerNorm'd MLP maps a latent of any size into a bounded range, so its values
+            stop growing a few tens of hops from the goal; without it the ReLU MLPs are piecewise linear
+            and can carry a cost-to-go that grows with the graph (see the module docstring); ``"spectral"``:
+            no LayerNorm and every linear layer of the step at spectral norm 1, so that the step cannot
+            amplify a change of the state and iterating it cannot blow up (the decoder stays free).
+        absorbing_goal: the goal receives no messages (``True``): its state is the same at every step, the
+            terminal state of value iteration, so the values around it have a fixed anchor. With ``False``
+            (paper) the goal backs up its neighbours like any node, and its own value can fall below a
+            neighbour's, which turns the neighbour's move away from the goal.
+        edge_state: GrMPN-GN's edge update reads its previous edge state (``True``, Algorithm 1) or not
+            (:class:`~torchrl_grmpn.modules.gn.GNStep`).
 
     Examples:
         >>> import torchrl_grmpn as tg
@@ -296,10 +333,13 @@ class GrMPN(PlannerModule):
         node_features: int = 0,
         edge_features: int = 0,
         feature_inputs: str = "node",
+        norm: str = "layer",
+        absorbing_goal: bool = False,
+        edge_state: bool = True,
     ) -> None:
         core = GrMPNCore(
             variant, hidden, steps, heads, layers, activation, pos_dim, node_inputs, edge_inputs, edge_parity,
             node_encoder, gamma, learn_gamma, head_reduce, readout, state_update, aggregate, attention_scale,
-            length_scale, node_features, edge_features, feature_inputs,
+            length_scale, node_features, edge_features, feature_inputs, norm, absorbing_goal, edge_state,
         )
         super().__init__(core, in_keys=GRAPH_IN_KEYS + observed_keys(node_features, edge_features))

@@ -16,6 +16,7 @@ from torchrl_grmpn.graphs.expert import cost_through_slots
 from torchrl_grmpn.graphs.hops import expert_hops
 from torchrl_grmpn.modules.base import PlannerModule
 from torchrl_grmpn.modules.ops import mean_edge_cost
+from torchrl_grmpn.objectives.value_loss import check_value_weight, cost_to_go_loss
 from torchrl_grmpn.objectives.slot_losses import any_optimal_nll, masked_slot_nll, soft_slot_nll
 
 __all__ = ["GrMPNImitationLoss", "masked_slot_nll", "any_optimal_nll", "BELLMAN_LOSS"]
@@ -102,6 +103,10 @@ class GrMPNImitationLoss(LossModule):
     "next")``, :func:`~torchrl_grmpn.graphs.from_paths`), and :math:`a^*_s` is the slot leading to
     :math:`\mathrm{next}(s)`, so a planner trains with no cost and no expert label at all.
 
+    With ``value_weight=lambda > 0`` the values are also taught the expert's cost-to-go, as ``"loss_value"``
+    (:mod:`~torchrl_grmpn.objectives.value_loss`; the trainer sums every ``loss_*`` entry). It needs a planner
+    that writes ``"values"`` ``[B, k, N]`` and ``deep_supervision=True``.
+
     The expert's cost. Where the batch holds ``("expert","cost")`` (a cost hidden from the planner),
     the Boltzmann targets' excess costs :math:`\Delta` and the ``"edge"`` temperature unit are in that
     cost, as the expert's labels are; otherwise in ``("graph","edge_cost")``.
@@ -139,6 +144,7 @@ class GrMPNImitationLoss(LossModule):
             Boltzmann targets over the expert's excess costs; ``None`` (default) supervises the
             expert's slot. Needs ``("expert", "dist")``, ``("graph", "edge_cost")``, ``("graph", "nbr")``
             and ``("graph", "nbr_mask")`` in the batch.
+        value_weight (float): the weight :math:`\lambda \ge 0` of the value loss (default 0: none).
 
     Shapes:
         - **logits**: ``[B, N, K]``; **step_logits**: ``[B, k, N, K]``
@@ -193,6 +199,8 @@ class GrMPNImitationLoss(LossModule):
                 ``edge_cost`` where present. Defaults to ``("expert", "cost")``.
             demo_next (NestedKey): demonstrated next nodes ``[B, N]`` (``target="demo"``). Defaults to
                 ``("demo", "next")``.
+            values, goal (NestedKey): per-step values ``[B, k, N]`` and goal ``[B]`` (``value_weight``). Default
+                ``"values"``, ``"goal"``.
         """
 
         logits: NestedKey = K.LOGITS
@@ -207,6 +215,8 @@ class GrMPNImitationLoss(LossModule):
         edge_cost: NestedKey = K.EDGE_COST
         expert_cost: NestedKey = K.EXPERT_COST
         demo_next: NestedKey = K.DEMO_NEXT
+        values: NestedKey = K.VALUES
+        goal: NestedKey = K.GOAL
 
     tensor_keys: _AcceptedKeys
     default_keys = _AcceptedKeys
@@ -228,6 +238,7 @@ class GrMPNImitationLoss(LossModule):
         warmup_steps: tuple[int, int] | None = None,
         target: Literal["expert", "optimal", "demo"] = "expert",
         temperature_unit: Literal["cost", "edge"] = "cost",
+        value_weight: float = 0.0,
     ) -> None:
         if not isinstance(actor_network, TensorDictModule) and not hasattr(actor_network, "in_keys"):
             raise TypeError(
@@ -265,6 +276,7 @@ class GrMPNImitationLoss(LossModule):
         self.nodes = nodes
         self.deep_supervision = bool(deep_supervision)
         self.horizon_mask = bool(horizon_mask)
+        self.value_weight = check_value_weight(value_weight, target, deep_supervision)
         self.convert_to_functional(actor_network, "actor_network")
 
     def _forward_value_estimator_keys(self, **kwargs) -> None:
@@ -283,9 +295,11 @@ class GrMPNImitationLoss(LossModule):
             keys += [self.tensor_keys.expert_dist, self.tensor_keys.nbr]
         if self.target == "optimal":
             keys.append(self.tensor_keys.expert_optimal)
-        if self.target_temperature is not None:
+        if self.target_temperature is not None or self.value_weight:
             keys += [self.tensor_keys.expert_dist, self.tensor_keys.nbr, self.tensor_keys.nbr_mask,
                      self.tensor_keys.edge_cost]
+        if self.value_weight:
+            keys.append(self.tensor_keys.goal)
         self._in_keys = list(dict.fromkeys(keys))
 
     def set_keys(self, **kwargs) -> None:
@@ -352,6 +366,17 @@ class GrMPNImitationLoss(LossModule):
         p = torch.softmax(score, -1)
         return torch.where(ok, p, torch.zeros_like(p))
 
+    def _value_loss(self, tensordict: TensorDictBase, step_mask: torch.Tensor) -> torch.Tensor:
+        """:func:`~torchrl_grmpn.objectives.value_loss.cost_to_go_loss` over ``step_mask`` ``[B, k, N]``."""
+        get = tensordict.get
+        values = get(self.tensor_keys.values, default=None)
+        if values is None or values.shape != step_mask.shape:
+            raise KeyError(f"value_weight > 0 needs the planner's {self.tensor_keys.values!r} [B, k, N] at every step")
+        cost = get(self.tensor_keys.expert_cost, default=None)
+        cost = get(self.tensor_keys.edge_cost) if cost is None else cost
+        unit = mean_edge_cost(cost, get(self.tensor_keys.nbr_mask))
+        return cost_to_go_loss(values, get(self.tensor_keys.expert_dist), get(self.tensor_keys.goal), unit, step_mask)
+
     @dispatch
     def forward(self, tensordict: TensorDictBase) -> TensorDictBase:
         """Run the planner on a graph batch and compute the imitation loss.
@@ -397,7 +422,11 @@ class GrMPNImitationLoss(LossModule):
                 step = torch.arange(offset + 1, offset + nll.shape[1] + 1, device=nll.device).view(1, -1, 1)
                 step_mask = step_mask & (hops.unsqueeze(1) <= step)
             loss = (nll * step_mask).sum() / step_mask.sum().clamp_min(1).to(logits.dtype)
+            if self.value_weight:
+                value_loss = self.value_weight * self._value_loss(tensordict, step_mask)
         else:
+            if self.value_weight:
+                raise KeyError(f"value_weight > 0 needs the planner's {self.tensor_keys.step_logits!r} (per step)")
             if optimal is not None:
                 nll = any_optimal_nll(logits, optimal)
             else:
@@ -415,5 +444,7 @@ class GrMPNImitationLoss(LossModule):
             {"loss_imitation": loss, "accuracy": acc.detach(), "num_targets": count.detach()},
             batch_size=[],
         )
+        if self.value_weight:
+            out.set("loss_value", value_loss)
         self._clear_weakrefs(tensordict, out, "actor_network_params")
         return out

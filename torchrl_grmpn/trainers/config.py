@@ -144,6 +144,7 @@ class ImitationLossConfig:
     warmup_steps: Optional[List[int]] = None  # [lo, hi]: steps run without gradient before the supervised ones
     target: str = "expert"  # "optimal": the probability of any optimal move (ties cost nothing)
     temperature_unit: str = "cost"  # "edge": target_temperature in units of each graph's mean edge cost
+    value_weight: float = 0.0  # > 0: also teach the values the expert's cost-to-go in mean-edge units
 
 
 @dataclass

@@ -84,6 +84,7 @@ class Recipe:
     loss: Mapping[str, Any]
     trainer: Mapping[str, Any]
     name: str
+    anytime: bool = True  # validated, shipped and loaded with anytime=True (False: as the planner is)
 
 
 #: the generalists: GrMPN-GAT (``"gat"``) and GrMPN-BF (``"bf"``, ours: value iteration over learned costs,
@@ -94,7 +95,14 @@ RECIPES: dict[str, Recipe] = {
                   "edge_inputs": "cost"},  # reads no positions: plans on graphs with or without coordinates
                  {"nodes": "all", **BELLMAN_LOSS},
                  {"optimizer": "adam", "lr": 3e-3, "lr_schedule": "cosine", "batch_size": 32, "epochs": 6,
-                  "clip_norm": 10.0}, "grmpn-bf-general"),
+                  "clip_norm": 10.0}, "grmpn-bf-general", anytime=False),  # it converges: anytime would only slow it
+    "gn-deep": Recipe({"_target_": "torchrl_grmpn.modules.GrMPN", "variant": "gn", "hidden": 16, "steps": "auto",
+                       "aggregate": "max", "norm": "spectral", "gamma": 1.0, "edge_state": False,
+                       "state_update": "mlp", "node_inputs": "goal", "absorbing_goal": True,
+                       "length_scale": "edge"},  # the deep recipe (trainer=deep_grmpn_gn_maze16), in edge units
+                      {"nodes": "all", "train_steps": (20, 60), "horizon_mask": True, "value_weight": 1.0},
+                      {"optimizer": "adam", "lr": 1e-3, "lr_schedule": "cosine", "batch_size": 32, "epochs": 8,
+                       "clip_norm": 1.0}, "grmpn-gn-general-deep", anytime=False),
 }
 
 
@@ -160,7 +168,7 @@ def train_generalist(out: str | pathlib.Path = "runs/generalist", *, seed: int =
     kw = {**chosen.trainer, **({} if epochs is None else {"epochs": int(epochs)})}
     trainer = ImitationTrainer(
         GrMPNImitationLoss(net, **chosen.loss), train, val,
-        eval_kwargs={"steps": "auto", "anytime": True, "threshold": 0.1}, logger="csv",
+        eval_kwargs={"steps": "auto", "anytime": chosen.anytime, "threshold": 0.1}, logger="csv",
         log_dir=out / "logs", exp_name="generalist", checkpoint_dir=out, model_spec=spec, seed=seed,
         progress_bar=progress_bar, **kw)
     trainer.resume()
@@ -181,10 +189,12 @@ def ship_generalist(run: str | pathlib.Path = "runs/generalist", scale: str | pa
     ``steps="auto"`` and ``anytime=True``, and, when ``scale`` holds its results
     (:mod:`torchrl_grmpn.report.experiments.scale`), its Acc / Succ / Diff at ``"auto"`` on every scale test set.
     """
-    name = _recipe(recipe).name
+    chosen = _recipe(recipe)
+    name = chosen.name
     best = pathlib.Path(run) / "best.pt"
     meta = read_model_file(best)["meta"]
-    entry = {"anytime": recipe != "bf", "steps": "auto",  # GrMPN-BF converges: anytime would only slow it
+    mode = "auto_anytime" if chosen.anytime else "auto"
+    entry = {"anytime": chosen.anytime, "steps": "auto",
              "env": "mix: " + ", ".join(f"{g} {dict(p)}" for g, p, _ in TRAIN_MIX),
              "best_val_epoch": int(meta["epoch"]), "validation": {k[4:]: round(float(meta[k]), 4) for k in
                                                                ("val_acc", "val_succ", "val_diff_grmpn")},
@@ -192,6 +202,6 @@ def ship_generalist(run: str | pathlib.Path = "runs/generalist", scale: str | pa
     results = json.loads(pathlib.Path(scale).read_text()) if scale and pathlib.Path(scale).is_file() else {}
     sets = results.get(name, {}).get("sets", {})
     if sets:
-        entry["test"] = {name: {m: round(float(r["auto_anytime"][m]), 4) for m in ("acc", "succ", "diff_grmpn")}
+        entry["test"] = {name: {m: round(float(r[mode][m]), 4) for m in ("acc", "succ", "diff_grmpn")}
                          for name, r in sets.items()}
     return publish(best, name, entry, target=PRETRAINED_DIR if target is None else target)

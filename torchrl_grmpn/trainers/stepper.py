@@ -13,6 +13,9 @@ __all__ = ["ImitationStepper"]
 class ImitationStepper(OptimizationStepper):
     r"""Backward, (all-reduce), clip and step for :class:`~torchrl_grmpn.objectives.GrMPNImitationLoss`.
 
+    The loss stepped is the sum of the loss module's ``loss_*`` entries (``loss_imitation``, and
+    ``loss_value`` with ``value_weight > 0``), as in TorchRL's trainer.
+
     Under data parallelism each of the :math:`W` ranks holds a shard of the global minibatch with
     :math:`n_r` supervised nodes and computes its masked mean loss :math:`L_r`. The gradient of the
     pooled loss over the global minibatch is the node-weighted average
@@ -34,7 +37,8 @@ class ImitationStepper(OptimizationStepper):
     def step(self, trainer, sub_batch: TensorDictBase) -> TensorDictBase:
         optimizer = trainer.optimizer
         losses = trainer.compute_loss(sub_batch)
-        loss = losses["loss_imitation"]
+        # every loss_* entry, as TorchRL's trainer sums them (the imitation loss and, with value_weight, the value loss)
+        loss = sum(v for k, v in losses.items() if isinstance(k, str) and k.startswith("loss"))
         params = [p for g in optimizer.param_groups for p in g["params"]]
         distributed = dist.is_available() and dist.is_initialized() and dist.get_world_size() > 1
         if distributed:

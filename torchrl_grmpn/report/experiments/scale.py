@@ -45,7 +45,8 @@ from torchrl_grmpn.modules.steps import hop_eccentricity
 from torchrl_grmpn.pretrained import pretrained_index
 
 __all__ = ["ScaleSet", "SCALE_SETS", "SCALE_MODELS", "STEP_MULTIPLES", "MARKER", "scale_batch", "evaluate_at_scale",
-           "run_scale", "drop", "scale_markdown", "targets_markdown", "scale_figure", "write_section", "TARGETS", ]
+           "run_scale", "drop", "scale_markdown", "targets_markdown", "scale_figure", "write_section", "TARGETS",
+           "LEARNED_TARGETS"]
 
 log = logging.getLogger(__name__)
 
@@ -97,6 +98,9 @@ SCALE_MODELS: dict[str, tuple[str, tuple[str, ...]]] = {
     "grmpn-bf-maze16": ("16×16 mazes (≈150 nodes)", ("maze32", "maze64", "maze128")),
     "grmpn-bf-general": ("a mix of ≤ 200-node graphs (trainers.generalist --recipe bf)",
                          (*_GRAPHS, "maze32", "maze64", "maze128")),
+    "grmpn-gn-maze16-deep": ("16×16 mazes (≈150 nodes), deep recipe", ("maze32", "maze64", "maze128")),
+    "grmpn-gn-general-deep": ("a mix of ≤ 200-node graphs (trainers.generalist --recipe gn-deep)",
+                              (*_GRAPHS, "maze32", "maze64", "maze128")),
 }
 
 
@@ -265,6 +269,20 @@ TARGETS = (
 )
 
 
+#: the targets of the paper's learned updates (GrMPN-GAT, GrMPN-GN; not GrMPN-BF), as the planner is at
+#: ``steps="auto"``: (what, test set, models trained on what, least Succ in %)
+LEARNED_TARGETS = (
+    ("trained on 16×16 mazes, Succ on 64×64", "maze64", "maze", 95.0),
+    ("trained on 16×16 mazes, Succ on 128×128", "maze128", "maze", 90.0),
+    ("trained on ≤ 500-node graphs, Succ on Sparse 5,000", "sparse5000", "graph", 95.0),
+    ("trained on ≤ 500-node graphs, Succ on geometric 2,000", "geometric2000", "graph", 95.0),
+)
+
+
+def _learned(name: str) -> bool:
+    return "-bf-" not in name
+
+
 def _shipped_modes() -> dict[str, str]:
     """``{checkpoint: "anytime" | "raw"}``: how each shipped checkpoint loads (its index entry's ``anytime``)."""
 
@@ -287,6 +305,15 @@ def targets_markdown(results: Mapping[str, Any]) -> str:
             continue
         verdict = "met" if best[0] >= least else f"missed by {least - best[0]:.1f} points"
         lines.append(f"- {what} ≥ {least:g}: {best[0]:.1f} (`{best[1]}`, auto + anytime), {verdict}.")
+    for what, set_name, kind, least in LEARNED_TARGETS:
+        best = max(((100 * e["sets"][set_name]["auto"]["succ"], name) for name, e in results.items()
+                    if _learned(name) and set_name in e["sets"] and (kind == "maze") == ("maze" in name)), default=None)
+        if best is None:
+            lines.append(f"- the paper's learned updates, {what} ≥ {least:g}, as the planner is: not evaluated.")
+            continue
+        verdict = "met" if best[0] >= least else f"missed by {least - best[0]:.1f} points"
+        lines.append(f"- the paper's learned updates, {what} ≥ {least:g}, as the planner is: {best[0]:.1f} "
+                     f"(`{best[1]}`, auto), {verdict}.")
     shipped = _shipped_modes()
     for mode, label in (("raw", "as the planner is"), ("anytime", "anytime"),
                         (None, "as shipped (each checkpoint with the `anytime` its index entry loads it with)")):
