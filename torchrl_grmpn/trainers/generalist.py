@@ -19,7 +19,11 @@ iteration over learned edge costs, run to its fixed point, with the loss of
 :data:`torchrl_grmpn.objectives.BELLMAN_LOSS` (:data:`RECIPES`). It ships as ``grmpn-bf-general``, the default
 planner for a user's graph.
 
-``grmpn generalist --out runs/generalist [--recipe bf]`` trains it (resumable);
+``--recipe gn-deep`` trains GrMPN-GN under the deep recipe of ``trainer=deep_grmpn_gn_maze16`` (max aggregation,
+spectral norm, no edge state, an absorbing goal, the value loss; docs/design.md, "Why the learned values fade"),
+in units of the mean edge cost, validated and shipped as the planner is (no anytime): ``grmpn-gn-general-deep``.
+
+``grmpn generalist --out runs/generalist [--recipe bf|gn-deep]`` trains it (resumable);
 ``... --ship`` copies its selected model into the package as ``grmpn-general`` (``grmpn-bf-general``)
 (:func:`ship_generalist`).
 """

@@ -32,12 +32,13 @@ import torch
 from tensordict import TensorDictBase
 
 import torchrl_grmpn as tg
-from torchrl_grmpn.data.atomic import atomic_path, write_text_atomic
+from torchrl_grmpn.data.atomic import write_text_atomic
 from torchrl_grmpn.graphs import keys as K
 from torchrl_grmpn.graphs.hops import goal_hops
 from torchrl_grmpn.modules.steps import hop_eccentricity
 from torchrl_grmpn.report.experiments.scale import SCALE_SETS, evaluate_at_scale, scale_batch
 from torchrl_grmpn.report.paper.runs import finished_run, selected_model
+from torchrl_grmpn.report.plots.figures import save_figure
 from torchrl_grmpn.report.sections import write_marked_block
 from torchrl_grmpn.trainers.config import compose
 from torchrl_grmpn.trainers.run import run_training
@@ -85,7 +86,7 @@ DEEP_ROWS = (
     DeepRow("gn_progressive", "… with the progressive loss (0–40 steps without gradient, then 10–30 with it)",
             ("loss.warmup_steps=[0,40]", "loss.train_steps=[10,30]")),
     DeepRow("deep_gat", "GrMPN-GAT, deep recipe (attention in place of max; no edge state to drop)",
-            ("model=grmpn_gat", "model.aggregate=sum", "model.edge_state=true")),
+            preset="deep_grmpn_gat_maze16"),
 )
 
 
@@ -164,7 +165,7 @@ def deep_markdown(results: Mapping[str, Any], rows: Sequence[DeepRow] = DEEP_ROW
     blocks = []
     for mode, title in (("raw", "As the planner is (no anytime)"), ("anytime", "Anytime")):
         lines = [f"{title}, Succ at 1× · 2× · 4× the hop eccentricity · `\"auto\"`:", "",
-                 "| remedy | updates | val Acc (32×32) | " + " | ".join(names) + " |",
+                 "| remedy | updates | val Acc (96×96) | " + " | ".join(names) + " |",
                  "|---|---|---|" + "---|" * len(names)]
         for row in rows:
             e = results.get(row.key)
@@ -184,24 +185,23 @@ def _drop(r: Mapping[str, Any]) -> float:
     return max(100 * (at["1.0"]["succ"] - min(at["2.0"]["succ"], at["4.0"]["succ"])), 0.0)
 
 
-def targets_markdown(results: Mapping[str, Any], rows: Sequence[DeepRow] = DEEP_ROWS) -> str:
-    """The issue's targets for a learned update trained on mazes of at most 20x20, as the planner is."""
-    trained = [r for r in rows if r.checkpoint is None and r.key in results]
-    if not trained:
-        return "- not evaluated."
+def targets_markdown(results: Mapping[str, Any], shipped: str = "deep_gn") -> str:
+    """The issue's targets for a learned update trained on mazes of at most 20x20, as the planner is, for the row
+    that ships (``shipped``)."""
+    sets = results.get(shipped, {}).get("sets", {})
+    if not sets:
+        return f"- `{shipped}`: not evaluated."
     lines = []
     for set_name, least in (("maze64", 95.0), ("maze128", 90.0)):
-        best = max((100 * results[r.key]["sets"][set_name]["auto"]["succ"], r.key) for r in trained
-                   if set_name in results[r.key]["sets"])
-        ok = "met" if best[0] >= least else f"missed by {least - best[0]:.1f} points"
-        lines.append(f"- Succ on {SCALE_SETS[set_name].label} ≥ {least:g}, as the planner is at `\"auto\"`: "
-                     f"{best[0]:.1f} (`{best[1]}`), {ok}.")
-    for key in [r.key for r in trained if r.key.startswith("deep_")]:
-        sets = results[key]["sets"]
-        worst = max((_drop(sets[s]), s) for s in sets)
-        ok = "met" if worst[0] <= 0.5 else f"missed by {worst[0] - 0.5:.1f} points"
-        lines.append(f"- `{key}`: Succ at 2× and 4× at most 0.5 below 1× on every set, as the planner is: largest "
-                     f"drop {worst[0]:.1f} ({SCALE_SETS[worst[1]].label}), {ok}.")
+        if set_name in sets:
+            succ = 100 * sets[set_name]["auto"]["succ"]
+            ok = "met" if succ >= least else f"missed by {least - succ:.1f} points"
+            lines.append(f"- `{shipped}`, Succ on {SCALE_SETS[set_name].label} ≥ {least:g}, as the planner is at "
+                         f"`\"auto\"`: {succ:.1f}, {ok}.")
+    worst = max((_drop(sets[s]), s) for s in sets)
+    ok = "met" if worst[0] <= 0.5 else f"missed by {worst[0] - 0.5:.1f} points"
+    lines.append(f"- `{shipped}`, Succ at 2× and 4× at most 0.5 below 1× on every set, as the planner is: largest "
+                 f"drop {worst[0]:.1f} ({SCALE_SETS[worst[1]].label}), {ok}.")
     return "\n".join(lines)
 
 
@@ -274,12 +274,7 @@ def profile_figure(profiles: Mapping[str, Mapping[str, Any]], path: str | os.Pat
         ax.grid(alpha=0.3)
         ax.legend(fontsize=7)
     fig.tight_layout()
-    path = pathlib.Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    with atomic_path(path) as tmp:
-        fig.savefig(tmp, dpi=110, format="png")
-    plt.close(fig)
-    return path
+    return save_figure(fig, path)
 
 
 def profile_models(models: Mapping[str, Any], set_name: str = "maze128", multiple: float = 1.5) -> dict[str, Any]:

@@ -99,6 +99,7 @@ SCALE_MODELS: dict[str, tuple[str, tuple[str, ...]]] = {
     "grmpn-bf-general": ("a mix of ≤ 200-node graphs (trainers.generalist --recipe bf)",
                          (*_GRAPHS, "maze32", "maze64", "maze128")),
     "grmpn-gn-maze16-deep": ("16×16 mazes (≈150 nodes), deep recipe", ("maze32", "maze64", "maze128")),
+    "grmpn-gat-maze16-deep": ("16×16 mazes (≈150 nodes), deep recipe", ("maze32", "maze64", "maze128")),
     "grmpn-gn-general-deep": ("a mix of ≤ 200-node graphs (trainers.generalist --recipe gn-deep)",
                               (*_GRAPHS, "maze32", "maze64", "maze128")),
 }
