@@ -22,8 +22,9 @@ what it knows while the values of far nodes are still arriving.
 Past the training size (docs/design.md, "Why the learned values fade"): with ``norm="none"`` the step's MLPs
 and the decoder hold no LayerNorm, so they are piecewise linear and the value can grow with the cost-to-go
 (a LayerNorm'd decoder maps any latent into a bounded range); ``norm="spectral"`` also holds every linear layer
-of the step at spectral norm 1, so that the step is non-expansive in the state (with :math:`\gamma \le 1`) and
-its iterates cannot grow geometrically; with ``absorbing_goal=True`` the goal has no
+of the step at spectral norm 1, so that no layer amplifies a change of the state (with :math:`\gamma \le 1` and,
+for GrMPN-GN, ``edge_state=False``: the edge recurrence :math:`[b, e] \to e` can add up to :math:`\sqrt 2` a
+step); with ``absorbing_goal=True`` the goal has no
 out-neighbours inside the processor, :math:`\mathcal N(g) = \emptyset`, its state the terminal state of
 value iteration.
 
@@ -131,8 +132,9 @@ class GrMPNCore(PlannerCore):
         super().__init__(steps)
         if norm not in NORMS:
             raise ValueError(f"norm must be one of {NORMS}, got {norm!r}")
-        if not isinstance(absorbing_goal, bool):
-            raise TypeError(f"absorbing_goal must be a bool, got {type(absorbing_goal).__name__}")
+        for name, flag_value in (("absorbing_goal", absorbing_goal), ("edge_state", edge_state)):
+            if not isinstance(flag_value, bool):
+                raise TypeError(f"{name} must be a bool, got {type(flag_value).__name__}")
         self.norm, self.absorbing_goal = norm, absorbing_goal
         layer_norm, spectral = norm == "layer", norm == "spectral"
         if length_scale not in LENGTH_SCALES:
@@ -288,8 +290,8 @@ class GrMPN(PlannerModule):
             (``"none"``): a LayerNorm'd MLP maps a latent of any size into a bounded range, so its values
             stop growing a few tens of hops from the goal; without it the ReLU MLPs are piecewise linear
             and can carry a cost-to-go that grows with the graph (see the module docstring); ``"spectral"``:
-            no LayerNorm and every linear layer of the step at spectral norm 1, so that the step cannot
-            amplify a change of the state and iterating it cannot blow up (the decoder stays free).
+            no LayerNorm and every linear layer of the step at spectral norm 1, so that no layer of the step
+            amplifies a change of the state (the decoder stays free; see the module docstring).
         absorbing_goal: the goal receives no messages (``True``): its state is the same at every step, the
             terminal state of value iteration, so the values around it have a fixed anchor. With ``False``
             (paper) the goal backs up its neighbours like any node, and its own value can fall below a
