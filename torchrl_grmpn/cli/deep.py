@@ -10,7 +10,7 @@ import torchrl_grmpn as tg
 from torchrl_grmpn.cli.common import command_parser
 from torchrl_grmpn.report.experiments.deep import (DEEP_ROWS, deep_markdown, profile_figure, profile_models, row_config,
                                                    run_deep, write_section)
-from torchrl_grmpn.report.paper.runs import selected_model
+from torchrl_grmpn.report.paper.runs import selected_checkpoint, selected_model
 
 __all__ = ["main"]
 
@@ -24,9 +24,9 @@ def _profiled(root: str) -> dict:
     models = {}
     for label, name in _PROFILED.items():
         if name in rows:
-            path = pathlib.Path(row_config(rows[name], root).trainer.checkpoint_dir)
-            if (path / "best.pt").exists() or (path / "final.pt").exists():
-                models[label] = selected_model(row_config(rows[name], root))
+            cfg = row_config(rows[name], root)
+            if selected_checkpoint(cfg).exists():
+                models[label] = selected_model(cfg)
         elif name in tg.list_pretrained():
             models[label] = tg.load_pretrained(name)
     return models

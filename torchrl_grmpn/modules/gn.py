@@ -88,10 +88,11 @@ class GNStep(nn.Module):
     def forward(self, r, h, v, e, edge_term, index, mask, gamma):
         first = self.edge_update[0]
         H = v.shape[-1]
-        backup = gather_nodes(nn.functional.linear(r + gamma * v, first.weight[:, :H]), index, mask.shape)
+        weight = first.weight  # read once: with norm="spectral" each read runs its parametrization (an SVD)
+        backup = gather_nodes(nn.functional.linear(r + gamma * v, weight[:, :H]), index, mask.shape)
         pre = backup + edge_term
         if self.edge_state:
-            pre = pre + nn.functional.linear(e, first.weight[:, H:2 * H])
+            pre = pre + nn.functional.linear(e, weight[:, H:2 * H])
         for layer in list(self.edge_update)[1:]:  # the rest of g^e ([LayerNorm,] activation, linear)
             pre = layer(pre)
         real = mask.unsqueeze(-1)
