@@ -78,3 +78,36 @@ def test_planners_without_features_keep_their_keys_and_weights():
     for name in tg.list_pretrained():  # shipped checkpoints load; those that read no features read no x
         net = tg.load_pretrained(name)
         assert (K.NODE_X in net.in_keys) == bool(getattr(net.module, "node_features", 0))
+
+
+def test_scan_features_turn_with_the_scene():
+    """``"scan"``: a scene turned by a multiple of the rays' spacing, its scans turned with it, gives the same costs."""
+    from torchrl_grmpn.modules.bellman import learned_edge_costs
+
+    torch.manual_seed(0)
+    F, n = 8, 12
+    pos = torch.rand(n, 2)
+    edges = [[i, j] for i in range(n) for j in range(n) if i != j and (pos[i] - pos[j]).norm() < 0.5]
+    cost = [float((pos[i] - pos[j]).norm()) for i, j in edges]
+    scan = torch.rand(n, F)
+    net = tg.modules.BellmanGrMPN(hidden=8, node_features=F, feature_inputs="scan", edge_inputs="cost",
+                                  cost_init="random", perception_layers=1)
+
+    def costs(p, x, net=net):
+        g = tg.graphs.from_edge_list(edges, cost=cost, pos=p.tolist(), goal=0, num_nodes=n)
+        g.set(("graph", "x"), x.unsqueeze(0))
+        with torch.no_grad():
+            return learned_edge_costs(net, g)
+
+    turn = 3  # by 3 rays: 135 degrees
+    a = torch.tensor(2 * torch.pi * turn / F)
+    rot = torch.stack([torch.stack([a.cos(), -a.sin()]), torch.stack([a.sin(), a.cos()])])
+    # the turned scene's ray m looks where the original's ray m - turn looked
+    turned = costs(pos @ rot.T, scan.roll(turn, dims=-1))
+    torch.testing.assert_close(turned, costs(pos, scan), atol=1e-5, rtol=1e-5)
+    # the node mode reads the world-frame scan: the same turn changes the costs
+    plain = tg.modules.BellmanGrMPN(hidden=8, node_features=F, feature_inputs="node", edge_inputs="cost",
+                                    cost_init="random")
+    assert not torch.allclose(costs(pos @ rot.T, scan.roll(turn, dims=-1), plain), costs(pos, scan, plain), atol=1e-4)
+    with pytest.raises(ValueError, match="scan"):
+        tg.modules.BellmanGrMPN(pos_dim=3, node_features=F, feature_inputs="scan")

@@ -182,3 +182,55 @@ def test_history_of_chosen_steps_reads_them_off_one_run(graphs):
     for bad, err in (((0, 3), ValueError), ((3, 12), ValueError), ((), ValueError), ("1", TypeError)):
         with pytest.raises(err, match="history"):
             net(graphs.clone(), steps=9, history=bad)
+
+
+def test_anytime_scores_on_the_anytime_cost_when_given(graphs):
+    """On a hidden-cost task anytime scores on a cost the caller passes, not on the given one."""
+    from torchrl_grmpn.graphs.hops import policy_cost
+
+    # 0 -> 2 through 1 (slot 0) or directly (slot 1); step 1 proposes the detour, step 2 the direct edge
+    g = tg.graphs.from_edge_list([[0, 2], [0, 1], [1, 2]], cost=[1.0, 1.0, 1.0], goal=2, num_nodes=3)
+    assert g.get(K.NBR)[0, 0].tolist() == [1, 2]
+
+    class Alternating(tg.modules.PlannerCore):
+        def _iterate(self, pos, node_mask, nbr, nbr_mask, edge_cost, goal):
+            for prefer in itertools.cycle((0, 1)):
+                logits = torch.zeros(nbr.shape).masked_fill(~nbr_mask, float("-inf"))
+                logits[:, 0, prefer] = 1.0
+                yield torch.zeros(nbr.shape[:2]), logits
+
+    tensors = [g.get(k) for k in tg.modules.base.GRAPH_IN_KEYS]
+    hidden = torch.tensor([[1.0, 10.0], [1.0, 0.0], [0.0, 0.0]]).unsqueeze(0)  # the direct edge is dear here
+    core = Alternating(2)
+    assert core(*tensors, anytime=True)[2][0, 0].argmax().item() == 1        # given: direct, 1 < 2
+    assert core(*tensors, anytime_cost=hidden)[2][0, 0].argmax().item() == 0  # hidden: the detour, 2 < 10
+    # and on random graphs the kept walk's cost in the passed cost never rises
+    torch.manual_seed(2)
+    net = tg.modules.GrMPN(hidden=8, steps=10).eval()
+    mask = graphs.get(K.NBR_MASK)
+    other = (torch.rand(mask.shape) * 5 + 0.1).masked_fill(~mask, 0.0)
+    args = [graphs.get(K.NBR), mask, other, graphs.get(K.GOAL)]
+    with torch.no_grad():
+        full = net(graphs.clone(), anytime_cost=other)[K.STEP_LOGITS]
+        costs = [policy_cost(*args, full[:, t].argmax(-1)) for t in range(10)]
+        assert all((costs[t + 1] <= costs[t]).all() for t in range(9))
+        via = tg.trainers.evaluation.planner_logits(net, graphs, batch_size=2, anytime_cost=other)
+        torch.testing.assert_close(via, full[:, -1])
+
+
+@pytest.mark.parametrize("kwargs, error, match", [
+    ({"anytime_cost": "cheap"}, TypeError, "anytime_cost"),
+    ({"anytime_cost": torch.ones(1, 2, 3)}, ValueError, "shape"),
+    ({"anytime": False, "anytime_cost": None}, None, None),
+])
+def test_bad_anytime_cost_names_itself(kwargs, error, match, graphs):
+    net = tg.modules.GrMPN(hidden=8, steps=3)
+    if error is None:
+        net(graphs.clone(), **kwargs)
+        return
+    with pytest.raises(error, match=match):
+        net(graphs.clone(), **kwargs)
+    with pytest.raises(ValueError, match="anytime=False"):
+        net(graphs.clone(), anytime=False, anytime_cost=torch.ones(graphs.get(K.NBR).shape))
+    with pytest.raises(ValueError, match="finite"):
+        net(graphs.clone(), anytime_cost=torch.full(graphs.get(K.NBR).shape, -1.0))

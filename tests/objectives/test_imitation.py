@@ -306,4 +306,36 @@ def test_value_loss_is_zero_for_the_cost_to_go_in_edge_units_and_grows_with_a_wr
     with pytest.raises(ValueError, match="value_weight"):
         GrMPNImitationLoss(net, value_weight=-1.0)
     with pytest.raises(ValueError, match="value_weight"):
-        GrMPNImitationLoss(net, value_weight=1.0, deep_supervision=False)
+        GrMPNImitationLoss(net, value_weight=1.0, target="demo", nodes="demo")
+    with pytest.raises(ValueError, match="value_scale"):
+        GrMPNImitationLoss(net, value_weight=1.0, value_scale="metres")
+
+
+def test_free_scale_value_loss_is_blind_to_a_factor_and_sees_a_wrong_shape():
+    """``value_scale="free"``: the cost-to-go up to a factor per graph; without deep supervision, the last step's."""
+    gb = maze_batch(2)
+
+    def loss(scale, **kw):
+        net = TensorDictModule(DistanceValues(scale), in_keys=[K.EXPERT_DIST, K.NBR, K.NBR_MASK],
+                               out_keys=[K.LOGITS, K.STEP_LOGITS, K.VALUES])
+        return GrMPNImitationLoss(net, nodes="all", value_weight=1.0, value_scale="free", **kw)(gb)
+
+    for scale in (0.01, 1.0, 30.0):  # any factor is right
+        assert float(loss(scale)["loss_value"].detach()) < 1e-10
+        assert float(loss(scale, deep_supervision=False)["loss_value"].detach()) < 1e-10
+    dist = gb[K.EXPERT_DIST]
+    net = TensorDictModule(lambda d, nbr, m: DistanceValues(1.0)(d.sqrt(), nbr, m),  # values ~ sqrt(d): a wrong shape
+                           in_keys=[K.EXPERT_DIST, K.NBR, K.NBR_MASK], out_keys=[K.LOGITS, K.STEP_LOGITS, K.VALUES])
+    wrong = GrMPNImitationLoss(net, nodes="all", value_weight=1.0, value_scale="free")(gb)
+    assert torch.isfinite(dist).any() and float(wrong["loss_value"].detach()) > 1e-3
+
+
+def test_grmpn_bf_trains_on_the_free_scale_value_loss_at_its_fixed_point():
+    """GrMPN-BF supervised at the fixed point only (``deep_supervision=False``) takes the free-scale value loss."""
+    torch.manual_seed(0)
+    gb = maze_batch(2)
+    net = tg.modules.BellmanGrMPN(hidden=8, cost_init="random")
+    out = GrMPNImitationLoss(net, nodes="all", deep_supervision=False, value_weight=1.0, value_scale="free")(gb)
+    assert float(out["loss_value"].detach()) > 0
+    out["loss_value"].backward()
+    assert any(p.grad is not None and bool(p.grad.abs().sum() > 0) for p in net.parameters())

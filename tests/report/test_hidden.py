@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 import torch
 from hydra.utils import instantiate
 
@@ -9,7 +10,8 @@ import torchrl_grmpn as tg
 from torchrl_grmpn.domains.probes import swamp
 from torchrl_grmpn.data.collate import collate
 from torchrl_grmpn.graphs import keys as K
-from torchrl_grmpn.report.experiments.hidden import (HIDDEN_ROWS, cost_error, dijkstra_logits, hidden_markdown,
+from torchrl_grmpn.report.experiments.hidden import (HIDDEN_ROWS, HiddenRow, anytime_costs, cost_error,
+                                                     cost_model_row, dijkstra_logits, evaluate_row, hidden_markdown,
                                                      learned_cost_ratio, row_config)
 
 
@@ -58,3 +60,33 @@ def test_every_row_s_preset_builds_a_planner_that_reads_its_domain_s_observation
         observes = cfg.env.generator != "swamp"
         assert (K.NODE_X in net.in_keys) == observes, preset
         assert (K.EDGE_ATTR in net.in_keys) == (cfg.env.generator == "prm2d_clearance"), preset
+        assert getattr(net.module, "pos_dim", 2) == (7 if cfg.env.generator.startswith("baxter") else 2), preset
+        if cfg.env.generator == "prm2d_clearance":  # one reading per ray
+            assert cfg.model.node_features == cfg.env.params.num_rays, preset
+
+
+def test_a_learned_anytime_row_scores_on_its_domain_s_grmpn_bf_costs():
+    """``anytime="learned"``: each such row has a GrMPN-BF row in its domain, on the same env, and needs its model."""
+    learned = [row for row in HIDDEN_ROWS if row.anytime == "learned"]
+    assert {row.preset for row in learned} == {"hidden_grmpn_gat_terrain", "hidden_grmpn_gat_terrain_types",
+                                               "hidden_grmpn_gat_clearance"}
+    for row in learned:
+        source = cost_model_row(row)
+        assert source.planner == "GrMPN-BF" and source.domain == row.domain
+        assert row_config(source).env.name == row_config(row).env.name, row.key
+        assert row.key.endswith("+anytime-learned")
+        with pytest.raises(ValueError, match="cost_model"):
+            evaluate_row(row, None, {})
+    with pytest.raises(ValueError, match="anytime"):
+        HiddenRow("d", "p", "preset", (), anytime="always")
+
+
+def test_anytime_costs_are_grmpn_bf_s_learned_costs_chunk_by_chunk():
+    rng = np.random.default_rng(1)
+    gb = tg.graphs.with_expert(collate([swamp(rng, num_nodes=20) for _ in range(5)]))
+    net = tg.modules.BellmanGrMPN(node_inputs="position", edge_inputs="cost", cost_init="random")
+    from torchrl_grmpn.modules.bellman import learned_edge_costs
+
+    with torch.no_grad():
+        whole = learned_edge_costs(net, gb.exclude(K.EXPERT, "demo"))
+    torch.testing.assert_close(anytime_costs(net, gb, batch_size=2), whole)

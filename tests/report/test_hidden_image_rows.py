@@ -18,6 +18,6 @@ def test_every_image_planner_has_a_row_per_lattice_domain():
 @pytest.mark.parametrize("row", IMAGE_ROWS, ids=lambda r: r.preset)
 def test_an_image_row_is_scored_at_its_training_k_on_its_env_splits(row):
     cfg = compose([f"trainer={row.preset}"])
-    assert row.steps == cfg.model.steps and not row.anytime
+    assert row.steps == cfg.model.steps and row.anytime is None
     assert {split for _, split in row.sets} <= set(cfg.env.splits) and row.figure_split in set(cfg.env.splits)
     assert all(t.steps == cfg.model.steps for t in cfg.test_sets.values())

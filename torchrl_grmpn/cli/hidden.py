@@ -24,7 +24,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     p.add_argument("--out", default="docs/hidden.json", help="results file (updated row by row)")
     p.add_argument("--root", default="runs", help="where the runs (checkpoints, metrics.json) are")
     p.add_argument("--results", default="docs/results.md", help="markdown file whose hidden-cost section to rewrite")
-    p.add_argument("--figures", default="docs/figures", help="folder of hidden_costs.png and hidden_routes.png")
+    p.add_argument("--figures", default="docs/figures", help="folder of hidden_costs.png and hidden_routes.png (\"\": none)")
     p.add_argument("--only", nargs="*", help="train and evaluate only these presets")
     p.add_argument("--workers", type=int, default=1, help="processes for dataset generation")
     p.add_argument("--collect", action="store_true", help="train and evaluate nothing: write the section from --out")
@@ -35,7 +35,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         results = run_hidden(a.out, root=a.root, only=a.only, workers=a.workers)
     rows = [r for r in HIDDEN_ROWS if r.key in results and r.planner == "GrMPN-BF"]  # the figures: one per domain
     figures = {"costs": pathlib.Path(a.figures, "hidden_costs.png"), "routes": pathlib.Path(a.figures, "hidden_routes.png")}
-    if rows and not a.collect:
+    if rows and a.figures and not a.collect:
         cost_figure(rows, figures["costs"], root=a.root)
         route_figure(rows, figures["routes"], root=a.root)
     if a.results:

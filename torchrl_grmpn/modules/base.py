@@ -21,7 +21,10 @@ that iteration and decides, per call, how many steps run and what is kept:
   Dijkstra on its learned costs instead of one sweep over every edge per hop of the longest path;
 - ``anytime=True`` keeps, at every node, the move of the step whose policy reaches the goal at the
   lowest exact cost so far (:mod:`~torchrl_grmpn.modules.anytime`): more steps never make the greedy
-  walk costlier, and ``steps="auto"`` then stops once that cost has stopped falling;
+  walk costlier, and ``steps="auto"`` then stops once that cost has stopped falling. It scores on the
+  given ``edge_cost``; ``anytime_cost=`` (a ``[B, N, K]`` tensor, which turns anytime on) scores on other
+  costs instead: where the expert's cost is hidden (``("expert", "cost")``), the given cost is the one a
+  planner was taught to distrust, and a cost the planner learned is the one to score on;
 - ``repair_loops`` sends every greedy walk that circles (or gets stuck) but could reach the goal there
   (:func:`~torchrl_grmpn.modules.anytime.repair_loops`; the moves of the walks that arrive are untouched):
   off by default, with or without ``anytime`` (with it, Succ is 100 by construction and stops measuring
@@ -114,10 +117,13 @@ class PlannerCore(nn.Module):
         return _check_count("steps", value, 1)
 
     def forward(self, *tensors: torch.Tensor, steps: Steps | None = None, history: bool = True, warmup: int = 0,
-                anytime: bool | None = None, repair_loops: bool = False):
+                anytime: bool | None = None, repair_loops: bool = False, anytime_cost: torch.Tensor | None = None):
         steps = self.steps if steps is None else self._check_steps(steps)
         warmup = _check_count("warmup", warmup, 0)
-        anytime = self.anytime if anytime is None else anytime
+        if anytime_cost is not None and anytime is False:
+            raise ValueError("anytime_cost is the cost anytime scores on: it cannot go with anytime=False")
+        if anytime is None:
+            anytime = self.anytime if anytime_cost is None else True
         if not isinstance(anytime, bool):
             raise TypeError(f"anytime must be a bool, got {type(anytime).__name__}")
         if not isinstance(repair_loops, bool):
@@ -129,6 +135,8 @@ class PlannerCore(nn.Module):
             if t is None:
                 raise KeyError(f"{type(self).__name__}: input {i} of the graph batch is missing")
         lead, flat = self.flatten_graphs(tensors)
+        if anytime_cost is not None:
+            anytime_cost = self._check_anytime_cost(anytime_cost, tensors[3], flat[3])
         solve = (steps == "auto" and self.converges and history is False and not warmup and not anytime
                  and not torch.is_grad_enabled())
         solved = self._solve(*flat) if solve else None
@@ -136,7 +144,7 @@ class PlannerCore(nn.Module):
             v, lg, self.last_steps = solved  # its greedy policy never circles: nothing to repair
             outs = (v, v.unsqueeze(1), lg, lg.unsqueeze(1))
         else:
-            outs = self._drive(self._iterate(*flat), flat, steps, history, warmup, anytime, repair_loops)
+            outs = self._drive(self._iterate(*flat), flat, steps, history, warmup, anytime, repair_loops, anytime_cost)
         if len(lead) == 1:
             return outs
         return tuple(o.reshape(*lead, *o.shape[1:]) for o in outs)
@@ -146,6 +154,21 @@ class PlannerCore(nn.Module):
         lead = tensors[5].shape  # the goal: one per graph
         graphs = lead.numel()  # also right for tensors without elements (no positions: pos_dim=0)
         return lead, [t.reshape(graphs, *t.shape[t.dim() - n :]) for t, n in zip(tensors, self._trailing)]
+
+    @staticmethod
+    def _check_anytime_cost(cost, nbr_mask: torch.Tensor, flat_mask: torch.Tensor) -> torch.Tensor:
+        """``anytime_cost`` flattened like the graph tensors, checked: the shape of ``nbr``, finite and >= 0 on real slots."""
+        if not isinstance(cost, torch.Tensor) or not cost.is_floating_point():
+            raise TypeError(f"anytime_cost must be a float tensor shaped like ('graph', 'nbr'), got {type(cost).__name__}"
+                            + (f" of {cost.dtype}" if isinstance(cost, torch.Tensor) else ""))
+        if cost.shape != nbr_mask.shape:
+            raise ValueError(f"anytime_cost must have the shape of ('graph', 'nbr') {tuple(nbr_mask.shape)}, "
+                             f"got {tuple(cost.shape)}")
+        cost = cost.reshape(flat_mask.shape)
+        real = cost[flat_mask]
+        if not bool(torch.isfinite(real).all()) or bool((real < 0).any()):
+            raise ValueError("anytime_cost must be finite and >= 0 on every real slot")
+        return cost
 
     @staticmethod
     def _check_history(history, steps: Steps) -> bool | frozenset:
@@ -161,7 +184,7 @@ class PlannerCore(nn.Module):
         return keep
 
     def _drive(self, it: Iterator, flat: list, steps: Steps, history: bool | frozenset, warmup: int, anytime: bool,
-               repair: bool = False):
+               repair: bool = False, anytime_cost: torch.Tensor | None = None):
         if warmup:
             with torch.no_grad():
                 for _ in range(warmup):
@@ -173,7 +196,8 @@ class PlannerCore(nn.Module):
             k0, cap, patience = self.auto.bounds(hop_eccentricity(nbr, nbr_mask, node_mask, goal))
         else:
             k0, cap, patience = steps, steps, 0
-        keeper = AnytimeKeeper(nbr, nbr_mask, edge_cost, goal) if anytime else None
+        scored = edge_cost if anytime_cost is None else anytime_cost.to(edge_cost.dtype)
+        keeper = AnytimeKeeper(nbr, nbr_mask, scored, goal) if anytime else None
         values, logits, policy, settled, previous = [], [], None, 0, None
         to_fixed_point = steps == "auto" and self.converges
         for t in range(1, cap + 1):

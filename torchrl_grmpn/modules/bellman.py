@@ -65,6 +65,7 @@ from torch import nn
 from torchrl_grmpn.modules.base import GRAPH_IN_KEYS, PlannerCore, PlannerModule
 from torchrl_grmpn.modules.features import (
     Perception,
+    check_scan_positions,
     feature_count,
     feature_edge_dim,
     feature_edge_inputs,
@@ -137,6 +138,7 @@ class BellmanGrMPNCore(PlannerCore):
         self.node_features = feature_count("node_features", node_features)
         self.edge_features = feature_count("edge_features", edge_features)
         self.feature_modes = parse_feature_inputs(feature_inputs)
+        check_scan_positions(self.feature_modes, pos_dim)
         self._trailing = PlannerCore._trailing + observed_trailing(node_features, edge_features)
         self.cost_range = None if cost_range is None else _positive("cost_range", cost_range)
         node_in = node_input_dim(node_inputs, pos_dim) + node_features * ("node" in self.feature_modes)
@@ -180,7 +182,7 @@ class BellmanGrMPNCore(PlannerCore):
         w = edge_inputs(self.edge_mode, scaled, cost, index)
         if self.node_features or self.edge_features:
             given = edge_cost.to(pos.dtype)
-            w = torch.cat([w, feature_edge_inputs(self.feature_modes, x, edge_attr, given, unit, index).to(w.dtype)], -1)
+            w = torch.cat([w, feature_edge_inputs(self.feature_modes, x, edge_attr, given, unit, index, pos).to(w.dtype)], -1)
         F = w.shape[-1]
         b, i, k = nbr_mask.nonzero(as_tuple=True)
         j = nbr[b, i, k]

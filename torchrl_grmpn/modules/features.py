@@ -10,6 +10,12 @@ observations. ``feature_inputs=`` chooses what of them enters, with :math:`x_i` 
 * ``"rate"``: :math:`(x_j - x_i) / \max(c_{ij}, 10^{-3} \bar c)` joins the edge inputs (a change per unit of
   given cost: the slope :math:`\Delta z / d` when :math:`x` is an elevation and :math:`c` a length, the same
   on a map of any size);
+* ``"scan"``: :math:`x_i` and :math:`x_j` are polar scans (reading :math:`m` of :math:`F` looks along the world angle
+  :math:`2\pi m / F`, as a range sensor's rays), and the edge sees both turned into its own frame,
+  :math:`\big[x_i(\theta_{ij} + 2\pi m / F),\ x_j(\theta_{ij} + 2\pi m / F)\big]_{m < F}` with
+  :math:`\theta_{ij}` the edge's heading in the plane, read between two rays by linear interpolation: reading 0
+  looks along the edge, whatever its heading, so a cost learned from it is the same for a turned scene
+  (the range-sensor observations of the clearance domain; 2-D positions only);
 * modes combine with ``+`` (``"node+rate"``); edge features :math:`a_{ij}` always join the edge inputs when
   the planner is built with ``edge_features > 0``.
 
@@ -26,6 +32,8 @@ so it is invariant to node order and to the graph's size.
 """
 from __future__ import annotations
 
+import math
+
 import torch
 from torch import nn
 
@@ -34,9 +42,9 @@ from torchrl_grmpn.modules.mlp import MLP
 from torchrl_grmpn.modules.ops import gather_nodes
 
 __all__ = ["FEATURE_MODES", "parse_feature_inputs", "feature_count", "observed_keys", "observed_trailing",
-           "split_observed", "feature_edge_dim", "feature_edge_inputs", "Perception"]
+           "split_observed", "feature_edge_dim", "feature_edge_inputs", "check_scan_positions", "scan_in_edge_frame", "Perception"]
 
-FEATURE_MODES = ("node", "diff", "rate")
+FEATURE_MODES = ("node", "diff", "rate", "scan")
 
 #: a change per unit of given cost divides by at least this share of the graph's mean edge cost
 _RATE_FLOOR = 1e-3
@@ -56,6 +64,12 @@ def parse_feature_inputs(feature_inputs: str) -> frozenset[str]:
     if unknown:
         raise ValueError(f"feature_inputs has unknown mode(s) {unknown}; known: {list(FEATURE_MODES)}")
     return modes
+
+
+def check_scan_positions(modes: frozenset[str], pos_dim: int) -> None:
+    """Refuse ``"scan"`` on positions that are not 2-D (an edge's heading is an angle in the plane)."""
+    if "scan" in modes and pos_dim != 2:
+        raise ValueError(f"feature_inputs 'scan' needs 2-D positions (pos_dim=2), got pos_dim={pos_dim}")
 
 
 def feature_count(name: str, value) -> int:
@@ -107,17 +121,42 @@ def feature_edge_dim(modes: frozenset[str], node_features: int, edge_features: i
         >>> feature_edge_dim(frozenset({"diff", "rate"}), 1, 2)
         4
     """
-    return node_features * (("diff" in modes) + ("rate" in modes)) + edge_features
+    return node_features * (("diff" in modes) + ("rate" in modes) + 2 * ("scan" in modes)) + edge_features
+
+
+def scan_in_edge_frame(x: torch.Tensor, heading: torch.Tensor) -> torch.Tensor:
+    r"""Polar scans ``x [..., F]`` read in a frame turned by ``heading [...]`` (radians): ``[..., F]``.
+
+    Reading :math:`m` of the result is :math:`x(\theta + 2\pi m / F)`, linearly interpolated between the
+    two rays around that angle (the scan is periodic).
+
+    Examples:
+        >>> scan = torch.tensor([[0.0, 1.0, 2.0, 3.0]])          # rays at 0, 90, 180, 270 degrees
+        >>> scan_in_edge_frame(scan, torch.tensor([math.pi / 2])).tolist()  # heading 90: ray 1 comes first
+        [[1.0, 2.0, 3.0, 0.0]]
+        >>> scan_in_edge_frame(scan, torch.tensor([math.pi / 4]))[0, 0].item()  # between rays 0 and 1
+        0.5
+    """
+    F = x.shape[-1]
+    at = heading.to(x.dtype).unsqueeze(-1) * (F / (2.0 * math.pi)) + torch.arange(F, dtype=x.dtype, device=x.device)
+    at = torch.remainder(at, F)
+    low = at.floor()
+    frac = at - low
+    low = low.long() % F
+    high = (low + 1) % F
+    return torch.gather(x, -1, low) * (1.0 - frac) + torch.gather(x, -1, high) * frac
 
 
 def feature_edge_inputs(modes: frozenset[str], x: torch.Tensor | None, edge_attr: torch.Tensor | None,
-                        edge_cost: torch.Tensor, unit: torch.Tensor, index: torch.Tensor) -> torch.Tensor:
+                        edge_cost: torch.Tensor, unit: torch.Tensor, index: torch.Tensor,
+                        pos: torch.Tensor | None = None) -> torch.Tensor:
     """The feature part of the edge inputs, ``[B, N, K, F_e]`` (see the module docstring).
 
     Shapes:
         - **x**: ``[B, N, F]`` or ``None``; **edge_attr**: ``[B, N, K, F']`` or ``None``
         - **edge_cost**: ``[B, N, K]`` (the given cost); **unit**: ``[B]`` (the mean edge cost :math:`\\bar c`)
         - **index**: ``[B * N * K]`` from :func:`~torchrl_grmpn.modules.ops.flat_index`
+        - **pos**: ``[B, N, 2]``, needed by ``"scan"`` only (the edges' headings)
 
     Examples:
         >>> from torchrl_grmpn.modules.ops import flat_index
@@ -134,6 +173,15 @@ def feature_edge_inputs(modes: frozenset[str], x: torch.Tensor | None, edge_attr
         if "rate" in modes:
             floor = (_RATE_FLOOR * unit).view(-1, 1, 1).to(diff.dtype)
             parts.append(diff / torch.maximum(edge_cost.to(diff.dtype), floor).unsqueeze(-1))
+    if x is not None and "scan" in modes:
+        if pos is None or pos.dim() != 3 or pos.shape[-1] != 2:
+            raise ValueError("feature_inputs 'scan' turns the scans into each edge's heading in the plane: it needs "
+                             f"('graph', 'pos') of shape [B, N, 2], got {None if pos is None else tuple(pos.shape)}")
+        step = gather_nodes(pos.to(x.dtype), index, edge_cost.shape) - pos.to(x.dtype).unsqueeze(2)
+        heading = torch.atan2(step[..., 1], step[..., 0])
+        tail = x.unsqueeze(2).expand(*edge_cost.shape, x.shape[-1])
+        head = gather_nodes(x, index, edge_cost.shape)
+        parts += [scan_in_edge_frame(tail, heading), scan_in_edge_frame(head, heading)]
     if edge_attr is not None:
         parts.append(edge_attr.to(edge_cost.dtype if edge_cost.is_floating_point() else torch.float32))
     if not parts:

@@ -43,6 +43,7 @@ from torchrl_grmpn.modules.base import GRAPH_IN_KEYS, PlannerCore, PlannerModule
 from torchrl_grmpn.modules.discount import Discount
 from torchrl_grmpn.modules.encoders import make_chain_encoder
 from torchrl_grmpn.modules.features import (
+    check_scan_positions,
     feature_count,
     feature_edge_dim,
     feature_edge_inputs,
@@ -166,6 +167,7 @@ class GrMPNCore(PlannerCore):
         self.node_features = feature_count("node_features", node_features)
         self.edge_features = feature_count("edge_features", edge_features)
         self.feature_modes = parse_feature_inputs(feature_inputs)
+        check_scan_positions(self.feature_modes, pos_dim)
         self._trailing = PlannerCore._trailing + observed_trailing(node_features, edge_features)
         node_dim += node_features * ("node" in self.feature_modes)
         edge_dim = edge_input_dim(self.edge_mode, pos_dim) + feature_edge_dim(self.feature_modes, node_features,
@@ -225,7 +227,7 @@ class GrMPNCore(PlannerCore):
         w = edge_inputs(self.edge_mode, pos, edge_cost, index)
         if self.node_features or self.edge_features:
             unit = mean_edge_cost(given, nbr_mask)
-            w = torch.cat([w, feature_edge_inputs(self.feature_modes, x, edge_attr, given.to(w.dtype), unit, index)], -1)
+            w = torch.cat([w, feature_edge_inputs(self.feature_modes, x, edge_attr, given.to(w.dtype), unit, index, pos)], -1)
         e_hat = self.encode_edge(w)
         edges = self.step.prepare_edges(e_hat)
         edge_term = None if self.edge_readout is None else self.edge_readout(e_hat).squeeze(-1)

@@ -16,7 +16,7 @@ from torchrl_grmpn.graphs.expert import cost_through_slots
 from torchrl_grmpn.graphs.hops import expert_hops
 from torchrl_grmpn.modules.base import PlannerModule
 from torchrl_grmpn.modules.ops import mean_edge_cost
-from torchrl_grmpn.objectives.value_loss import check_value_weight, cost_to_go_loss
+from torchrl_grmpn.objectives.value_loss import check_value_scale, check_value_weight, scaled_cost_to_go_loss
 from torchrl_grmpn.objectives.slot_losses import any_optimal_nll, masked_slot_nll, soft_slot_nll
 
 __all__ = ["GrMPNImitationLoss", "masked_slot_nll", "any_optimal_nll", "BELLMAN_LOSS"]
@@ -104,8 +104,8 @@ class GrMPNImitationLoss(LossModule):
     :math:`\mathrm{next}(s)`, so a planner trains with no cost and no expert label at all.
 
     With ``value_weight=lambda > 0`` the values are also taught the expert's cost-to-go, as ``"loss_value"``
-    (:mod:`~torchrl_grmpn.objectives.value_loss`; the trainer sums every ``loss_*`` entry). It needs a planner
-    that writes ``"values"`` ``[B, k, N]`` and ``deep_supervision=True``.
+    (:mod:`~torchrl_grmpn.objectives.value_loss`; the trainer sums every ``loss_*`` entry), at every supervised step
+    (the last only without deep supervision), in mean edge costs or, ``value_scale="free"``, up to a factor per graph.
 
     The expert's cost. Where the batch holds ``("expert","cost")`` (a cost hidden from the planner),
     the Boltzmann targets' excess costs :math:`\Delta` and the ``"edge"`` temperature unit are in that
@@ -145,6 +145,7 @@ class GrMPNImitationLoss(LossModule):
             expert's slot. Needs ``("expert", "dist")``, ``("graph", "edge_cost")``, ``("graph", "nbr")``
             and ``("graph", "nbr_mask")`` in the batch.
         value_weight (float): the weight :math:`\lambda \ge 0` of the value loss (default 0: none).
+        value_scale (str): ``"edge"`` (default) or ``"free"`` (GrMPN-BF, whose costs have no fixed unit).
 
     Shapes:
         - **logits**: ``[B, N, K]``; **step_logits**: ``[B, k, N, K]``
@@ -239,6 +240,7 @@ class GrMPNImitationLoss(LossModule):
         target: Literal["expert", "optimal", "demo"] = "expert",
         temperature_unit: Literal["cost", "edge"] = "cost",
         value_weight: float = 0.0,
+        value_scale: Literal["edge", "free"] = "edge",
     ) -> None:
         if not isinstance(actor_network, TensorDictModule) and not hasattr(actor_network, "in_keys"):
             raise TypeError(
@@ -276,7 +278,7 @@ class GrMPNImitationLoss(LossModule):
         self.nodes = nodes
         self.deep_supervision = bool(deep_supervision)
         self.horizon_mask = bool(horizon_mask)
-        self.value_weight = check_value_weight(value_weight, target, deep_supervision)
+        self.value_weight, self.value_scale = check_value_weight(value_weight, target), check_value_scale(value_scale)
         self.convert_to_functional(actor_network, "actor_network")
 
     def _forward_value_estimator_keys(self, **kwargs) -> None:
@@ -367,15 +369,17 @@ class GrMPNImitationLoss(LossModule):
         return torch.where(ok, p, torch.zeros_like(p))
 
     def _value_loss(self, tensordict: TensorDictBase, step_mask: torch.Tensor) -> torch.Tensor:
-        """:func:`~torchrl_grmpn.objectives.value_loss.cost_to_go_loss` over ``step_mask`` ``[B, k, N]``."""
+        """:mod:`~torchrl_grmpn.objectives.value_loss` over ``step_mask`` ``[B, k, N]``."""
         get = tensordict.get
         values = get(self.tensor_keys.values, default=None)
+        values = values if values is None or step_mask.shape[1] != 1 else values[:, -1:]  # the last step's
         if values is None or values.shape != step_mask.shape:
             raise KeyError(f"value_weight > 0 needs the planner's {self.tensor_keys.values!r} [B, k, N] at every step")
         cost = get(self.tensor_keys.expert_cost, default=None)
         cost = get(self.tensor_keys.edge_cost) if cost is None else cost
         unit = mean_edge_cost(cost, get(self.tensor_keys.nbr_mask))
-        return cost_to_go_loss(values, get(self.tensor_keys.expert_dist), get(self.tensor_keys.goal), unit, step_mask)
+        dist, goal = get(self.tensor_keys.expert_dist), get(self.tensor_keys.goal)
+        return scaled_cost_to_go_loss(self.value_scale, values, dist, goal, unit, step_mask)
 
     @dispatch
     def forward(self, tensordict: TensorDictBase) -> TensorDictBase:
@@ -425,8 +429,8 @@ class GrMPNImitationLoss(LossModule):
             if self.value_weight:
                 value_loss = self.value_weight * self._value_loss(tensordict, step_mask)
         else:
-            if self.value_weight:
-                raise KeyError(f"value_weight > 0 needs the planner's {self.tensor_keys.step_logits!r} (per step)")
+            if self.value_weight:  # the last step's values ([B, 1, N] without deep supervision)
+                value_loss = self.value_weight * self._value_loss(tensordict, mask.unsqueeze(1))
             if optimal is not None:
                 nll = any_optimal_nll(logits, optimal)
             else:
@@ -435,15 +439,9 @@ class GrMPNImitationLoss(LossModule):
         with torch.no_grad():
             pred = logits.argmax(-1)
             optimal = tensordict.get(self.tensor_keys.expert_optimal, default=None) if self.target != "demo" else None
-            if optimal is not None:
-                hit = optimal.gather(-1, pred.unsqueeze(-1)).squeeze(-1)
-            else:
-                hit = pred == action
+            hit = pred == action if optimal is None else optimal.gather(-1, pred.unsqueeze(-1)).squeeze(-1)
             acc = (hit & mask).sum().to(logits.dtype) / denom
-        out = TensorDict(
-            {"loss_imitation": loss, "accuracy": acc.detach(), "num_targets": count.detach()},
-            batch_size=[],
-        )
+        out = TensorDict({"loss_imitation": loss, "accuracy": acc.detach(), "num_targets": count.detach()}, batch_size=[])
         if self.value_weight:
             out.set("loss_value", value_loss)
         self._clear_weakrefs(tensordict, out, "actor_network_params")

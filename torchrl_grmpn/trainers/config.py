@@ -145,6 +145,7 @@ class ImitationLossConfig:
     target: str = "expert"  # "optimal": the probability of any optimal move (ties cost nothing)
     temperature_unit: str = "cost"  # "edge": target_temperature in units of each graph's mean edge cost
     value_weight: float = 0.0  # > 0: also teach the values the expert's cost-to-go in mean-edge units
+    value_scale: str = "edge"  # "free": the cost-to-go up to a factor per graph (GrMPN-BF's costs have no unit)
 
 
 @dataclass

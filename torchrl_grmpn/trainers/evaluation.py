@@ -16,7 +16,7 @@ __all__ = ["planner_logits", "evaluate_planner"]
 @torch.no_grad()
 def planner_logits(
     net: TensorDictModuleBase, graphs: TensorDictBase, *, batch_size: int = 64, steps: int | str | None = None,
-    anytime: bool | None = None, progress: str | None = None,
+    anytime: bool | None = None, progress: str | None = None, anytime_cost: torch.Tensor | None = None,
 ) -> torch.Tensor:
     """Final slot logits ``[B, N, K]`` of ``net`` on ``graphs``, computed ``batch_size`` graphs at a time.
 
@@ -28,6 +28,8 @@ def planner_logits(
             ``"auto"``, chosen per chunk), default the model's own.
         anytime: keep the best move any step found at every node (:mod:`~torchrl_grmpn.modules.anytime`);
             ``None``: the planner's default.
+        anytime_cost: ``[B, N, K]`` costs anytime scores each step's policy on instead of the given ones
+            (it turns anytime on; a hidden-cost task scores on a learned cost), sliced with the chunks.
         progress: the label of a progress bar over the graphs (:func:`~torchrl_grmpn.progress.progress_bar`:
             on a terminal only), or ``None`` for none.
 
@@ -48,8 +50,12 @@ def planner_logits(
         call["history"] = False  # only the last step is read: no [B, k, N, K] stack
         if anytime is not None:
             call["anytime"] = anytime
-    elif anytime:
-        raise ValueError(f"anytime=True needs a planner of this package, got {type(net).__name__}")
+    elif anytime or anytime_cost is not None:
+        raise ValueError(f"anytime needs a planner of this package, got {type(net).__name__}")
+    if anytime_cost is not None and (not isinstance(anytime_cost, torch.Tensor)
+                                     or anytime_cost.shape != graphs.get(K.NBR).shape):
+        raise ValueError(f"anytime_cost must be a tensor shaped like ('graph', 'nbr') {tuple(graphs.get(K.NBR).shape)}, "
+                         f"got {getattr(anytime_cost, 'shape', type(anytime_cost).__name__)}")
     was_training = getattr(net, "training", False)
     if hasattr(net, "eval"):
         net.eval()
@@ -59,7 +65,8 @@ def planner_logits(
             outs = []
             for start in range(0, n, batch_size):
                 chunk = graphs[start : start + batch_size].copy()
-                td = net(chunk, **call)
+                extra = {} if anytime_cost is None else {"anytime_cost": anytime_cost[start : start + batch_size]}
+                td = net(chunk, **call, **extra)
                 outs.append(td.get(K.LOGITS))
                 bar.update(chunk.batch_size[0])
         return torch.cat(outs, 0)

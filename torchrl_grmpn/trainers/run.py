@@ -90,6 +90,7 @@ def protocol(cfg, trainer, *, train_size: int, val_size: int, resumed: bool) -> 
         "temperature_unit": cfg.loss.get("temperature_unit", "cost"),
         "target": cfg.loss.get("target", "expert"),
         "value_weight": float(cfg.loss.get("value_weight", 0.0)),
+        "value_scale": cfg.loss.get("value_scale", "edge"),
         "selection": f"best validation {t.eval_metric} ({t.eval_mode}); the test split is never used for selection",
         "best_epoch": None if trainer.validation is None else trainer.validation.best_epoch,
         "steps": cfg.model.get("steps"),

@@ -2,7 +2,8 @@
 # GrMPN-BF (ours) on hidden costs: 2D roadmaps whose expert keeps clear of obstacles (issue 36). Nodes observe 8
 # range readings, never the clearance; edges their length. Two rounds of perception over the readings and their
 # differences along an edge; the cost MLP also sees the edge's direction (edge_inputs cost_rel), so it can tell
-# which of the (world-frame) rays look along the edge. Trained on 200-node roadmaps; shipped as grmpn-bf-clearance.
+# which of the (world-frame) rays look along the edge. Trained on 200-node roadmaps. The shipped grmpn-bf-clearance
+# learns from 16 rays (hidden_grmpn_bf_clearance16): with 8, Succ at 4x stays under 93 (docs/probes.md).
 defaults:
   - /trainer/grmpn_imitation@trainer
   - override /env: prm2d_clearance_200

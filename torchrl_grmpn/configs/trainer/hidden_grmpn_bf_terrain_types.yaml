@@ -3,7 +3,9 @@
 # type's, which the planner must read from its own colour and its neighbours' (4 rounds of perception over the
 # colours and their differences along an edge). Trained on 12x12 maps only; shipped as grmpn-bf-terrain-types.
 # Targets are Boltzmann over the expert's excess costs at 5% of the mean edge cost (the BELLMAN_LOSS targets): they
-# say how much worse a move is, not only whether it is optimal, which calibrates the types' cost ratios.
+# say how much worse a move is, not only whether it is optimal. The value loss (value_scale free: every node's
+# learned cost-to-go matched to the expert's up to a factor per map, weight 100) calibrates the types' cost ratios
+# (1 : 1.97 : 3.86 : 6.73 : 9.6 for the true 1 : 2 : 4 : 7 : 10, against 1 : 1.67 : 3.08 : 5.24 : 7.58 without it).
 defaults:
   - /trainer/grmpn_imitation@trainer
   - override /env: terrain_types12
@@ -23,6 +25,8 @@ loss:
   deep_supervision: false
   target_temperature: 0.05
   temperature_unit: edge
+  value_weight: 100.0
+  value_scale: free
 trainer:
   optimizer: adam
   lr: 0.003

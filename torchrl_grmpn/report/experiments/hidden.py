@@ -53,7 +53,7 @@ from torchrl_grmpn.trainers.imitation import as_graph_batch
 from torchrl_grmpn.trainers.run import run_training
 
 __all__ = ["HiddenRow", "HIDDEN_ROWS", "MARKER", "row_config", "dijkstra_logits", "cost_error", "learned_cost_ratio",
-           "evaluate_row",
+           "ANYTIME_SCORES", "cost_model_row", "anytime_costs", "evaluate_row",
            "run_hidden", "hidden_markdown", "cost_figure", "route_figure", "write_section"]
 
 log = logging.getLogger(__name__)
@@ -77,13 +77,23 @@ class HiddenRow:
     sets: tuple[tuple[str, str], ...]
     threshold: str = "5%"
     figure_split: str = "test"  # the split whose first graph the route figure draws
-    anytime: bool = False  # evaluate with anytime (each step's policy scored on the *given* cost)
+    #: evaluate with anytime, each step's policy scored on the ``"given"`` cost, or on the cost the domain's
+    #: GrMPN-BF row ``"learned"`` (:func:`anytime_costs`); ``None``: no anytime
+    anytime: str | None = None
     steps: int | str = "auto"  # processing steps at test time (VIN, GPPN: the fixed k they were trained with)
+
+    def __post_init__(self) -> None:
+        if self.anytime not in ANYTIME_SCORES:
+            raise ValueError(f"anytime must be one of {ANYTIME_SCORES}, got {self.anytime!r}")
 
     @property
     def key(self) -> str:
-        """The row's entry in the results file: its preset, and ``+anytime`` where it is evaluated so."""
-        return self.preset + ("+anytime" if self.anytime else "")
+        """The row's entry in the results file: its preset, and ``+anytime`` (given) or ``+anytime-learned``."""
+        return self.preset + {None: "", "given": "+anytime", "learned": "+anytime-learned"}[self.anytime]
+
+
+#: what a hidden-cost row's anytime scores on (``None``: no anytime)
+ANYTIME_SCORES = (None, "given", "learned")
 
 
 HIDDEN_ROWS = (
@@ -94,7 +104,9 @@ HIDDEN_ROWS = (
     HiddenRow("Terrain, Tobler hiking time", "GrMPN-GAT", "hidden_grmpn_gat_terrain",
               (("16×16 (train)", "test"), ("32×32 (4×)", "test32"), ("64×64 (16×)", "test64")), figure_split="test64"),
     HiddenRow("Terrain, Tobler hiking time", "GrMPN-GAT, anytime on the given cost", "hidden_grmpn_gat_terrain",
-              (("16×16 (train)", "test"), ("32×32 (4×)", "test32")), figure_split="test32", anytime=True),
+              (("16×16 (train)", "test"), ("32×32 (4×)", "test32")), figure_split="test32", anytime="given"),
+    HiddenRow("Terrain, Tobler hiking time", "GrMPN-GAT, anytime on GrMPN-BF's learned cost", "hidden_grmpn_gat_terrain",
+              (("16×16 (train)", "test"), ("32×32 (4×)", "test32")), figure_split="test32", anytime="learned"),
     HiddenRow("Terrain, Tobler hiking time", "GrMPN-GN", "hidden_grmpn_gn_terrain",
               (("16×16 (train)", "test"), ("32×32 (4×)", "test32"), ("64×64 (16×)", "test64")), figure_split="test64"),
     HiddenRow("Terrain, Tobler hiking time", "VIN", "hidden_vin_terrain",
@@ -110,7 +122,10 @@ HIDDEN_ROWS = (
               (("12×12 (train)", "test"), ("24×24 (4×)", "test24"), ("30×30", "test30"), ("96×96 (64×)", "test96")),
               figure_split="test30"),
     HiddenRow("Terrain types, noisy colours", "GrMPN-GAT, anytime on the given cost", "hidden_grmpn_gat_terrain_types",
-              (("12×12 (train)", "test"), ("24×24 (4×)", "test24")), figure_split="test24", anytime=True),
+              (("12×12 (train)", "test"), ("24×24 (4×)", "test24")), figure_split="test24", anytime="given"),
+    HiddenRow("Terrain types, noisy colours", "GrMPN-GAT, anytime on GrMPN-BF's learned cost",
+              "hidden_grmpn_gat_terrain_types", (("12×12 (train)", "test"), ("24×24 (4×)", "test24")),
+              figure_split="test24", anytime="learned"),
     HiddenRow("Terrain types, noisy colours", "GrMPN-GN", "hidden_grmpn_gn_terrain_types",
               (("12×12 (train)", "test"), ("24×24 (4×)", "test24"), ("30×30", "test30"), ("96×96 (64×)", "test96")),
               figure_split="test30"),
@@ -120,14 +135,21 @@ HIDDEN_ROWS = (
     HiddenRow("Terrain types, noisy colours", "GPPN", "hidden_gppn_terrain_types",
               (("12×12 (train)", "test"), ("24×24 (4×)", "test24"), ("30×30", "test30"), ("96×96 (64×)", "test96")),
               figure_split="test30", steps=24),
-    HiddenRow("Clearance from obstacles, range sensors", "GrMPN-BF", "hidden_grmpn_bf_clearance",
+    HiddenRow("Clearance from obstacles, 8 range readings", "GrMPN-BF", "hidden_grmpn_bf_clearance",
               (("200 nodes (train)", "test"), ("800 nodes (4×)", "test800")), figure_split="test"),
-    HiddenRow("Clearance from obstacles, range sensors", "GrMPN-GAT", "hidden_grmpn_gat_clearance",
+    HiddenRow("Clearance from obstacles, 8 range readings", "GrMPN-GAT", "hidden_grmpn_gat_clearance",
               (("200 nodes (train)", "test"), ("800 nodes (4×)", "test800")), figure_split="test"),
-    HiddenRow("Clearance from obstacles, range sensors", "GrMPN-GAT, anytime on the given cost", "hidden_grmpn_gat_clearance",
-              (("200 nodes (train)", "test"), ("800 nodes (4×)", "test800")), figure_split="test", anytime=True),
-    HiddenRow("Clearance from obstacles, range sensors", "GrMPN-GN", "hidden_grmpn_gn_clearance",
+    HiddenRow("Clearance from obstacles, 8 range readings", "GrMPN-GAT, anytime on the given cost", "hidden_grmpn_gat_clearance",
+              (("200 nodes (train)", "test"), ("800 nodes (4×)", "test800")), figure_split="test", anytime="given"),
+    HiddenRow("Clearance from obstacles, 8 range readings", "GrMPN-GAT, anytime on GrMPN-BF's learned cost",
+              "hidden_grmpn_gat_clearance", (("200 nodes (train)", "test"), ("800 nodes (4×)", "test800")),
+              figure_split="test", anytime="learned"),
+    HiddenRow("Clearance from obstacles, 8 range readings", "GrMPN-GN", "hidden_grmpn_gn_clearance",
               (("200 nodes (train)", "test"), ("800 nodes (4×)", "test800")), figure_split="test"),
+    HiddenRow("Clearance from obstacles, 16 range readings", "GrMPN-BF", "hidden_grmpn_bf_clearance16",
+              (("200 nodes (train)", "test"), ("800 nodes (4×)", "test800")), figure_split="test"),
+    HiddenRow("Baxter arm kept clear of the tables, 4 proximity sensors", "GrMPN-BF", "hidden_grmpn_bf_baxter_clearance",
+              (("300 nodes (train)", "test"), ("1200 nodes (4×)", "test1200")), figure_split="test"),
     HiddenRow("Swamp probe (4× cost in half the square)", "GrMPN-BF", "hidden_grmpn_bf_swamp",
               (("15 nodes (train)", "test"), ("60 nodes (4×)", "test60")), figure_split="test60"),
 )
@@ -204,12 +226,36 @@ def learned_cost_ratio(net: BellmanGrMPN, gb: TensorDictBase, batch_size: int = 
     return float(learned[factor == levels[1]].median() / learned[factor == levels[0]].median())
 
 
-def evaluate_row(row: HiddenRow, net, splits: Mapping[str, TensorDictBase]) -> dict[str, Any]:
-    """Learned planner, Dijkstra on the given cost and Dijkstra on the true cost, on every set of ``row``."""
+def cost_model_row(row: HiddenRow, rows: Sequence[HiddenRow] = HIDDEN_ROWS) -> HiddenRow:
+    """The GrMPN-BF row of ``row``'s domain: the learned cost a ``anytime="learned"`` row scores on."""
+    for other in rows:
+        if other.domain == row.domain and other.planner == "GrMPN-BF":
+            return other
+    raise ValueError(f"the domain {row.domain!r} has no GrMPN-BF row to learn a cost from")
+
+
+def anytime_costs(cost_model: BellmanGrMPN, gb: TensorDictBase, batch_size: int = 16) -> torch.Tensor:
+    """GrMPN-BF's learned edge costs on ``gb`` ``[B, N, K]``: what a learned planner's anytime scores on where the
+    expert's cost is hidden (the given cost is the one it was taught to distrust)."""
+    with torch.no_grad():
+        return torch.cat([learned_edge_costs(cost_model, gb[s:s + batch_size].exclude(K.EXPERT, "demo"))
+                          for s in range(0, gb.batch_size[0], batch_size)])
+
+
+def evaluate_row(row: HiddenRow, net, splits: Mapping[str, TensorDictBase],
+                 cost_model: BellmanGrMPN | None = None) -> dict[str, Any]:
+    """Learned planner, Dijkstra on the given cost and Dijkstra on the true cost, on every set of ``row``.
+
+    A row with ``anytime="learned"`` needs ``cost_model``, whose learned costs its anytime scores on.
+    """
+    if row.anytime == "learned" and cost_model is None:
+        raise ValueError(f"the row {row.key} scores anytime on a learned cost: pass its GrMPN-BF as cost_model")
     out = {}
     for label, split in row.sets:
         gb = splits[split]
-        logits = planner_logits(net, gb, steps=row.steps, batch_size=16, anytime=row.anytime)
+        call = ({"anytime_cost": anytime_costs(cost_model, gb)} if row.anytime == "learned"
+                else {"anytime": row.anytime == "given"})
+        logits = planner_logits(net, gb, steps=row.steps, batch_size=16, **call)
         learned = metrics.evaluate(logits, gb, threshold=row.threshold)
         entry = {"split": split, "nodes": int(gb.get(K.NODE_MASK).sum(1).max()), "graphs": gb.batch_size[0],
                  "learned": learned,
@@ -237,10 +283,19 @@ def run_hidden(out: str | os.PathLike = "docs/hidden.json", *, root: str = "runs
             log.info("training %s", row.preset)
             run_training(cfg, evaluate_test=False, workers=workers)
         net = selected_model(cfg)
+        cost_model = None
+        if row.anytime == "learned":
+            source = row_config(cost_model_row(row, rows), root)
+            if finished_run(source) is None:
+                raise FileNotFoundError(f"{row.key} scores anytime on the costs of {source.trainer.exp_name}, which "
+                                        "has no finished run: run its row first")
+            cost_model = selected_model(source)
         names = sorted({split for _, split in row.sets})
         splits = {k: as_graph_batch(v, k) for k, v in load_splits(cfg.env, names, workers=workers).items()}
-        results[row.key] = {"domain": row.domain, "planner": row.planner, "threshold": row.threshold,
-                               "sets": evaluate_row(row, net, splits)}
+        entry = {"domain": row.domain, "planner": row.planner, "threshold": row.threshold,
+                 "sets": evaluate_row(row, net, splits, cost_model)}
+        # re-read before writing: several runs (one per row) may share the file
+        results = {**(json.loads(out.read_text()) if out.exists() else {}), row.key: entry}
         write_text_atomic(out, json.dumps(results, indent=1))
     return results
 
@@ -304,7 +359,11 @@ def cost_figure(rows: Sequence[HiddenRow], path: str | os.PathLike, *, root: str
 
 
 def route_figure(rows: Sequence[HiddenRow], path: str | os.PathLike, *, root: str = "runs") -> pathlib.Path:
-    """One map per row (the first graph of its ``figure_split``): the naive, learned and optimal routes."""
+    """One map per row (the first graph of its ``figure_split``): the naive, learned and optimal routes.
+
+    Rows whose domain has no map (the Baxter arm's joint space) are left out.
+    """
+    rows = [row for row in rows if row_config(row, root).env.generator in _PLOTS]
     cols = min(2, len(rows))
     fig, axes = plt.subplots((len(rows) + cols - 1) // cols, cols, figsize=(6.2 * cols, 5.6 * ((len(rows) + cols - 1) // cols)),
                              squeeze=False)
