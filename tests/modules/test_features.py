@@ -25,6 +25,8 @@ PLANNERS = {
     "bf-rate": lambda: tg.modules.BellmanGrMPN(node_features=2, feature_inputs="rate", cost_init="random"),
     "bf-perception": lambda: tg.modules.BellmanGrMPN(node_features=2, feature_inputs="node+diff+rate",
                                                      perception_layers=2, cost_init="random"),
+    "bf-attention-scan": lambda: tg.modules.BellmanGrMPN(node_features=2, feature_inputs="node+scan", perception_layers=2,
+                                                         perception="attention", cost_init="random"),
     "gat": lambda: tg.modules.GrMPN("gat", steps=5, node_features=2, feature_inputs="node+rate"),
     "gn": lambda: tg.modules.GrMPN("gn", steps=5, node_features=2, feature_inputs="node+diff", aggregate="max"),
 }
@@ -45,6 +47,24 @@ def test_a_feature_planner_reads_x_and_stays_permutation_equivariant(name):
         moved = net(permuted)["logits"]
     B, N, Kk = gb.get(K.NBR).shape  # ... and the plan does not depend on the order of the nodes or slots
     torch.testing.assert_close(moved, out[:, sigma].gather(2, tau.expand(B, N, Kk)), atol=1e-5, rtol=1e-5)
+
+
+def test_attention_perception_listens_to_the_neighbours_that_look_alike_and_refuses_unknown_modes():
+    from torchrl_grmpn.modules.features import Perception
+
+    torch.manual_seed(0)
+    nbr = torch.tensor([[[1, 2], [0, 0], [0, 0]]])
+    mask = torch.tensor([[[True, True], [True, False], [True, False]]])
+    p = Perception(4, layers=1, aggregate="attention")
+    h = torch.randn(1, 3, 4)
+    out = p(h, nbr, mask, flat_index(nbr))
+    other = h.clone()
+    other[0, 0] += 1.0  # node 0's own encoding changes whom it listens to, node 1 and 2 have one neighbour only
+    assert out.shape == (1, 3, 4) and not torch.allclose(p(other, nbr, mask, flat_index(nbr))[0, 0], out[0, 0])
+    lonely = torch.zeros_like(mask)  # no neighbours: nothing is pooled, no NaN
+    assert torch.isfinite(p(h, nbr, lonely, flat_index(nbr))).all()
+    with pytest.raises(ValueError, match="aggregate"):
+        Perception(4, layers=1, aggregate="max")
 
 
 def test_rate_is_the_change_per_unit_of_given_cost():

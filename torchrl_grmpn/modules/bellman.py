@@ -126,6 +126,7 @@ class BellmanGrMPNCore(PlannerCore):
         edge_features: int = 0,
         feature_inputs: str = "node",
         perception_layers: int = 0,
+        perception: str = "mean",
     ) -> None:
         super().__init__(steps)
         if cost_init not in COST_INITS:
@@ -145,7 +146,7 @@ class BellmanGrMPNCore(PlannerCore):
         edge_in = edge_input_dim(edge_inputs, pos_dim) + feature_edge_dim(self.feature_modes, node_features,
                                                                           edge_features)
         self.encode_node = MLP(node_in, hidden, hidden, layers, activation)
-        self.perception = Perception(hidden, perception_layers, layers, activation)
+        self.perception = Perception(hidden, perception_layers, layers, activation, perception)
         self.edge_cost_net = MLP(edge_in + 2 * hidden, 1, hidden, layers, activation)
         if cost_init == "given":  # learning starts from the given costs: Dijkstra's plan
             nn.init.zeros_(self.edge_cost_net[-1].weight)
@@ -286,9 +287,11 @@ class BellmanGrMPN(PlannerModule):
         edge_features: width ``F'`` of the observed edge features ``("graph", "edge_attr")`` it reads (0: none).
         feature_inputs: what of the node features enters (:mod:`~torchrl_grmpn.modules.features`):
             ``"node"`` (into the node encoder), ``"diff"`` / ``"rate"`` (their change along an edge, per unit of
-            given cost for ``"rate"``), joined with ``+``.
+            given cost for ``"rate"``), ``"scan"`` (range scans turned into each edge's frame), joined with ``+``.
         perception_layers: rounds of neighbourhood aggregation over the node encodings before the cost MLP
             (:class:`~torchrl_grmpn.modules.features.Perception`), for costs that depend on a neighbourhood.
+        perception: how a round pools the neighbours: ``"mean"`` or ``"attention"`` (weights from the node
+            encodings, so a node listens to the neighbours that look like it).
 
     Examples:
         >>> import torchrl_grmpn as tg
@@ -320,8 +323,9 @@ class BellmanGrMPN(PlannerModule):
         edge_features: int = 0,
         feature_inputs: str = "node",
         perception_layers: int = 0,
+        perception: str = "mean",
     ) -> None:
         core = BellmanGrMPNCore(hidden, steps, layers, activation, pos_dim, node_inputs, edge_inputs, cost_range,
                                 temperature, cost_init, node_features, edge_features, feature_inputs,
-                                perception_layers)
+                                perception_layers, perception)
         super().__init__(core, in_keys=GRAPH_IN_KEYS + observed_keys(node_features, edge_features))

@@ -28,7 +28,10 @@ surroundings):
     h^{(l+1)}_i = h^{(l)}_i + f_{l+1}\Big(\big[\,h^{(l)}_i,\ \tfrac{1}{|\mathcal N(i)|}\textstyle\sum_{j \in \mathcal N(i)} h^{(l)}_j\,\big]\Big)
 
 with :math:`u_i` the node inputs and :math:`\mathcal N(i)` the out-neighbours. It is a mean over neighbours,
-so it is invariant to node order and to the graph's size.
+so it is invariant to node order and to the graph's size. With ``aggregate="attention"`` the mean is weighted,
+:math:`\sum_j \alpha_{ij} h_j` with :math:`\alpha_{i\cdot} = \operatorname{softmax}_j\big(q_l(h_i)^\top k_l(h_j) / \sqrt{d}\big)`,
+so that a node can listen to the neighbours that look like it (the cells of its own patch) and not to those
+across a boundary.
 """
 from __future__ import annotations
 
@@ -42,9 +45,12 @@ from torchrl_grmpn.modules.mlp import MLP
 from torchrl_grmpn.modules.ops import gather_nodes
 
 __all__ = ["FEATURE_MODES", "parse_feature_inputs", "feature_count", "observed_keys", "observed_trailing",
-           "split_observed", "feature_edge_dim", "feature_edge_inputs", "check_scan_positions", "scan_in_edge_frame", "Perception"]
+           "split_observed", "feature_edge_dim", "feature_edge_inputs", "check_scan_positions", "scan_in_edge_frame", "PERCEPTION_AGGREGATES", "Perception"]
 
 FEATURE_MODES = ("node", "diff", "rate", "scan")
+
+#: how a round of :class:`Perception` pools the neighbours
+PERCEPTION_AGGREGATES = ("mean", "attention")
 
 #: a change per unit of given cost divides by at least this share of the graph's mean edge cost
 _RATE_FLOOR = 1e-3
@@ -196,6 +202,7 @@ class Perception(nn.Module):
         hidden: width of the embeddings :math:`h`.
         layers: rounds of aggregation (0: the embeddings pass through unchanged).
         mlp_layers, activation: of every round's MLP.
+        aggregate: ``"mean"`` (default) or ``"attention"`` (module docstring).
 
     Shapes:
         - **h**: ``[B, N, hidden]``; **nbr**, **nbr_mask**: ``[B, N, K]``; **index**: ``[B * N * K]``
@@ -209,18 +216,32 @@ class Perception(nn.Module):
         torch.Size([1, 3, 8])
     """
 
-    def __init__(self, hidden: int, layers: int = 0, mlp_layers: int = 2, activation: str = "relu") -> None:
+    def __init__(self, hidden: int, layers: int = 0, mlp_layers: int = 2, activation: str = "relu",
+                 aggregate: str = "mean") -> None:
         super().__init__()
         if isinstance(layers, bool) or not isinstance(layers, int) or layers < 0:
             raise ValueError(f"perception_layers must be a non-negative int, got {layers!r}")
+        if aggregate not in PERCEPTION_AGGREGATES:
+            raise ValueError(f"perception aggregate must be one of {PERCEPTION_AGGREGATES}, got {aggregate!r}")
+        self.aggregate = aggregate
         self.rounds = nn.ModuleList(MLP(2 * hidden, hidden, hidden, mlp_layers, activation) for _ in range(layers))
+        attend = aggregate == "attention"
+        self.query = nn.ModuleList(nn.Linear(hidden, hidden, bias=False) for _ in range(layers * attend))
+        self.key = nn.ModuleList(nn.Linear(hidden, hidden, bias=False) for _ in range(layers * attend))
 
     def forward(self, h: torch.Tensor, nbr: torch.Tensor, nbr_mask: torch.Tensor, index: torch.Tensor) -> torch.Tensor:
         if not len(self.rounds):
             return h
         weight = nbr_mask.to(h.dtype).unsqueeze(-1)
         degree = weight.sum(2).clamp_min(1.0)
-        for layer in self.rounds:
-            mean = (gather_nodes(h, index, nbr.shape) * weight).sum(2) / degree
+        for l, layer in enumerate(self.rounds):
+            nb = gather_nodes(h, index, nbr.shape)
+            if self.aggregate == "attention":
+                score = (self.query[l](h).unsqueeze(2) * gather_nodes(self.key[l](h), index, nbr.shape)).sum(-1)
+                score = score.masked_fill(~nbr_mask, float("-inf")) / h.shape[-1] ** 0.5
+                alpha = torch.softmax(score, -1).nan_to_num(0.0).unsqueeze(-1)  # a node without neighbours: 0
+                mean = (nb * alpha).sum(2)
+            else:
+                mean = (nb * weight).sum(2) / degree
             h = h + layer(torch.cat([h, mean], -1))
         return h
