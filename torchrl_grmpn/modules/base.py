@@ -253,7 +253,8 @@ class PlannerModule(TensorDictModule):
 
     ``steps`` is an attribute (the core's default) and a call-time keyword, ``net(gb, steps=30)`` or
     ``net(gb, steps="auto")``; so is ``anytime`` (keep the best move found so far at every node), and
-    ``repair_loops`` a call-time keyword (default off: send circling walks to the goal).
+    ``repair_loops`` a call-time keyword (default off: send circling walks to the goal), and ``anytime_cost``
+    (the ``[B, N, K]`` costs anytime scores on instead of the given ones).
     ``history=False`` (keep only the last step's outputs) and ``warmup=n`` (run ``n`` steps without
     gradient first) are call-time keywords. :attr:`last_steps` is the number of steps
     the last call returned.

@@ -17,6 +17,10 @@ graph's costs are put on the true scale first,
 
 and the table gives the mean and the 90th percentile of :math:`e` over every real slot.
 
+A learned update's row may run anytime (:mod:`~torchrl_grmpn.modules.anytime`), each step's policy scored on the
+given cost (``anytime="given"``, the cost it was taught to distrust) or on the learned costs of its domain's
+GrMPN-BF row (``anytime="learned"``, :func:`anytime_costs`).
+
 ``grmpn reproduce hidden`` trains the rows that have no finished run (under ``runs/``), evaluates every row,
 saves ``docs/hidden.json`` after each, and rewrites the section of ``docs/results.md`` between the
 :data:`MARKER` lines with its table and two figures (learned against true costs; a map with the naive,
