@@ -15,8 +15,8 @@ with :math:`q_p` the ``cost_points`` configurations evenly spaced along the stra
 included), :math:`c_i(q)`, :math:`\rho_i` the centres and radii of the torch checker's covering spheres
 (:class:`~torchrl_grmpn.domains.baxter.torch_checker.TorchChecker`) and :math:`d(\cdot, \mathcal O)` the
 exact distance to the scene's boxes and cylinders. So :math:`L \le c_{uv} \le (1 + \lambda) L` and
-:math:`c_{uv} = c_{vu}`. Defaults: :math:`\lambda = 4`, :math:`\sigma = 0.15` m (the arm's clearance on a roadmap
-among two tables has a median near 0.35 m), sensors capped at 0.5 m.
+:math:`c_{uv} = c_{vu}`. Defaults: :math:`\lambda = 4`, :math:`\sigma = 0.15` m (the arm's links keep tens of
+centimetres from the tables on most roadmap edges), sensors capped at 0.5 m.
 
 Examples:
     >>> import numpy as np
