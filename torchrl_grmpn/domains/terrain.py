@@ -37,6 +37,7 @@ from tensordict import TensorDictBase
 from torchrl_grmpn.domains.maze import _size, grid_to_graph
 from torchrl_grmpn.domains.registry import GraphSample, register_generator
 from torchrl_grmpn.domains.routes import naive_and_optimal_routes
+from torchrl_grmpn.domains.validation import check_number
 from torchrl_grmpn.graphs import from_edge_list, keys as K, with_expert
 
 __all__ = ["tobler_speed", "tobler_time", "value_noise", "terrain_sample", "terrain", "from_elevation", "terrain_routes"]
@@ -123,14 +124,6 @@ def value_noise(
     return total / sum(persistence**o for o in range(int(octaves)))
 
 
-def _positive(value, name: str) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)) or not (
-        np.isfinite(value) and value > 0
-    ):
-        raise ValueError(f"{name} must be a finite number > 0, got {value!r}")
-    return float(value)
-
-
 def _relief(rng: np.random.Generator, relief) -> float:
     lo_hi = (relief, relief) if isinstance(relief, (int, float)) and not isinstance(relief, bool) else tuple(relief)
     if len(lo_hi) != 2 or not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in lo_hi) or not (
@@ -171,7 +164,7 @@ def terrain_sample(elevation: np.ndarray, cell_size: float = 1.0, goal: int | Se
     if not np.isfinite(z).all():
         r, c = np.argwhere(~np.isfinite(z))[0]
         raise ValueError(f"elevation holds NaN or inf (first at cell ({r}, {c})); fill the gaps of the DEM first")
-    a = _positive(cell_size, "cell_size")
+    a = check_number(cell_size, "cell_size")
     g = grid_to_graph(np.ones(z.shape, dtype=bool), goal, cost="vin", demo_starts=demo_starts)
     flat = z.reshape(-1)
     d = g.cost * a
@@ -215,7 +208,7 @@ def terrain(
     if isinstance(num_demos, bool) or not isinstance(num_demos, (int, np.integer)) or num_demos < 0:
         raise ValueError(f"num_demos must be an int >= 0, got {num_demos!r}")
     H, W = _size(size)
-    a = _positive(cell_size, "cell_size")
+    a = check_number(cell_size, "cell_size")
     R = _relief(rng, relief)
     z = R * (value_noise(rng, (H, W), wavelength, octaves, persistence) + 1.0) / 2.0
     n = H * W

@@ -31,10 +31,10 @@ import torch
 
 from torchrl_grmpn.domains.baxter.checkers import torch_checker
 from torchrl_grmpn.domains.baxter.generator import baxter_generator
-from torchrl_grmpn.domains.baxter.geometry import obstacle_sq_excess
 from torchrl_grmpn.domains.baxter.scene import Scene
 from torchrl_grmpn.domains.baxter.torch_checker import TorchChecker
 from torchrl_grmpn.domains.registry import GraphSample, register_generator
+from torchrl_grmpn.domains.validation import check_number
 
 __all__ = ["SENSOR_LINKS", "arm_clearance", "proximity_readings", "baxter_clearance"]
 
@@ -43,22 +43,6 @@ SENSOR_LINKS = ("right_lower_elbow", "right_lower_forearm", "right_wrist", "righ
 
 #: configurations per vectorised pass
 _CHUNK = 4096
-
-
-def _positive(name: str, value) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)) or not 0 < value < np.inf:
-        raise ValueError(f"{name} must be a finite number > 0, got {value!r}")
-    return float(value)
-
-
-def _obstacle_distance(checker: TorchChecker, points: torch.Tensor) -> torch.Tensor:
-    """Exact distances ``[n]`` from ``points [n, 3]`` to the nearest obstacle (``inf`` in an empty scene)."""
-    if checker.scene is None:
-        raise ValueError("the checker has no scene: call set_scene first")
-    sq = obstacle_sq_excess(points, *checker._obs_args)
-    if sq.shape[1] == 0:
-        return torch.full(points.shape[:1], float("inf"), dtype=points.dtype)
-    return sq.amin(1).sqrt()
 
 
 @torch.no_grad()
@@ -74,12 +58,13 @@ def arm_clearance(checker: TorchChecker, q: np.ndarray | torch.Tensor) -> np.nda
         ((3,), True)
     """
     q = torch.as_tensor(np.asarray(q), dtype=torch.float32).reshape(-1, 7)
+    radii = checker.sphere_radii  # [S]
     out = []
     for i in range(0, q.shape[0], _CHUNK):
         centres = checker.sphere_centres(q[i:i + _CHUNK])  # [b, S, 3]
         b, S, _ = centres.shape
-        dist = _obstacle_distance(checker, centres.reshape(-1, 3)).view(b, S)
-        out.append((dist - checker._sph_r).amin(1).clamp_min(0.0))
+        dist = checker.obstacle_distance(centres.reshape(-1, 3)).view(b, S)
+        out.append((dist - radii).amin(1).clamp_min(0.0))
     return torch.cat(out).double().numpy() if out else np.zeros(0)
 
 
@@ -97,20 +82,18 @@ def proximity_readings(checker: TorchChecker, q: np.ndarray | torch.Tensor, link
         >>> proximity_readings(chk, np.zeros((2, 7))).shape
         (2, 4)
     """
-    cap = _positive("max_range", max_range)
+    cap = check_number(max_range, "max_range")
     names = [g.link for g in checker.arm.arm_geoms]
     missing = [name for name in links if name not in names]
     if missing or not len(links):
         raise ValueError(f"links must name arm links with collision geometry ({sorted(set(names))}), got {list(links)}")
     cols = torch.as_tensor([names.index(name) for name in links])
     q = torch.as_tensor(np.asarray(q), dtype=torch.float32).reshape(-1, 7)
-    S, G = checker.num_spheres, checker._G
     out = []
     for i in range(0, q.shape[0], _CHUNK):
-        X = checker._points(q[i:i + _CHUNK])  # [b, 3, S + 2G + P]
-        mid = (X[:, :, S + cols] + X[:, :, S + G + cols]) / 2  # [b, 3, sensors]
+        mid = checker.capsule_midpoints(q[i:i + _CHUNK])[:, cols]  # [b, sensors, 3]
         b = mid.shape[0]
-        dist = _obstacle_distance(checker, mid.transpose(1, 2).reshape(-1, 3)).view(b, len(cols))
+        dist = checker.obstacle_distance(mid.reshape(-1, 3)).view(b, len(cols))
         out.append(dist.double().clamp(max=cap))  # capped in float64: a reading is at most max_range exactly
     return torch.cat(out).numpy() if out else np.zeros((0, len(cols)))
 
@@ -141,7 +124,7 @@ def baxter_clearance(
         - **output**: ``pos`` ``[N, 7]``; ``x`` ``[N, 4]`` (:data:`SENSOR_LINKS`); ``cost`` (joint-space length)
           and ``expert_cost`` ``[E]``; ``extra`` as for ``baxter``
     """
-    lam, sigma = _positive("weight", weight), _positive("scale", scale)
+    lam, sigma = check_number(weight, "weight"), check_number(scale, "scale")
     if isinstance(cost_points, bool) or not isinstance(cost_points, (int, np.integer)) or cost_points < 2:
         raise ValueError(f"cost_points must be an int >= 2, got {cost_points!r}")
     if roadmap.get("expert", "torch") != "torch":

@@ -170,8 +170,78 @@ class TorchChecker:
         return (M.t() @ self._L).view(q.shape[0], 3, -1)
 
     def sphere_centres(self, q: torch.Tensor) -> torch.Tensor:
-        """World centres ``[B, S, 3]`` of the arm's covering spheres."""
+        """World centres of the arm's covering spheres, in the order of :attr:`sphere_radii`.
+
+        Shapes:
+            - **q**: ``[B, 7]`` joint angles (any float dtype and device; computed in float32 on the checker's).
+            - **output**: ``[B, S, 3]``, ``S`` = :attr:`num_spheres`.
+
+        Examples:
+            >>> import torch
+            >>> chk = TorchChecker()
+            >>> chk.sphere_centres(torch.zeros(2, 7)).shape == (2, chk.num_spheres, 3)
+            True
+        """
         return self._points(q.to(self.device, torch.float32))[:, :, : self._S].transpose(1, 2)
+
+    @property
+    def sphere_radii(self) -> torch.Tensor:
+        """Radii of the arm's covering spheres (metres, ``margin`` included), a copy on the checker's device.
+
+        Shapes:
+            - **output**: ``[S]`` float32, ``S`` = :attr:`num_spheres`, in the order of :meth:`sphere_centres`.
+
+        Examples:
+            >>> chk = TorchChecker()
+            >>> r = chk.sphere_radii
+            >>> r.shape == (chk.num_spheres,), bool((r > 0).all())
+            (True, True)
+        """
+        return self._sph_r.clone()
+
+    def capsule_midpoints(self, q: torch.Tensor) -> torch.Tensor:
+        """World mid points of the arm's collision capsules, one per geometry of ``arm.arm_geoms``.
+
+        Shapes:
+            - **q**: ``[B, 7]`` joint angles (computed in float32 on the checker's device).
+            - **output**: ``[B, G, 3]``, ``G = len(arm.arm_geoms)``.
+
+        Examples:
+            >>> import torch
+            >>> chk = TorchChecker()
+            >>> chk.capsule_midpoints(torch.zeros(2, 7)).shape == (2, len(chk.arm.arm_geoms), 3)
+            True
+        """
+        X = self._points(q.to(self.device, torch.float32))
+        S, G = self._S, self._G
+        return ((X[:, :, S : S + G] + X[:, :, S + G : S + 2 * G]) / 2).transpose(1, 2)
+
+    def obstacle_distance(self, points: torch.Tensor) -> torch.Tensor:
+        """Exact distance from each point to the nearest obstacle (box or cylinder) of the scene.
+
+        ``inf`` everywhere in a scene without obstacles; 0 inside an obstacle.
+
+        Shapes:
+            - **points**: ``[n, 3]`` world points (float32, on the checker's device).
+            - **output**: ``[n]``.
+
+        Raises:
+            ValueError: when the checker has no scene (:meth:`set_scene`).
+
+        Examples:
+            >>> import numpy as np, torch
+            >>> from torchrl_grmpn.domains.baxter.scene import random_scene
+            >>> chk = TorchChecker(random_scene(np.random.default_rng(0)))
+            >>> d = chk.obstacle_distance(torch.zeros(4, 3))
+            >>> d.shape, bool((d >= 0).all())
+            (torch.Size([4]), True)
+        """
+        if self.scene is None:
+            raise ValueError("the checker has no scene: call set_scene first")
+        sq = obstacle_sq_excess(points, *self._obs_args)
+        if sq.shape[1] == 0:
+            return torch.full(points.shape[:1], float("inf"), dtype=points.dtype, device=points.device)
+        return sq.amin(1).sqrt()
 
     def _check_chunk(self, q: torch.Tensor) -> torch.Tensor:
         X = self._points(q)

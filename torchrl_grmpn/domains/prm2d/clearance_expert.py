@@ -32,15 +32,9 @@ from torchrl_grmpn.domains.prm2d.collision import clearance, single_threaded
 from torchrl_grmpn.domains.prm2d.generator import prm2d
 from torchrl_grmpn.domains.prm2d.scene import DISC, Scene
 from torchrl_grmpn.domains.registry import GraphSample, register_generator
+from torchrl_grmpn.domains.validation import check_number
 
 __all__ = ["range_readings", "clearance_cost", "prm2d_clearance"]
-
-
-def _number(value, name: str, low: float, strict: bool) -> float:
-    ok = isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, bool) and np.isfinite(value)
-    if not ok or (value <= low if strict else value < low):
-        raise ValueError(f"{name} must be a finite number {'>' if strict else '>='} {low}, got {value!r}")
-    return float(value)
 
 
 def range_readings(pos: np.ndarray, scene: Scene, num_rays: int = 8, max_range: float = 0.25) -> np.ndarray:
@@ -57,7 +51,7 @@ def range_readings(pos: np.ndarray, scene: Scene, num_rays: int = 8, max_range: 
     """
     if isinstance(num_rays, bool) or not isinstance(num_rays, (int, np.integer)) or num_rays < 1:
         raise ValueError(f"num_rays must be an int >= 1, got {num_rays!r}")
-    cap = _number(max_range, "max_range", 0.0, strict=True)
+    cap = check_number(max_range, "max_range", 0.0, strict=True)
     p = np.asarray(pos, dtype=np.float64).reshape(-1, 1, 1, 2)
     theta = 2.0 * np.pi * np.arange(num_rays) / num_rays
     u = np.stack([np.cos(theta), np.sin(theta)], -1)[None, :, None, :]  # [1, R, 1, 2]
@@ -102,10 +96,10 @@ def clearance_cost(
         >>> round(float(c[0]), 3)   # 0.01 from the wall all along: 1 + 4 exp(-0.2)
         4.275
     """
-    lam = _number(weight, "weight", 0.0, strict=False)
-    sigma = _number(scale, "scale", 0.0, strict=True)
-    r = _number(robot_radius, "robot_radius", 0.0, strict=False)
-    h = _number(cost_resolution, "cost_resolution", 0.0, strict=True)
+    lam = check_number(weight, "weight", 0.0, strict=False)
+    sigma = check_number(scale, "scale", 0.0, strict=True)
+    r = check_number(robot_radius, "robot_radius", 0.0, strict=False)
+    h = check_number(cost_resolution, "cost_resolution", 0.0, strict=True)
     pos = np.asarray(pos, dtype=np.float64)
     e = np.asarray(edges, dtype=np.int64).reshape(-1, 2)
     und, back = np.unique(np.sort(e, 1), axis=0, return_inverse=True)
