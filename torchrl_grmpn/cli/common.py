@@ -3,13 +3,16 @@
 from __future__ import annotations
 
 import argparse
+import json
 import math
+import pathlib
 import textwrap
-from typing import Sequence
+from typing import Any, Callable, Sequence
 
 from torchrl_grmpn.pretrained import load_planner
 
-__all__ = ["command_parser", "command_error", "steps_arg", "positive_float", "load_net"]
+__all__ = ["command_parser", "command_error", "steps_arg", "positive_float", "load_net", "section_arguments",
+           "section_results"]
 
 
 def command_parser(prog: str, description: str, examples: Sequence[str]) -> argparse.ArgumentParser:
@@ -57,8 +60,6 @@ def steps_arg(text: str) -> int | str:
     return value
 
 
-
-
 def positive_float(text: str) -> float:
     """A finite positive number, or an ``argparse`` error."""
     try:
@@ -76,3 +77,31 @@ def load_net(name: str):
         return load_planner(name)
     except ValueError as err:
         raise ValueError(f"--checkpoint {name!r}: {err}") from err
+
+
+def section_arguments(p: argparse.ArgumentParser, out: str, root: bool = True, workers: bool = True) -> None:
+    """The arguments of a ``grmpn reproduce`` command that runs rows into a results file and rewrites a section.
+
+    ``--out`` (the results file, updated row by row), ``--results`` (the markdown file whose section to
+    rewrite, ``''`` for none), ``--only``, ``--collect``, and where the command trains, ``--root`` and ``--workers``.
+
+    Examples:
+        >>> p = command_parser("grmpn reproduce x", "Run x.", [])
+        >>> section_arguments(p, "docs/x.json")
+        >>> a = p.parse_args(["--collect", "--only", "a", "b"])
+        >>> a.out, a.results, a.only, a.collect, a.root
+        ('docs/x.json', 'docs/results.md', ['a', 'b'], True, 'runs')
+    """
+    p.add_argument("--out", default=out, help="results file (updated row by row, resumed if present)")
+    p.add_argument("--results", default="docs/results.md", help="markdown file whose section to rewrite ('' for none)")
+    p.add_argument("--only", nargs="*", help="run only these rows")
+    p.add_argument("--collect", action="store_true", help="run nothing: write the section from --out")
+    if root:
+        p.add_argument("--root", default="runs", help="where the runs (checkpoints, metrics.json) are")
+    if workers:
+        p.add_argument("--workers", type=int, default=1, help="processes for dataset generation")
+
+
+def section_results(args: argparse.Namespace, run: Callable[[], dict[str, Any]]) -> dict[str, Any]:
+    """The results a section is written from: ``--out`` as it is with ``--collect``, else ``run()``'s."""
+    return json.loads(pathlib.Path(args.out).read_text()) if args.collect else run()

@@ -2,12 +2,10 @@
 (:mod:`torchrl_grmpn.report.experiments.deep`)."""
 from __future__ import annotations
 
-import json
-import pathlib
 from typing import Sequence
 
 import torchrl_grmpn as tg
-from torchrl_grmpn.cli.common import command_parser
+from torchrl_grmpn.cli.common import command_parser, section_arguments, section_results
 from torchrl_grmpn.report.experiments.deep import (DEEP_ROWS, deep_markdown, profile_figure, profile_models, row_config,
                                                    run_deep, write_section)
 from torchrl_grmpn.report.paper.runs import selected_checkpoint, selected_model
@@ -41,25 +39,17 @@ def main(argv: Sequence[str] | None = None) -> int:
                        "the value-profile figure.",
                        ["grmpn reproduce deep", "grmpn reproduce deep --only deep_gn gn_layer_norm",
                         "grmpn reproduce deep --collect     # rewrite the section from docs/deep.json only"])
-    p.add_argument("--out", default="docs/deep.json", help="results file (updated pair by pair)")
-    p.add_argument("--root", default="runs", help="where the runs go (<root>/deep/<key>)")
-    p.add_argument("--results", default="docs/results.md", help="markdown file whose section to rewrite ('' for none)")
+    section_arguments(p, "docs/deep.json")
     p.add_argument("--figure", default="docs/figures/value_profile.png",
                    help="the value profile, before and after ('' for none)")
-    p.add_argument("--only", nargs="*", help="train and evaluate only these rows (keys of DEEP_ROWS)")
-    p.add_argument("--workers", type=int, default=1, help="processes for dataset generation")
-    p.add_argument("--collect", action="store_true", help="train and evaluate nothing: write the section from --out")
     a = p.parse_args(argv)
     known = {r.key for r in DEEP_ROWS}
     if a.only and set(a.only) - known:
         raise ValueError(f"--only names unknown rows {sorted(set(a.only) - known)}; rows: {sorted(known)}")
-    if a.collect:
-        results = json.loads(pathlib.Path(a.out).read_text())
-    else:
-        results = run_deep(a.out, root=a.root, only=a.only, workers=a.workers)
-        models = _profiled(a.root) if a.figure else {}
-        if models:
-            profile_figure(profile_models(models), a.figure)
+    results = section_results(a, lambda: run_deep(a.out, root=a.root, only=a.only, workers=a.workers))
+    models = _profiled(a.root) if a.figure and not a.collect else {}
+    if models:
+        profile_figure(profile_models(models), a.figure)
     if a.results:
         write_section(results, a.results)
     print(deep_markdown(results))

@@ -1,12 +1,11 @@
 """``grmpn reproduce hidden``: learning costs the graph does not give (:mod:`torchrl_grmpn.report.experiments.hidden`)."""
 from __future__ import annotations
 
-import json
 import os
 import pathlib
 from typing import Sequence
 
-from torchrl_grmpn.cli.common import command_parser
+from torchrl_grmpn.cli.common import command_parser, section_arguments, section_results
 from torchrl_grmpn.report.experiments.hidden import (HIDDEN_ROWS, cost_figure, hidden_markdown, route_figure, run_hidden,
                                                      write_section)
 
@@ -21,18 +20,10 @@ def main(argv: Sequence[str] | None = None) -> int:
                        "give' of --results with its figures.",
                        ["grmpn reproduce hidden", "grmpn reproduce hidden --only hidden_grmpn_bf_terrain",
                         "grmpn reproduce hidden --collect     # rewrite the section from docs/hidden.json only"])
-    p.add_argument("--out", default="docs/hidden.json", help="results file (updated row by row)")
-    p.add_argument("--root", default="runs", help="where the runs (checkpoints, metrics.json) are")
-    p.add_argument("--results", default="docs/results.md", help="markdown file whose hidden-cost section to rewrite")
+    section_arguments(p, "docs/hidden.json")
     p.add_argument("--figures", default="docs/figures", help="folder of hidden_costs.png and hidden_routes.png (\"\": none)")
-    p.add_argument("--only", nargs="*", help="train and evaluate only these presets")
-    p.add_argument("--workers", type=int, default=1, help="processes for dataset generation")
-    p.add_argument("--collect", action="store_true", help="train and evaluate nothing: write the section from --out")
     a = p.parse_args(argv)
-    if a.collect:
-        results = json.loads(pathlib.Path(a.out).read_text())
-    else:
-        results = run_hidden(a.out, root=a.root, only=a.only, workers=a.workers)
+    results = section_results(a, lambda: run_hidden(a.out, root=a.root, only=a.only, workers=a.workers))
     rows = [r for r in HIDDEN_ROWS if r.key in results and r.planner == "GrMPN-BF"]  # the figures: one per domain
     figures = {"costs": pathlib.Path(a.figures, "hidden_costs.png"), "routes": pathlib.Path(a.figures, "hidden_routes.png")}
     if rows and a.figures and not a.collect:

@@ -1,12 +1,11 @@
 """``grmpn scale`` (also ``grmpn reproduce scale``): planning at scale (:mod:`torchrl_grmpn.report.experiments.scale`)."""
 from __future__ import annotations
 
-import json
 import os
 import pathlib
 from typing import Sequence
 
-from torchrl_grmpn.cli.common import command_parser
+from torchrl_grmpn.cli.common import command_parser, section_arguments, section_results
 from torchrl_grmpn.report.experiments.scale import run_scale, scale_figure, scale_markdown, write_section
 
 __all__ = ["main"]
@@ -20,16 +19,10 @@ def main(argv: Sequence[str] | None = None) -> int:
                        "rewrites the scale section of --results and its figure.",
                        ["grmpn reproduce scale", "grmpn reproduce scale --only grmpn-gat-maze16",
                         "grmpn reproduce scale --collect     # rewrite the section from docs/scale.json only"])
-    p.add_argument("--out", default="docs/scale.json", help="results file (resumed if present)")
-    p.add_argument("--results", default="docs/results.md", help="markdown file whose scale section to rewrite")
+    section_arguments(p, "docs/scale.json", root=False, workers=False)
     p.add_argument("--figure", default="docs/figures/scale.png")
-    p.add_argument("--only", nargs="*", help="evaluate only these checkpoints")
-    p.add_argument("--collect", action="store_true", help="evaluate nothing: write the section from --out")
     a = p.parse_args(argv)
-    if a.collect:
-        results = json.loads(pathlib.Path(a.out).read_text())
-    else:
-        results = run_scale(a.out, only=a.only)
+    results = section_results(a, lambda: run_scale(a.out, only=a.only))
     scale_figure(results, a.figure)
     if a.results:
         write_section(results, a.results, os.path.relpath(a.figure, pathlib.Path(a.results).parent))

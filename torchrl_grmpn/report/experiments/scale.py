@@ -20,6 +20,7 @@ generated in memory from its seed: the same seed gives the same graphs.
 """
 from __future__ import annotations
 
+import functools
 import json
 import logging
 import pathlib
@@ -280,8 +281,10 @@ LEARNED_TARGETS = (
 )
 
 
+@functools.lru_cache(maxsize=None)
 def _learned(name: str) -> bool:
-    return "-bf-" not in name
+    """Whether the shipped planner ``name`` iterates a learned update (GrMPN-GAT / GN), not a Bellman fixed point."""
+    return not getattr(tg.load_pretrained(name).module, "converges", False)
 
 
 def _shipped_modes() -> dict[str, str]:
@@ -308,7 +311,7 @@ def targets_markdown(results: Mapping[str, Any]) -> str:
         lines.append(f"- {what} ≥ {least:g}: {best[0]:.1f} (`{best[1]}`, auto + anytime), {verdict}.")
     for what, set_name, kind, least in LEARNED_TARGETS:
         best = max(((100 * e["sets"][set_name]["auto"]["succ"], name) for name, e in results.items()
-                    if _learned(name) and set_name in e["sets"] and (kind == "maze") == ("maze" in name)), default=None)
+                    if set_name in e["sets"] and (kind == "maze") == ("maze" in name) and _learned(name)), default=None)
         if best is None:
             lines.append(f"- the paper's learned updates, {what} ≥ {least:g}, as the planner is: not evaluated.")
             continue
