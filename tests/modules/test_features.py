@@ -27,6 +27,8 @@ PLANNERS = {
                                                      perception_layers=2, cost_init="random"),
     "bf-attention-scan": lambda: tg.modules.BellmanGrMPN(node_features=2, feature_inputs="node+scan", perception_layers=2,
                                                          perception="attention", cost_init="random"),
+    "bf-message": lambda: tg.modules.BellmanGrMPN(node_features=2, feature_inputs="node+diff", perception_layers=2,
+                                                  perception="message", cost_init="random"),
     "gat": lambda: tg.modules.GrMPN("gat", steps=5, node_features=2, feature_inputs="node+rate"),
     "gn": lambda: tg.modules.GrMPN("gn", steps=5, node_features=2, feature_inputs="node+diff", aggregate="max"),
 }
@@ -65,6 +67,26 @@ def test_attention_perception_listens_to_the_neighbours_that_look_alike_and_refu
     assert torch.isfinite(p(h, nbr, lonely, flat_index(nbr))).all()
     with pytest.raises(ValueError, match="aggregate"):
         Perception(4, layers=1, aggregate="max")
+
+
+def test_message_perception_reads_each_edge_s_inputs_and_asks_for_them():
+    from torchrl_grmpn.modules.features import Perception
+
+    torch.manual_seed(0)
+    nbr = torch.tensor([[[1, 2], [0, 0], [0, 0]]])
+    mask = torch.tensor([[[True, True], [True, False], [True, False]]])
+    p = Perception(4, layers=1, aggregate="message", edge_dim=2)
+    h, edge = torch.randn(1, 3, 4), torch.randn(1, 3, 2, 2)
+    out = p(h, nbr, mask, flat_index(nbr), edge)
+    changed = edge.clone()
+    changed[0, 0, 1] += 1.0  # the edge 0 -> 2 looks different: only node 0's embedding moves
+    moved = p(h, nbr, mask, flat_index(nbr), changed)
+    assert not torch.allclose(moved[0, 0], out[0, 0]) and torch.equal(moved[0, 1:], out[0, 1:])
+    padded = edge.clone()
+    padded[0, 1, 1] = 1e3  # an empty slot's inputs are never read
+    assert torch.equal(p(h, nbr, mask, flat_index(nbr), padded), out)
+    with pytest.raises(ValueError, match=r"edge inputs of shape \[1, 3, 2, 2\]"):
+        p(h, nbr, mask, flat_index(nbr))
 
 
 def test_rate_is_the_change_per_unit_of_given_cost():

@@ -146,7 +146,7 @@ class BellmanGrMPNCore(PlannerCore):
         edge_in = edge_input_dim(edge_inputs, pos_dim) + feature_edge_dim(self.feature_modes, node_features,
                                                                           edge_features)
         self.encode_node = MLP(node_in, hidden, hidden, layers, activation)
-        self.perception = Perception(hidden, perception_layers, layers, activation, perception)
+        self.perception = Perception(hidden, perception_layers, layers, activation, perception, edge_dim=edge_in)
         self.edge_cost_net = MLP(edge_in + 2 * hidden, 1, hidden, layers, activation)
         if cost_init == "given":  # learning starts from the given costs: Dijkstra's plan
             nn.init.zeros_(self.edge_cost_net[-1].weight)
@@ -176,14 +176,14 @@ class BellmanGrMPNCore(PlannerCore):
         u = node_inputs(self.node_mode, pos if self.node_mode in _RAW_INPUTS else scaled, goal)
         if x is not None and "node" in self.feature_modes:
             u = torch.cat([u, x], -1)
-        h = self.perception(self.encode_node(u), nbr, nbr_mask, index)
-        # f_c runs on the real slots only, its first layer split as W [w, h_i, h_j] = W_w w + W_i h_i + W_j h_j:
-        # the node terms are computed per node (N rows, not N K) and gathered
-        first, H = self.edge_cost_net[0], h.shape[-1]
         w = edge_inputs(self.edge_mode, scaled, cost, index)
         if self.node_features or self.edge_features:
             given = edge_cost.to(pos.dtype)
             w = torch.cat([w, feature_edge_inputs(self.feature_modes, x, edge_attr, given, unit, index, pos).to(w.dtype)], -1)
+        h = self.perception(self.encode_node(u), nbr, nbr_mask, index, w)
+        # f_c runs on the real slots only, its first layer split as W [w, h_i, h_j] = W_w w + W_i h_i + W_j h_j:
+        # the node terms are computed per node (N rows, not N K) and gathered
+        first, H = self.edge_cost_net[0], h.shape[-1]
         F = w.shape[-1]
         b, i, k = nbr_mask.nonzero(as_tuple=True)
         j = nbr[b, i, k]
@@ -290,8 +290,10 @@ class BellmanGrMPN(PlannerModule):
             given cost for ``"rate"``), ``"scan"`` (range scans turned into each edge's frame), joined with ``+``.
         perception_layers: rounds of neighbourhood aggregation over the node encodings before the cost MLP
             (:class:`~torchrl_grmpn.modules.features.Perception`), for costs that depend on a neighbourhood.
-        perception: how a round pools the neighbours: ``"mean"`` or ``"attention"`` (weights from the node
-            encodings, so a node listens to the neighbours that look like it).
+        perception: how a round pools the neighbours: ``"mean"``, ``"attention"`` (weights from the node
+            encodings, so a node listens to the neighbours that look like it) or ``"message"`` (a message per
+            edge from both ends' encodings and the edge's inputs, so a node tells a neighbour across a boundary
+            from one inside its patch).
 
     Examples:
         >>> import torchrl_grmpn as tg

@@ -31,7 +31,14 @@ with :math:`u_i` the node inputs and :math:`\mathcal N(i)` the out-neighbours. I
 so it is invariant to node order and to the graph's size. With ``aggregate="attention"`` the mean is weighted,
 :math:`\sum_j \alpha_{ij} h_j` with :math:`\alpha_{i\cdot} = \operatorname{softmax}_j\big(q_l(h_i)^\top k_l(h_j) / \sqrt{d}\big)`,
 so that a node can listen to the neighbours that look like it (the cells of its own patch) and not to those
-across a boundary.
+across a boundary. With ``aggregate="message"`` every edge carries a message of its own, computed from both ends
+and the edge's inputs :math:`w_{ij}` (its given cost, the feature differences along it),
+
+.. math::
+    h^{(l+1)}_i = h^{(l)}_i + f_{l+1}\Big(\big[\,h^{(l)}_i,\ \tfrac{1}{|\mathcal N(i)|}\textstyle\sum_{j} g_{l+1}\big([h^{(l)}_i, h^{(l)}_j, w_{ij}]\big)\,\big]\Big),
+
+so a round can tell a neighbour across a boundary from one inside the patch before it pools (an edge-conditioned
+convolution; still a mean over neighbours, so invariant to node order and to the graph's size).
 """
 from __future__ import annotations
 
@@ -50,7 +57,7 @@ __all__ = ["FEATURE_MODES", "parse_feature_inputs", "feature_count", "observed_k
 FEATURE_MODES = ("node", "diff", "rate", "scan")
 
 #: how a round of :class:`Perception` pools the neighbours
-PERCEPTION_AGGREGATES = ("mean", "attention")
+PERCEPTION_AGGREGATES = ("mean", "attention", "message")
 
 #: a change per unit of given cost divides by at least this share of the graph's mean edge cost
 _RATE_FLOOR = 1e-3
@@ -202,10 +209,12 @@ class Perception(nn.Module):
         hidden: width of the embeddings :math:`h`.
         layers: rounds of aggregation (0: the embeddings pass through unchanged).
         mlp_layers, activation: of every round's MLP.
-        aggregate: ``"mean"`` (default) or ``"attention"`` (module docstring).
+        aggregate: ``"mean"`` (default), ``"attention"`` or ``"message"`` (module docstring).
+        edge_dim: width of the edge inputs :math:`w_{ij}` that ``"message"`` reads (ignored otherwise).
 
     Shapes:
         - **h**: ``[B, N, hidden]``; **nbr**, **nbr_mask**: ``[B, N, K]``; **index**: ``[B * N * K]``
+        - **edge**: ``[B, N, K, edge_dim]`` (``"message"`` only; ``None`` otherwise)
         - **output**: ``[B, N, hidden]``
 
     Examples:
@@ -214,10 +223,13 @@ class Perception(nn.Module):
         >>> p = Perception(8, layers=2)
         >>> p(torch.randn(1, 3, 8), nbr, mask, flat_index(nbr)).shape
         torch.Size([1, 3, 8])
+        >>> m = Perception(8, layers=2, aggregate="message", edge_dim=3)
+        >>> m(torch.randn(1, 3, 8), nbr, mask, flat_index(nbr), torch.randn(1, 3, 1, 3)).shape
+        torch.Size([1, 3, 8])
     """
 
     def __init__(self, hidden: int, layers: int = 0, mlp_layers: int = 2, activation: str = "relu",
-                 aggregate: str = "mean") -> None:
+                 aggregate: str = "mean", edge_dim: int = 0) -> None:
         super().__init__()
         if isinstance(layers, bool) or not isinstance(layers, int) or layers < 0:
             raise ValueError(f"perception_layers must be a non-negative int, got {layers!r}")
@@ -228,20 +240,45 @@ class Perception(nn.Module):
         attend = aggregate == "attention"
         self.query = nn.ModuleList(nn.Linear(hidden, hidden, bias=False) for _ in range(layers * attend))
         self.key = nn.ModuleList(nn.Linear(hidden, hidden, bias=False) for _ in range(layers * attend))
+        self.edge_dim = feature_count("edge_dim", edge_dim)
+        message = aggregate == "message"
+        self.messages = nn.ModuleList(MLP(2 * hidden + self.edge_dim, hidden, hidden, mlp_layers, activation)
+                                      for _ in range(layers * message))
 
-    def forward(self, h: torch.Tensor, nbr: torch.Tensor, nbr_mask: torch.Tensor, index: torch.Tensor) -> torch.Tensor:
+    def forward(self, h: torch.Tensor, nbr: torch.Tensor, nbr_mask: torch.Tensor, index: torch.Tensor,
+                edge: torch.Tensor | None = None) -> torch.Tensor:
         if not len(self.rounds):
             return h
+        if self.aggregate == "message" and (edge is None or tuple(edge.shape) != (*nbr.shape, self.edge_dim)):
+            raise ValueError(f"Perception(aggregate='message') needs the edge inputs of shape "
+                             f"{[*nbr.shape, self.edge_dim]}, got {None if edge is None else list(edge.shape)}")
         weight = nbr_mask.to(h.dtype).unsqueeze(-1)
         degree = weight.sum(2).clamp_min(1.0)
         for l, layer in enumerate(self.rounds):
-            nb = gather_nodes(h, index, nbr.shape)
-            if self.aggregate == "attention":
-                score = (self.query[l](h).unsqueeze(2) * gather_nodes(self.key[l](h), index, nbr.shape)).sum(-1)
-                score = score.masked_fill(~nbr_mask, float("-inf")) / h.shape[-1] ** 0.5
-                alpha = torch.softmax(score, -1).nan_to_num(0.0).unsqueeze(-1)  # a node without neighbours: 0
-                mean = (nb * alpha).sum(2)
-            else:
-                mean = (nb * weight).sum(2) / degree
-            h = h + layer(torch.cat([h, mean], -1))
+            h = h + layer(torch.cat([h, self._pool(l, h, nbr, nbr_mask, index, edge, weight, degree)], -1))
         return h
+
+    def _pool(self, l: int, h: torch.Tensor, nbr: torch.Tensor, nbr_mask: torch.Tensor, index: torch.Tensor,
+              edge: torch.Tensor | None, weight: torch.Tensor, degree: torch.Tensor) -> torch.Tensor:
+        """Round ``l``'s pooled neighbourhood ``[B, N, hidden]``: a mean, an attention-weighted sum or a mean of messages."""
+        if self.aggregate == "message":
+            return (self._message(l, h, index, nbr.shape, edge) * weight).sum(2) / degree
+        nb = gather_nodes(h, index, nbr.shape)
+        if self.aggregate == "attention":
+            score = (self.query[l](h).unsqueeze(2) * gather_nodes(self.key[l](h), index, nbr.shape)).sum(-1)
+            score = score.masked_fill(~nbr_mask, float("-inf")) / h.shape[-1] ** 0.5
+            alpha = torch.softmax(score, -1).nan_to_num(0.0).unsqueeze(-1)  # a node without neighbours: 0
+            return (nb * alpha).sum(2)
+        return (nb * weight).sum(2) / degree
+
+    def _message(self, l: int, h: torch.Tensor, index: torch.Tensor, nbr_shape: torch.Size,
+                 edge: torch.Tensor) -> torch.Tensor:
+        """:math:`g_l([h_i, h_j, w_{ij}])` ``[B, N, K, hidden]``, its first layer split into a node term and an edge term."""
+        net, H = self.messages[l], h.shape[-1]
+        first = net[0]
+        z = (nn.functional.linear(h, first.weight[:, :H], first.bias).unsqueeze(2)
+             + gather_nodes(nn.functional.linear(h, first.weight[:, H:2 * H]), index, nbr_shape)
+             + nn.functional.linear(edge.to(h.dtype), first.weight[:, 2 * H:]))
+        for module in list(net)[1:]:
+            z = module(z)
+        return z

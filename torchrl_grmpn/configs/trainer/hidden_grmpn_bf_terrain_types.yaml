@@ -1,7 +1,9 @@
 # @package _global_
 # GrMPN-BF (ours) on hidden costs: terrain types seen through noisy colours (issue 36). A cell's cost is its
 # type's, which the planner must read from its own colour and its neighbours' (4 rounds of perception over the
-# colours and their differences along an edge). Trained on 12x12 maps only; shipped as grmpn-bf-terrain-types.
+# colours and their differences along an edge, each edge carrying its own message: perception message, so a cell
+# tells a neighbour across a patch boundary from one inside its patch; %Opt on val30 85.2 / 83.1 at seeds 0 / 1
+# against 83.6 / 80.9 with the plain mean, docs/probes.md 2026-12-21). Trained on 12x12 maps only; shipped as grmpn-bf-terrain-types.
 # Targets are Boltzmann over the expert's excess costs at 5% of the mean edge cost (the BELLMAN_LOSS targets): they
 # say how much worse a move is, not only whether it is optimal. The value loss (value_scale free: every node's
 # learned cost-to-go matched to the expert's up to a factor per map, weight 100) calibrates the types' cost ratios
@@ -19,6 +21,7 @@ model:
   node_features: 3
   feature_inputs: node+diff
   perception_layers: 4
+  perception: message
   cost_range: 3.0
 loss:
   nodes: all
