@@ -75,5 +75,5 @@ def _types(dataset: Any, name: str, split: Any, graphs: int, net: Any) -> dict:
         raise ValueError(f"types reads terrain-types maps; {dataset.path} holds {dataset.manifest.get('generator')!r}")
     params = {**dataset.manifest.get("params", {}), **dataset.manifest.get("split_params", {}).get(name, {})}
     one_map = [as_graph_batch(split[i:i + 1], name) for i in range(min(graphs, len(split)))]
-    kwargs = {"noise": float(params["noise"])} if "noise" in params else {}
+    kwargs = {"noise": float(params["noise"])} if isinstance(params.get("noise"), (int, float)) else {}
     return reading_report(one_map, net=net, **kwargs)

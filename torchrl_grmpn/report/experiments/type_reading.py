@@ -19,12 +19,11 @@ true type costs :math:`w` over a *read* type map :math:`\hat\tau`, so that what 
   edges into it, assigned to the nearest of the per-type medians (so a uniform scale or a compression of the
   cost ratios is not counted as a misread);
 * :func:`plan_on_types` scores Dijkstra's moves over the costs :math:`\hat\tau` implies, walked and counted in
-  the expert's (true) cost, with
-  :func:`~torchrl_grmpn.metrics.evaluate`; :func:`read_errors` counts the misread cells inside patches and on
-  their boundaries.
+  the expert's (true) cost with :func:`~torchrl_grmpn.metrics.evaluate`; :func:`read_errors` counts the misread
+  cells inside patches and on their boundaries.
 
-``grmpn analysis types --data data/terrain_types12 --split val30 [--checkpoint best.pt]`` prints them
-(docs/results.md, section "Learning costs the graph does not give").
+``grmpn analysis types --data data/terrain_types12 --split val30 [--checkpoint best.pt]`` prints
+:func:`reading_report` (docs/results.md, section "Learning costs the graph does not give").
 """
 from __future__ import annotations
 
