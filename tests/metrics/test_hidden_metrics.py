@@ -99,3 +99,10 @@ def test_route_match_on_a_hand_computed_case():
 def test_route_match_needs_routes():
     with pytest.raises(ValueError, match=r"\('demo', 'next'\)"):
         tg.metrics.route_match(NAIVE, _triangle(expert=False))
+
+
+def test_runner_up_gap_is_in_the_expert_cost():
+    # given costs tie node 0's two moves (2 against 2: gap 0); the expert's do not (2 against 5: gap 1.5)
+    g = tg.graphs.from_edge_list([[0, 1], [1, 2], [0, 2]], cost=[1.0, 1.0, 2.0], goal=2, expert_cost=[1.0, 1.0, 5.0])
+    assert tg.metrics.runner_up_gap(g)[0, 0].item() == pytest.approx(1.5)
+    assert tg.metrics.runner_up_gap(g.exclude(K.EXPERT_COST))[0, 0].item() == 0.0

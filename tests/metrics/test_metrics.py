@@ -216,3 +216,19 @@ def test_a_percentage_threshold_is_a_share_of_each_starts_optimal_cost():
     for bad in ("5", "x%", "-1%", -0.1):
         with pytest.raises(ValueError, match="threshold"):
             tg.metrics.evaluate(direct, g, threshold=bad)
+
+
+def test_acc_without_near_ties_hand_computed():
+    """Goal 3. Node 0: through 1 costs 2, through 2 costs 2.01 (a near-tie, the planner takes it: wrong);
+    node 1 and node 2 have one move each (no runner-up: clear, both right). Acc 2/3, without near-ties 2/2."""
+    g = tg.graphs.from_edge_list([[0, 1], [0, 2], [1, 3], [2, 3]], cost=[1.0, 1.01, 1.0, 1.0], goal=3)
+    logits = torch.tensor([[[0.0, 1.0], [1.0, NINF], [1.0, NINF], [NINF, NINF]]])
+    m = tg.metrics.evaluate(logits, g, threshold=0.1)
+    assert m["acc"] == pytest.approx(2 / 3) and m["acc_clear"] == 1.0 and m["clear_share"] == pytest.approx(2 / 3)
+    assert m["succ"] == 1.0  # the runner-up is 0.01 worse: within the threshold
+    gap = tg.metrics.runner_up_gap(g)[0]
+    assert gap[0].item() == pytest.approx(0.005) and math.isinf(gap[1].item()) and math.isinf(gap[2].item())
+    # a 10% runner-up is no near-tie: the wrong move now counts in both
+    far = tg.graphs.from_edge_list([[0, 1], [0, 2], [1, 3], [2, 3]], cost=[1.0, 1.2, 1.0, 1.0], goal=3)
+    m = tg.metrics.evaluate(logits, far, threshold=0.1)
+    assert m["acc"] == m["acc_clear"] == pytest.approx(2 / 3) and m["clear_share"] == 1.0

@@ -61,8 +61,15 @@ def test_table4_and_5_rows_carry_the_papers_numbers_and_test_sets():
     assert t4["GrMPN-GAT-T"].paper["500 configurations"] == {"acc": 61.3, "succ": 72.5, "diff": 0.523}
     assert t4["GrMPN-GAT"].test_splits == ("prm2d_200", "prm2d_500")
     # ours only: the one expert path that labels each roadmap
-    assert t4["GrMPN-GAT"].test_sets["prm2d_200_path"] == {"env": "prm2d_200", "split": "test", "steps": 20,
-                                                          "nodes": "demo", "starts": "demo"}
+    assert t4["GrMPN-GAT"].test_sets["prm2d_200_path"] == {"env": "prm2d_200", "split": "test", "steps": 40,
+                                                          "nodes": "demo", "starts": "demo", "anytime": True}
+    # GrMPN trained on PRM* roadmaps: soft targets on every node, anytime at k = 40 on both sizes; the paper's
+    # protocol stays on the forests and in the zero-shot rows
+    assert t4["GrMPN-GN"].loss_nodes == "all" and t4["GrMPN-GN"].loss_params["target_temperature"] == 0.05
+    assert t4["GrMPN-GN (basic PRM)"].loss_nodes == "demo" and not t4["GrMPN-GN (basic PRM)"].loss_params
+    assert t4["GrMPN-GAT (basic PRM)"].test_sets["prm2d_200_forest"] == {"env": "prm2d_200_forest", "split": "test",
+                                                                        "steps": 20}
+    assert all(r.ours_metrics == ("acc_clear",) for r in t4.values())
     assert t4["GrMPN-GN-T"].train_from == "t7_grmpn_gn_treelike" and t4["GVIN"].steps == 200
     assert t4["GrMPN-GN"].test_sets["prm2d_500"]["steps"] == 40
     assert t4["GrMPN-GN"].test_sets["prm2d_500_auto"]["steps"] == "auto"

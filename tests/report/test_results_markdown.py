@@ -7,7 +7,7 @@ from torchrl_grmpn.report.paper.tables import columns, rows
 def test_results_markdown_both_diff_conventions_and_missing_rows():
     r = rows("table4")[4]  # GrMPN-GAT on 200-node roadmaps
     done = {r.preset: {"prm2d_200": {"acc": 0.9, "succ": 0.8, "diff_grmpn": 0.2, "diff_gvin": 0.05, "succ_grmpn": 0.85,
-                                     "steps": 20.0},
+                                     "acc_clear": 0.95, "steps": 20.0},
                        "prm2d_500": {"acc": 0.7, "succ": 0.6, "diff_grmpn": 0.5, "diff_gvin": 0.1, "steps": 40.0},
                        "protocol": {"epochs_run": 3, "epochs_budget": 5, "steps": 20, "seed": 0,
                                     "wall_time_s": 12.5, "resumed": True}}}
@@ -16,18 +16,21 @@ def test_results_markdown_both_diff_conventions_and_missing_rows():
     done[r.preset]["protocol"]["wall_time_complete"] = True  # the clock carried the earlier processes' time
     assert "| 0 | 12.5 |" in results_markdown("table4", done)
     line = next(ln for ln in text.splitlines() if ln.startswith("| GrMPN-GAT |"))
-    # Diff under both conventions, then Succ under the GrMPN code's rule ('-': a run that did not record it)
-    assert line.startswith("| GrMPN-GAT | 82.2 | 90.00 | 84.4 | 80.00 | 0.164 | 0.2000 | 0.0500 | 85.00 | 62.3 | 70.00 |")
-    assert line.endswith("| 0.1000 | - |")
+    # Diff under both conventions, Succ under the GrMPN code's rule, Acc on the nodes without a near-tie ('-': a run
+    # that did not record it)
+    assert line.startswith("| GrMPN-GAT | 82.2 | 90.00 | 84.4 | 80.00 | 0.164 | 0.2000 | 0.0500 | 85.00 | 95.00 | 62.3 |"
+                           " 70.00 |")
+    assert line.endswith("| 0.1000 | - | - |")
+    assert "200 configurations Acc, no near-tie (ours)" in text
     assert "GrMPN-GAT, 200 configurations Succ 80.00 (paper 84.4; 85.00 under the GrMPN code's rule)" in text
     assert "| GrMPN-GN | 82.7 | not run |" in text
-    assert "20; prm2d_200: 20; prm2d_500: 40" in text and "| 3 / 5 |" in text
+    assert "20; prm2d_200: 20 anytime; prm2d_500: 40 anytime" in text and "| 3 / 5 |" in text
     assert f"| done under an earlier budget (preset: {r.epochs} epochs, patience {r.patience}) | 3 / 5 |" in text
     done[r.preset]["protocol"].update(epochs_budget=r.epochs, patience=r.patience)
     assert f"| {r.preset} | done | 3 / {r.epochs} |" in results_markdown("table4", done)
     # a run whose loss the preset now sets otherwise is marked (reproduce would train it again)
-    done[r.preset]["config"] = {"loss": {"_target_": "torchrl_grmpn.objectives.GrMPNImitationLoss", "nodes": "demo",
-                                         "deep_supervision": False}}
+    done[r.preset]["config"] = {"loss": {"_target_": "torchrl_grmpn.objectives.GrMPNImitationLoss", **r.loss_params,
+                                         "nodes": r.loss_nodes, "deep_supervision": False}}
     assert (f"| {r.preset} | done under an earlier recipe (preset changed: loss.deep_supervision) | 3 / {r.epochs} |"
             in results_markdown("table4", done))
     assert [c[1] for c in columns(r)] == ["prm2d_200", "prm2d_500", "prm2d_200_path", "prm2d_500_path",

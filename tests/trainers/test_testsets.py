@@ -60,3 +60,17 @@ def test_run_training_writes_test_set_metrics(tmp_path):
     run_training(cfg)
     saved = json.loads((tmp_path / "ck" / "metrics.json").read_text())
     assert "test" not in saved and saved["larger"]["steps"] == 6 and 0 <= saved["larger"]["acc"] <= 1
+
+
+def test_a_test_set_runs_anytime_when_asked(tmp_path):
+    big = _maze_env(tmp_path, "big", 10, {"test": 2})
+    net = tg.modules.GrMPN(hidden=8, steps=3)
+    res = evaluate_test_sets(net, {"trainer": {"threshold": 3.0},
+                                   "test_sets": {"any": {"env": big, "steps": 12, "anytime": True}}})
+    gb = as_graph_batch(load_splits(big, ("test",))["test"])
+    m = tg.trainers.evaluate_planner(net, gb, steps=12, anytime=True)
+    assert res["any"]["acc"] == pytest.approx(m["acc"]) and res["any"]["succ"] == pytest.approx(m["succ"])
+    assert res["any"]["succ"] >= tg.trainers.evaluate_planner(net, gb, steps=3, anytime=True)["succ"]  # never worse
+    assert net.anytime is False  # the model's own default is untouched
+    with pytest.raises(ValueError, match="test_sets.x.anytime"):
+        collect_test_sets({"test_sets": {"x": {"env": big, "anytime": "yes"}}})

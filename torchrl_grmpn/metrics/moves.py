@@ -4,19 +4,24 @@ The definitions (Acc, ties, the expert's cost) are those of :mod:`~torchrl_grmpn
 """
 from __future__ import annotations
 
+import math
 from typing import Any, Callable
 
 import torch
 from tensordict import TensorDictBase
 
 from torchrl_grmpn.graphs import keys as K
-from torchrl_grmpn.graphs.expert import cost_to_go, optimal_slots
+from torchrl_grmpn.graphs.expert import cost_through_slots, cost_to_go, expert_edge_cost, optimal_slots
 from torchrl_grmpn.graphs.hops import policy_loops
 from torchrl_grmpn.graphs.validation import check_graph_batch
 from torchrl_grmpn.modules.base import PlannerModule
 
 __all__ = ["values_to_logits", "masked_logits", "logits_of", "counted_nodes", "accuracy", "optimal_moves",
-           "without_tie_cycles"]
+           "without_tie_cycles", "runner_up_gap", "NEAR_TIE"]
+
+#: a node's move is a near-tie when its runner-up move reaches the goal within this share of the best move's cost
+#: (:func:`runner_up_gap`); ``evaluate``'s ``"acc_clear"`` is Acc on the nodes without one
+NEAR_TIE = 0.01
 
 
 def values_to_logits(values: torch.Tensor, gb: TensorDictBase) -> torch.Tensor:
@@ -150,3 +155,35 @@ def optimal_moves(policy_or_logits: Callable[..., Any] | torch.Tensor, gb: Tenso
     logits = logits_of(policy_or_logits, gb, call_kwargs)
     dist = cost_to_go(gb) if dist is None else dist
     return _hits(logits, without_tie_cycles(logits, optimal_slots(gb, dist), gb)), counted_nodes(gb, dist)
+
+
+def runner_up_gap(gb: TensorDictBase, dist: torch.Tensor | None = None) -> torch.Tensor:
+    r"""The relative gap between each node's best and second-best move, in the expert's cost: ``[B, N]``.
+
+    With :math:`q_{ik} = c_{ik} + d(\mathrm{nbr}_{ik})` the cost to the goal through slot :math:`k` and
+    :math:`q_{(1)} \le q_{(2)}` its two smallest values at node :math:`i`,
+
+    .. math::
+        g(i) = \frac{q_{(2)} - q_{(1)}}{q_{(1)}},
+
+    ``inf`` where a node has fewer than two moves that reach the goal (no runner-up). Two optimal moves give
+    :math:`g = 0`. A node with :math:`g \le` :data:`NEAR_TIE` has a near-tie: a wrong move there costs
+    little, and a learned value must be precise to rank it.
+
+    Shapes:
+        - **dist**: [B, N] (default: :func:`~torchrl_grmpn.graphs.expert.cost_to_go` of ``gb``); **output**: [B, N].
+
+    Examples:
+        >>> import torchrl_grmpn as tg
+        >>> g = tg.graphs.from_edge_list([[0, 1], [1, 2], [0, 2]], cost=[1.0, 1.0, 2.01], goal=2)
+        >>> [round(v, 3) for v in runner_up_gap(g)[0].tolist()]
+        [0.005, inf, inf]
+    """
+    gb = check_graph_batch(gb, "gb")
+    dist = cost_to_go(gb) if dist is None else dist
+    through = cost_through_slots(expert_edge_cost(gb), gb.get(K.NBR), gb.get(K.NBR_MASK), dist)
+    if through.shape[-1] < 2:
+        return torch.full_like(dist, math.inf)
+    best2 = through.topk(2, dim=-1, largest=False).values
+    gap = (best2[..., 1] - best2[..., 0]) / best2[..., 0].clamp_min(1e-12)
+    return torch.nan_to_num(gap, nan=math.inf, posinf=math.inf)

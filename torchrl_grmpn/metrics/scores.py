@@ -64,6 +64,11 @@ divides by ``succ``'s count of successes, not by this one, so it is at least the
 expert, :func:`~torchrl_grmpn.graphs.expert.expert_edge_cost`: ``("expert","cost")`` when the batch
 holds one (a hidden cost the planner never sees), ``("graph","edge_cost")`` otherwise.
 
+*Acc without near-ties* (``acc_clear``): Acc over the nodes of :math:`\mathcal{A}` whose runner-up move costs
+more than :data:`~torchrl_grmpn.metrics.moves.NEAR_TIE` (1%) above the best one
+(:func:`~torchrl_grmpn.metrics.moves.runner_up_gap`); ``clear_share`` is their share of :math:`\mathcal{A}`.
+Beside Acc it tells a planner that misses clear moves from one that ranks near-tied ones wrong (a cheap error).
+
 GPPN's metrics (lattices, no threshold): ``gppn_succ`` is the share of starts whose greedy path
 reaches the goal within ``max_steps``; ``opt`` (%Opt) the share that reach it at optimal cost,
 :math:`e_s \le 10^{-6} \max(d(s), 1)`.
@@ -80,7 +85,7 @@ from tensordict import TensorDictBase
 from torchrl_grmpn.graphs import keys as K
 from torchrl_grmpn.graphs.expert import cost_to_go, optimal_slots
 from torchrl_grmpn.graphs.validation import check_graph_batch
-from torchrl_grmpn.metrics.moves import accuracy, counted_nodes, logits_of, without_tie_cycles
+from torchrl_grmpn.metrics.moves import NEAR_TIE, accuracy, counted_nodes, logits_of, runner_up_gap, without_tie_cycles
 from torchrl_grmpn.metrics.rollout import greedy_rollout
 from torchrl_grmpn.modules.base import PlannerModule
 
@@ -152,9 +157,9 @@ def evaluate(
             this package runs with ``history=False`` unless told otherwise: only its last step is scored.
 
     Returns:
-        ``{"acc", "succ", "succ_grmpn", "diff", "diff_grmpn", "diff_gvin", "opt", "gppn_succ", "num_nodes",
-        "num_starts", "num_success", "loops"}`` (``"loops"``: the share of starts whose greedy walk circles
-        forever), and ``"steps"`` (the processing steps it ran) for a planner of
+        ``{"acc", "acc_clear", "clear_share", "succ", "succ_grmpn", "diff", "diff_grmpn", "diff_gvin", "opt",
+        "gppn_succ", "num_nodes", "num_starts", "num_success", "loops"}`` (``"loops"``: the share of starts whose
+        greedy walk circles forever), and ``"steps"`` (the processing steps it ran) for a planner of
         this package; rates are fractions in ``[0, 1]``.
 
     Examples:
@@ -163,6 +168,8 @@ def evaluate(
         >>> m = evaluate(torch.tensor([[0.0, -1.0, 0.0]]), g)   # values: 0 -> 2 directly, 1 -> 2
         >>> m["acc"], m["succ"], m["diff_grmpn"], m["opt"]
         (0.5, 1.0, 0.5, 0.5)
+        >>> m["acc_clear"], m["clear_share"]  # both nodes' runner-ups are far worse (or missing): no near-tie
+        (0.5, 1.0)
     """
     gb = check_graph_batch(gb, "gb")
     if convention not in _CONVENTIONS:
@@ -180,7 +187,9 @@ def evaluate(
     optimal = without_tie_cycles(logits, optimal_slots(gb, dist), gb)
     counted = counted_nodes(gb, dist)
     demo = gb.get(K.DEMO_MASK) if "demo" in (nodes, starts) else None
-    hits, num_nodes = accuracy(logits, optimal, counted & demo if nodes == "demo" else counted)
+    scored = counted & demo if nodes == "demo" else counted
+    hits, num_nodes = accuracy(logits, optimal, scored)
+    hits_clear, num_clear = accuracy(logits, optimal, scored & (runner_up_gap(gb, dist) > NEAR_TIE))
     roll = greedy_rollout(logits, gb, dist, threshold=threshold, max_steps=max_steps,
                           starts=demo if starts == "demo" else None)
     excess, start = roll["excess"], roll["start"]
@@ -192,6 +201,8 @@ def evaluate(
     nan = float("nan")
     out = {
         "acc": hits / num_nodes if num_nodes else nan,
+        "acc_clear": hits_clear / num_clear if num_clear else nan,
+        "clear_share": num_clear / num_nodes if num_nodes else nan,
         "succ": n_succ / n_start if n_start else nan,
         "diff_grmpn": (succ_excess + fail_excess) / n_succ if n_succ else nan,
         "diff_gvin": succ_excess / n_succ if n_succ else nan,

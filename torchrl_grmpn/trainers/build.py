@@ -11,7 +11,7 @@ from omegaconf import DictConfig, OmegaConf
 from torchrl_grmpn import data
 from torchrl_grmpn.trainers.imitation import ImitationTrainer, seed_everything
 
-__all__ = ["dataset_path", "load_splits", "build_trainer", "eval_kwargs"]
+__all__ = ["dataset_path", "load_splits", "build_trainer", "eval_kwargs", "eval_kwargs_for_test"]
 
 log = logging.getLogger(__name__)
 
@@ -48,6 +48,25 @@ def eval_kwargs(tcfg: Mapping[str, Any]) -> dict[str, Any]:
         "nodes": str(tcfg.get("eval_nodes", "all")),
         "starts": str(tcfg.get("eval_starts", "all")),
     }
+
+
+def eval_kwargs_for_test(tcfg: Mapping[str, Any]) -> dict[str, Any]:
+    """:func:`eval_kwargs` of the test splits: validation's, run anytime when ``trainer.test_anytime`` says so.
+
+    Validation scores the planner as it is trained (model selection never sees anytime); the test splits and
+    test sets score it as it is used, where more steps never make a walk worse (:mod:`~torchrl_grmpn.modules.anytime`).
+
+    Examples:
+        >>> eval_kwargs_for_test({"test_anytime": True})["anytime"], "anytime" in eval_kwargs_for_test({})
+        (True, False)
+    """
+    kw = eval_kwargs(tcfg)
+    anytime = tcfg.get("test_anytime")
+    if anytime is not None:
+        if not isinstance(anytime, bool):
+            raise ValueError(f"trainer.test_anytime must be true, false or null, got {anytime!r}")
+        kw["anytime"] = anytime
+    return kw
 
 
 def build_trainer(

@@ -168,6 +168,7 @@ class ImitationTrainerConfig:
     eval_steps: Optional[int] = None
     eval_nodes: str = "all"  # validation Acc on "all" reachable nodes or on the "demo" paths' nodes
     eval_starts: str = "all"  # validation rollouts (Succ, Diff) from "all" reachable nodes or the "demo" paths
+    test_anytime: Optional[bool] = None  # the test splits and test sets run anytime (None: the model's default)
     threshold: Any = 3.0  # cost units, or a percentage of the optimal cost such as "5%"
     patience: Optional[int] = None
     min_delta: float = 0.0

@@ -19,7 +19,7 @@ from omegaconf import OmegaConf
 
 from torchrl_grmpn.checkpoints import load_model
 from torchrl_grmpn.data.atomic import write_json_atomic
-from torchrl_grmpn.trainers.build import build_trainer, eval_kwargs, load_splits
+from torchrl_grmpn.trainers.build import build_trainer, eval_kwargs_for_test, load_splits
 from torchrl_grmpn.trainers.evaluation import evaluate_planner
 from torchrl_grmpn.trainers.imitation import ImitationTrainer, as_graph_batch
 from torchrl_grmpn.trainers.testsets import evaluate_test_sets
@@ -95,6 +95,7 @@ def protocol(cfg, trainer, *, train_size: int, val_size: int, resumed: bool) -> 
         "best_epoch": None if trainer.validation is None else trainer.validation.best_epoch,
         "steps": cfg.model.get("steps"),
         "eval_steps": t.get("eval_steps"),
+        "test_anytime": t.get("test_anytime"),
         "threshold": t.threshold,
         "seed": int(t.seed),
         "world_size": int(dist.get_world_size()) if is_distributed() else 1,
@@ -187,7 +188,7 @@ def run_training(cfg, *, evaluate_test: bool = True, workers: int = 1,
         best = trainer.checkpoint_dir / "best.pt"
         net = load_model(best if best.exists() else final)
         if evaluate_test:
-            kw = eval_kwargs(cfg.trainer)
+            kw = eval_kwargs_for_test(cfg.trainer)
             for name in test_splits:  # each result holds diff_grmpn and diff_gvin
                 result[name] = evaluate_planner(net, as_graph_batch(splits[name], name), **kw)
             result.update(evaluate_test_sets(net, cfg, workers=workers))

@@ -3,8 +3,9 @@ r"""Evaluation of a trained planner on extra test datasets (a config's ``test_se
 Table 4 of the paper evaluates models trained on one dataset (200-node roadmaps, or the Tree-like
 irregular graphs) on test sets of another (roadmaps of 200 and of 500 configurations), with a
 larger number of processing steps :math:`k` on the larger graphs. A config's ``test_sets`` maps
-a result name to ``{env, split, steps, threshold, nodes, starts}``: ``env`` is an env preset name or an
-inline dataset config, ``steps`` an int, ``None`` (the model's own k) or ``"auto"``, in which case
+a result name to ``{env, split, steps, threshold, nodes, starts, anytime}``: ``env`` is an env preset name or an
+inline dataset config, ``anytime`` a bool (:mod:`~torchrl_grmpn.modules.anytime`; default: the model's own), ``steps``
+an int, ``None`` (the model's own k) or ``"auto"``, in which case
 
 .. math::
     k = \max\bigl(k_{\min},\ \lceil h_{\max} \rceil + m\bigr),
@@ -21,7 +22,7 @@ from omegaconf import DictConfig, OmegaConf
 
 from torchrl_grmpn.data.presets import load_preset
 from torchrl_grmpn.modules.steps import suggest_steps
-from torchrl_grmpn.trainers.build import eval_kwargs, load_splits
+from torchrl_grmpn.trainers.build import eval_kwargs_for_test, load_splits
 from torchrl_grmpn.trainers.evaluation import evaluate_planner
 from torchrl_grmpn.trainers.imitation import as_graph_batch
 
@@ -68,6 +69,8 @@ def collect_test_sets(cfg: Any) -> dict[str, dict[str, Any]]:
         steps = spec.get("steps")
         if steps is not None and steps != "auto" and (isinstance(steps, bool) or not isinstance(steps, int)):
             raise ValueError(f"test_sets.{name}.steps must be an int, null or 'auto', got {steps!r}")
+        if spec.get("anytime") is not None and not isinstance(spec["anytime"], bool):
+            raise ValueError(f"test_sets.{name}.anytime must be true, false or null, got {spec['anytime']!r}")
         out[str(name)] = {**dict(spec), "env": resolve_env(spec["env"]), "split": str(spec.get("split", "test")),
                           "steps": steps}
     return out
@@ -80,7 +83,7 @@ def evaluate_test_sets(net, cfg: Any, *, generate: bool = True, workers: int = 1
     nodes and batch size default to those of ``cfg.trainer``.
     """
 
-    base = eval_kwargs(cfg.get("trainer") or {})
+    base = eval_kwargs_for_test(cfg.get("trainer") or {})
     results = {}
     for name, spec in collect_test_sets(cfg).items():
         gb = as_graph_batch(load_splits(spec["env"], (spec["split"],), generate=generate, workers=workers)
@@ -90,10 +93,10 @@ def evaluate_test_sets(net, cfg: Any, *, generate: bool = True, workers: int = 1
 
             steps = suggest_steps(gb, minimum=int(getattr(net, "steps", 1)))  # never below the trained k
         kw = {**base, "steps": steps}
-        for key in ("threshold", "nodes", "starts"):
+        for key in ("threshold", "nodes", "starts", "anytime"):
             if spec.get(key) is not None:
                 kw[key] = spec[key]
-        log.info("test set %s: %d graphs, k=%s", name, gb.batch_size[0], steps)
+        log.info("test set %s: %d graphs, k=%s%s", name, gb.batch_size[0], steps, ", anytime" if kw.get("anytime") else "")
         m = evaluate_planner(net, gb, **kw)
         m["steps"] = float(steps) if isinstance(steps, int) else float("nan")  # None, or "auto" left to the model
         m["num_graphs"] = float(gb.batch_size[0])

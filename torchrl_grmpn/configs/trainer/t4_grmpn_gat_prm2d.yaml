@@ -11,24 +11,26 @@ model:
   state_update: residual
   readout: q
 loss:
-  nodes: demo
+  nodes: all
+  target_temperature: 0.05
+  temperature_unit: edge
 trainer:
   optimizer: rmsprop
   lr: 0.003
   lr_schedule: cosine
   batch_size: 32
-  epochs: 4
-  patience: 4
+  epochs: 24
+  patience: 24
   threshold: 0.1
   exp_name: t4_grmpn_gat_prm2d
   log_dir: runs/table4/t4_grmpn_gat_prm2d/logs
   checkpoint_dir: runs/table4/t4_grmpn_gat_prm2d
 test_sets:
-  prm2d_200: {env: prm2d_200, split: test, steps: 20}
-  prm2d_200_path: {env: prm2d_200, split: test, steps: 20, nodes: demo, starts: demo}
-  prm2d_500: {env: prm2d_500, split: test, steps: 40}
-  prm2d_500_path: {env: prm2d_500, split: test, steps: 40, nodes: demo, starts: demo}
-  prm2d_500_auto: {env: prm2d_500, split: test, steps: auto}
+  prm2d_200: {env: prm2d_200, split: test, steps: 40, anytime: true}
+  prm2d_200_path: {env: prm2d_200, split: test, steps: 40, nodes: demo, starts: demo, anytime: true}
+  prm2d_500: {env: prm2d_500, split: test, steps: 40, anytime: true}
+  prm2d_500_path: {env: prm2d_500, split: test, steps: 40, nodes: demo, starts: demo, anytime: true}
+  prm2d_500_auto: {env: prm2d_500, split: test, steps: auto, anytime: true}
 paper:
   table: table4
   row: GrMPN-GAT

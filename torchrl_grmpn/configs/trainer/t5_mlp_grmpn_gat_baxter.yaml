@@ -22,6 +22,7 @@ trainer:
   lr_schedule: cosine
   batch_size: 8
   clip_norm: 1.0
+  test_anytime: true
   epochs: 30
   patience: 30
   threshold: 0.1

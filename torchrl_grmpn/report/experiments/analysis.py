@@ -44,10 +44,10 @@ import torch
 from tensordict import TensorDictBase
 
 from torchrl_grmpn.graphs import keys as K
-from torchrl_grmpn.graphs.expert import cost_through_slots, cost_to_go
+from torchrl_grmpn.graphs.expert import cost_to_go
 from torchrl_grmpn.graphs.hops import goal_hops
 from torchrl_grmpn.graphs.validation import check_graph_batch
-from torchrl_grmpn.metrics import counted_nodes, optimal_moves
+from torchrl_grmpn.metrics import counted_nodes, optimal_moves, runner_up_gap
 
 __all__ = ["accuracy_by_hops", "hop_profile", "neighbour_gaps", "accuracy_by_gap", "value_readout_ceiling",
            "accuracy_under_scaling", ]
@@ -118,16 +118,10 @@ def _acc_in_bands(hit: torch.Tensor, counted: torch.Tensor, bands: list) -> list
 
 
 def _runner_up_gaps(gb: TensorDictBase, dist: torch.Tensor | None = None) -> tuple[torch.Tensor, torch.Tensor]:
-    """Per node ``(gap [B, N], counted [B, N])``; ``gap`` is ``inf`` without a runner-up."""
+    """Per node ``(gap [B, N], counted [B, N])`` (:func:`~torchrl_grmpn.metrics.moves.runner_up_gap`)."""
     gb = check_graph_batch(gb, "gb")
     dist = cost_to_go(gb) if dist is None else dist
-    through = cost_through_slots(gb.get(K.EDGE_COST), gb.get(K.NBR), gb.get(K.NBR_MASK), dist)
-    counted = counted_nodes(gb, dist)
-    if through.shape[-1] < 2:
-        return torch.full_like(dist, math.inf), counted
-    best2 = through.topk(2, dim=-1, largest=False).values
-    gap = (best2[..., 1] - best2[..., 0]) / best2[..., 0].clamp_min(1e-12)
-    return torch.nan_to_num(gap, nan=math.inf), counted
+    return runner_up_gap(gb, dist), counted_nodes(gb, dist)
 
 
 def neighbour_gaps(gb: TensorDictBase, thresholds: Sequence[float] = (0.01, 0.02, 0.05)) -> dict[str, float]:

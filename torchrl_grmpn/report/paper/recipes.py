@@ -8,10 +8,12 @@ the moves (all but the mazes and the basic-PRM forests) their slot logits also s
 (:data:`WEIGHTED_GRAPH_RECIPE`). Where at least 1% of the training nodes lie more than k hops from their goal
 along the optimal path (:data:`NODES_BEYOND_K`: Table 1's mazes, Table 7's Tree-like graphs) the GrMPN rows also
 train with k drawn from k..2k and validate and test at 2k (:data:`STEPS_RANGE_FACTOR`); Table 5's train at lr 1e-3,
-clipped, at batch 8 for 30 epochs with k = 12 and horizon-masked steps (:data:`BAXTER_TRAINER`,
-:data:`BAXTER_BUDGET`, :data:`BAXTER_STEPS`), and two rows of ours beside them supervise every node of the
-training roadmaps (labels ending in :data:`~torchrl_grmpn.report.paper.tables.FULL_POLICY`), one of them GrMPN-BF
-(:data:`~torchrl_grmpn.report.paper.tables.BELLMAN_ROW`); Tables 2, 3,
+clipped, at batch 8 for 30 epochs with k = 12 and horizon-masked steps, and test anytime (:data:`BAXTER_TRAINER`,
+:data:`BAXTER_BUDGET`, :data:`BAXTER_STEPS`, :data:`BAXTER_TEST`), and two rows of ours beside them supervise every
+node of the training roadmaps (labels ending in :data:`~torchrl_grmpn.report.paper.tables.FULL_POLICY`), one of them GrMPN-BF
+(:data:`~torchrl_grmpn.report.paper.tables.BELLMAN_ROW`). Table 4's GrMPN rows trained on PRM* roadmaps supervise
+every node with soft targets for 24 epochs and test anytime at k = 40 (:data:`SOFT_TARGETS`,
+:data:`PRM_STAR_BUDGET`, :data:`PRM_STAR_STEPS`). Tables 2, 3,
 4 and 7 have a GrMPN-BF row of ours too
 (:data:`~torchrl_grmpn.report.paper.tables.BELLMAN_LABEL`, :data:`BELLMAN_LOSS`). Each row carries its epoch
 budget and patience (:data:`T1_BUDGET` and its neighbours: the paper states none). The baselines keep their papers' settings,
@@ -24,9 +26,9 @@ from __future__ import annotations
 from torchrl_grmpn.objectives.imitation import BELLMAN_LOSS
 
 __all__ = ["GRMPN_RECIPE", "WEIGHTED_GRAPH_RECIPE", "BASELINE_TRAINER", "BASELINE_LOSS", "PAPER_TRAINER", "T1_BUDGET",
-           "IRREGULAR_BUDGET", "ROADMAP_BUDGET", "BAXTER_TRAINER", "BAXTER_BUDGET", "BAXTER_STEPS", "BAXTER_LOSS",
-           "BELLMAN_LOSS", "STEPS_RANGE_FACTOR", "NODES_BEYOND_K", "MIN_NODES_BEYOND_K", "steps_range_recipe",
-           "steps_range_entries"]
+           "IRREGULAR_BUDGET", "ROADMAP_BUDGET", "BAXTER_TRAINER", "BAXTER_TEST", "BAXTER_BUDGET", "BAXTER_STEPS",
+           "BAXTER_LOSS", "BELLMAN_LOSS", "SOFT_TARGETS", "PRM_STAR_BUDGET", "PRM_STAR_STEPS", "STEPS_RANGE_FACTOR",
+           "NODES_BEYOND_K", "MIN_NODES_BEYOND_K", "steps_range_recipe", "steps_range_entries"]
 
 #: our training recipe for every GrMPN row: preset entries of the model (``"gn"``: GrMPN-GN only) and trainer
 GRMPN_RECIPE = {"model": {"state_update": "residual"}, "gn": {"aggregate": "max"},
@@ -66,6 +68,18 @@ T1_BUDGET = {"grmpn": {200: (120, 120), 1000: (30, 30), 5000: (10, 10)},
 #: budget of the irregular-graph rows (8571 training graphs; Tables 2, 3, 7) and of Table 4's roadmap rows
 #: (2000 roadmaps of 200 nodes)
 IRREGULAR_BUDGET, ROADMAP_BUDGET = (8, 8), (4, 4)
+#: Table 4's GrMPN rows trained on PRM* roadmaps supervise every node of a training roadmap (Dijkstra labels them all
+#: at no extra cost) with targets soft over the expert's excess costs, :math:`\mathrm{softmax}(-(q_{ik} - d_i)/\tau)`
+#: with :math:`\tau` 0.05 of the mean edge cost (GrMPN-BF's targets, :data:`BELLMAN_LOSS`), so that a near-tied
+#: runner-up is ranked by how much worse it is; on 72.6% of the test nodes the runner-up is within 1%
+#: (``grmpn analysis gaps``; docs/probes.md, issue 37)
+SOFT_TARGETS = {k: BELLMAN_LOSS[k] for k in ("target_temperature", "temperature_unit")}
+#: their budget: 24 epochs of the 2000 roadmaps (cosine over the whole run); 12 leave GrMPN-GN 1.6 Acc short
+PRM_STAR_BUDGET = (24, 24)
+#: their test k on both roadmap sizes, run anytime (:mod:`~torchrl_grmpn.modules.anytime`): each node keeps the move
+#: of the step whose greedy walk reaches the goal cheapest, so the 20 steps more than the paper's k = 20 on 200 nodes
+#: never make a walk worse
+PRM_STAR_STEPS = 40
 #: Table 5's rows: 30 epochs of the 280 training roadmaps at batch 8 (1,050 optimizer updates, against 72 at the
 #: 8 epochs of batch 32 before), patience equal to the budget so that the cosine schedule runs to its end
 BAXTER_BUDGET = (30, 30)
@@ -73,6 +87,11 @@ BAXTER_BUDGET = (30, 30)
 #: kept): at 3e-3 GN-GrMPN-GAT's loss stays at ln K (uniform over the ~20 slots) and its value head collapses.
 #: Batch 8 gives four times the updates per epoch at the same cost per roadmap
 BAXTER_TRAINER = {"lr": 0.001, "clip_norm": 1.0, "batch_size": 8}
+#: Table 5's GrMPN-GAT / GN rows test anytime at their k (validation, and so selection, scores them as trained):
+#: each node keeps the move of the step whose greedy walk reaches the goal cheapest. On the shipped
+#: ``grmpn-gat-baxter`` it lifts Succ from 88.53 to 95.74 at k = 12 (96.51 at k = 24, where without it Succ falls to
+#: 73.83; docs/probes.md, issue 37)
+BAXTER_TEST = {"test_anytime": True}
 #: Table 5's k: the optimal paths of the 300-node training roadmaps take at most 8 hops and those of the ~1200-node
 #: test roadmaps at most 9 (``grmpn analysis hops --data data/baxter --split test``), so
 #: 12 steps reach every node with value information, at 0.6 of the cost of the paper's 20; step t supervises only

@@ -161,8 +161,8 @@ def reproduce(
     return done
 
 
-#: tables whose section shows the learning curves of its rows (``<results dir>/figures/<table>_curves.png``)
-CURVES_TABLES = ("table5",)
+#: tables whose section shows the learning curves of its rows run here (``<results dir>/figures/<table>_curves.png``)
+CURVES_TABLES = ("table4", "table5")
 
 
 def _curves_figure(table: str, done: dict, kw: dict, results: str | pathlib.Path) -> str | None:

@@ -23,7 +23,7 @@ def table_cells(line: str) -> list[str]:
     return [c.strip() for c in line.strip().strip("|").split("|")]
 
 
-_NAMES = {"acc": "Acc", "succ": "Succ", "diff": "Diff"}
+_NAMES = {"acc": "Acc", "succ": "Succ", "diff": "Diff", "acc_clear": "Acc, no near-tie"}
 #: header suffix of our Succ under the GrMPN code's rule (``metrics`` module: ``succ_grmpn``)
 CODE_RULE = ", GrMPN code's rule"
 
@@ -97,8 +97,9 @@ def _recipe(res: dict) -> str:
 
 
 def _metrics_table(groups: dict, cols: list, metrics: tuple, *, with_paper: bool, done: dict,
-                   kept: dict) -> list[str]:
-    """Markdown lines of one metrics table: a line per label, per column its metrics (paper beside ours).
+                   kept: dict, ours_metrics: tuple = ()) -> list[str]:
+    """Markdown lines of one metrics table: a line per label, per column its metrics (paper beside ours), then
+    ``ours_metrics`` (``Row.ours_metrics``: ours only, e.g. ``"acc_clear"``).
 
     ``kept`` maps (column header, label) to the cell an earlier results section shows: it fills the
     cells of the rows with no result in ``done``.
@@ -111,13 +112,14 @@ def _metrics_table(groups: dict, cols: list, metrics: tuple, *, with_paper: bool
             head += [f"{c} {_NAMES[m]} (paper)", f"{c} {_NAMES[m]}{ours}"] if with_paper else [f"{c} {_NAMES[m]}"]
         if has_diff:
             head += [f"{c} Diff GVIN conv.{ours}", f"{c} Succ{CODE_RULE}{ours}"]
+        head += [f"{c} {_NAMES[m]}{ours}" for m in ours_metrics]
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for label, grp in groups.items():
         cells = [label]
         for c in cols:
             hit = next(((r, key, nums) for r in grp for cc, key, nums in columns(r) if cc == c), None)
             if hit is None:  # the row's presets report nothing in this column
-                cells += ["-"] * (len(metrics) * (2 if with_paper else 1) + 2 * has_diff)
+                cells += ["-"] * (len(metrics) * (2 if with_paper else 1) + 2 * has_diff + len(ours_metrics))
                 continue
             res = done.get(hit[0].preset)
             # a row kept from an earlier section shows '-' in the columns that section did not have
@@ -133,6 +135,7 @@ def _metrics_table(groups: dict, cols: list, metrics: tuple, *, with_paper: bool
             if has_diff:
                 cells += [ours_cell("diff_gvin", f"{c} Diff GVIN conv.{ours}"),
                           ours_cell("succ_grmpn", f"{c} Succ{CODE_RULE}{ours}")]
+            cells += [ours_cell(m, f"{c} {_NAMES[m]}{ours}") for m in ours_metrics]
         lines.append("| " + " | ".join(cells) + " |")
     return lines
 
@@ -232,6 +235,7 @@ def results_markdown(
     for r in table_rows:
         groups.setdefault(r.label, []).append(r)
     metrics: tuple = table_rows[0].metrics
+    ours_metrics = tuple(dict.fromkeys(m for r in table_rows for m in r.ours_metrics))
     has_diff = "diff" in metrics
     paper_cols: list[str] = []  # in order of first appearance
     ours_cols: list[str] = []
@@ -251,11 +255,13 @@ def results_markdown(
         lines[-1:-1] = ["", f"{len(kept)} of the {len(rows(table))} rows were kept from the earlier version of this "
                         "section: their run directories were not on the machine that wrote this one "
                         "(`grmpn reproduce --fresh` shows them as 'not run')."]
-    paper_table = _metrics_table(groups, paper_cols, metrics, with_paper=True, done=done, kept=previous["cells"])
+    paper_table = _metrics_table(groups, paper_cols, metrics, with_paper=True, done=done, kept=previous["cells"],
+                                 ours_metrics=ours_metrics)
     lines += paper_table + ["", _below_paper(paper_table)]
     if ours_cols:
         lines += ["", "Ours only (test sets the paper does not report):", ""]
-        lines += _metrics_table(groups, ours_cols, metrics, with_paper=False, done=done, kept=previous["cells"])
+        lines += _metrics_table(groups, ours_cols, metrics, with_paper=False, done=done, kept=previous["cells"],
+                                ours_metrics=ours_metrics)
     lines += ["", "Protocol of our runs:", "",
               "| row | preset | status | epochs run / budget | patience | train graphs | supervision | "
               "recipe | best val epoch | k (train; per test set) | seed | wall time (s) |", "|" + "---|" * 12]
@@ -273,8 +279,10 @@ def results_markdown(
                          f"{r.steps} | - | - |")
             continue
         p = res.get("protocol", {})
-        k = str(p.get("steps", r.steps)) + (f"; val/test: {p['eval_steps']}" if p.get("eval_steps") else "") + "".join(
-            f"; {name}: {int(res[name]['steps'])}" for name in r.test_sets
+        k = str(p.get("steps", r.steps)) + (f"; val/test: {p['eval_steps']}" if p.get("eval_steps") else "") + (
+            "; test anytime" if p.get("test_anytime") else "") + "".join(
+            f"; {name}: {int(res[name]['steps'])}" + (" anytime" if r.test_sets[name].get("anytime") else "")
+            for name in r.test_sets
             if isinstance(res.get(name), dict) and res[name].get("steps") == res[name].get("steps")
             and res[name].get("steps") is not None)
         status = "done" + (f" (zero-shot, model of {p['trained_by']})" if p.get("trained_by") else "")

@@ -20,8 +20,9 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import NamedTuple
 
-from torchrl_grmpn.report.paper.recipes import (BAXTER_BUDGET, BAXTER_LOSS, BAXTER_STEPS, BAXTER_TRAINER, BELLMAN_LOSS,
-                                                IRREGULAR_BUDGET, ROADMAP_BUDGET, T1_BUDGET, steps_range_entries)
+from torchrl_grmpn.report.paper.recipes import (BAXTER_BUDGET, BAXTER_LOSS, BAXTER_STEPS, BAXTER_TEST, BAXTER_TRAINER,
+                                                BELLMAN_LOSS, IRREGULAR_BUDGET, PRM_STAR_BUDGET, PRM_STAR_STEPS,
+                                                ROADMAP_BUDGET, SOFT_TARGETS, T1_BUDGET, steps_range_entries)
 
 __all__ = ["Row", "TABLES", "FULL_POLICY", "BELLMAN_ROW", "BELLMAN_LABEL", "Roadmap", "ROADMAPS", "rows", "columns"]
 
@@ -50,6 +51,8 @@ class Row:
     #: a neighbour's exact value alone ranks the moves on the training graphs (unit-cost lattices, forests with one
     #: path per pair); where it does not, GrMPN rows take :data:`WEIGHTED_GRAPH_RECIPE`
     value_ranks_moves: bool = False
+    #: metrics of ours beside the paper's in every column (``"acc_clear"``: Acc on the nodes without a near-tie)
+    ours_metrics: tuple = ()
 
 
 _T1 = {  # label -> {maze: (acc, succ)}
@@ -121,25 +124,29 @@ def _table4_bellman() -> Row:
                ("prm2d_200", "prm2d_500"), test_sets=sets, loss_params=BELLMAN_LOSS,
                extra=(("200 configurations, expert-path nodes", "prm2d_200_path"),
                       ("500 configurations, expert-path nodes", "prm2d_500_path")),
-               epochs=ROADMAP_BUDGET[0], patience=ROADMAP_BUDGET[1])
+               epochs=ROADMAP_BUDGET[0], patience=ROADMAP_BUDGET[1], ours_metrics=_T4_OURS)
 
 
 def _table4_row(label: str, c200: tuple, c500: tuple | None, roadmap: Roadmap) -> Row:
     base = label[:-2] if label.endswith("-T") else label
+    # GrMPN trained on PRM* roadmaps: soft targets on every node, tested anytime at k = 40 (recipes.SOFT_TARGETS)
+    soft = base.startswith("GrMPN") and not label.endswith("-T") and not roadmap.value_ranks_moves
     k = 200 if base == "GVIN" else 20
+    k200, k500 = (PRM_STAR_STEPS, PRM_STAR_STEPS) if soft else (k, 40)
+    run = {"anytime": True} if soft else {}
     e200, e500 = f"prm2d_200{roadmap.env_suffix}", f"prm2d_500{roadmap.env_suffix}"
     # ours only: the nodes of the one expert path per test roadmap (Acc on them, rollouts from them)
     path = {"nodes": "demo", "starts": "demo"}
     paper = {"200 configurations": dict(zip(_MET, c200))}
-    sets = {e200: {"env": e200, "split": "test", "steps": k},
-            f"{e200}_path": {"env": e200, "split": "test", "steps": k, **path}}
+    sets = {e200: {"env": e200, "split": "test", "steps": k200, **run},
+            f"{e200}_path": {"env": e200, "split": "test", "steps": k200, **path, **run}}
     splits: tuple = (e200,)
     extra: tuple = (("200 configurations, expert-path nodes", f"{e200}_path"),)
     if c500 is not None:
         paper["500 configurations"] = dict(zip(_MET, c500))
-        sets[e500] = {"env": e500, "split": "test", "steps": 40}
-        sets[f"{e500}_path"] = {"env": e500, "split": "test", "steps": 40, **path}
-        sets[f"{e500}_auto"] = {"env": e500, "split": "test", "steps": "auto"}
+        sets[e500] = {"env": e500, "split": "test", "steps": k500, **run}
+        sets[f"{e500}_path"] = {"env": e500, "split": "test", "steps": k500, **path, **run}
+        sets[f"{e500}_auto"] = {"env": e500, "split": "test", "steps": "auto", **run}
         splits += (e500,)
         extra += (("500 configurations, expert-path nodes", f"{e500}_path"),
                   ("500 configurations, k auto", f"{e500}_auto"))
@@ -147,10 +154,17 @@ def _table4_row(label: str, c200: tuple, c500: tuple | None, roadmap: Roadmap) -
     label_t4 = label + roadmap.label_suffix
     if label.endswith("-T"):  # Table 7's model and budget
         return Row("table4", label_t4, f"t4_{slug}{roadmap.zero_shot_suffix}", "treelike50", _MODEL[base], k, 16, 0.1,
-                   "demo", paper, splits, test_sets=sets, train_from=f"t7_{slug}_treelike", extra=extra)
+                   "demo", paper, splits, test_sets=sets, train_from=f"t7_{slug}_treelike", extra=extra,
+                   ours_metrics=_T4_OURS)
+    budget = PRM_STAR_BUDGET if soft else ROADMAP_BUDGET
     return Row("table4", label_t4, f"t4_{slug}{roadmap.trained_suffix}", e200, _MODEL[base], k, 16, 0.1,
-               "demo", paper, splits, test_sets=sets, extra=extra, epochs=ROADMAP_BUDGET[0], patience=ROADMAP_BUDGET[1],
-               value_ranks_moves=roadmap.value_ranks_moves)
+               "all" if soft else "demo", paper, splits, test_sets=sets, extra=extra, epochs=budget[0],
+               patience=budget[1], value_ranks_moves=roadmap.value_ranks_moves,
+               loss_params=SOFT_TARGETS if soft else {}, ours_metrics=_T4_OURS)
+
+
+#: Table 4's metric of ours beside the paper's: Acc on the nodes whose runner-up move is more than 1% worse
+_T4_OURS = ("acc_clear",)
 
 
 def _table5() -> list[Row]:
@@ -164,7 +178,7 @@ def _table5() -> list[Row]:
                        _MODEL[core], BAXTER_STEPS, 32, 0.1, "all" if full else "demo",
                        {"Baxter (~1200 configurations)": dict(zip(_MET, c))},
                        model_params={"node_inputs": "config", "node_encoder": enc.lower(), "pos_dim": 7},
-                       loss_params=BAXTER_LOSS, trainer_params=BAXTER_TRAINER, epochs=BAXTER_BUDGET[0],
+                       loss_params=BAXTER_LOSS, trainer_params={**BAXTER_TRAINER, **BAXTER_TEST}, epochs=BAXTER_BUDGET[0],
                        patience=BAXTER_BUDGET[1]))
     best = max(_T5, key=lambda label: _T5[label][1])  # the paper's best Succ, the row GrMPN-BF is set against
     out.append(Row("table5", BELLMAN_ROW, "t5_grmpn_bf_baxter_full", "baxter", "grmpn_bf", "auto", 16, 0.1, "all",
