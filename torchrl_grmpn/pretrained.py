@@ -18,7 +18,7 @@ needs none. The ``test`` numbers of the index were measured as the paper's table
 ``grmpn generalist --recipe bf``) is the default planner for a user's own graph: it plans zero-shot on graphs 25x its
 training graphs (docs/results.md, "Planning at scale"); ``grmpn-general`` is the GrMPN-GAT generalist.
 ``grmpn-bf-maze16`` is GrMPN-BF trained on 16x16 mazes only. ``grmpn-bf-baxter`` (Table 5's GrMPN-BF row),
-``grmpn-gat-baxter`` and ``grmpn-gn-baxter`` (its full-policy GrMPN rows) plan Baxter arm motions on 7-D
+``grmpn-gat-baxter`` and ``grmpn-gn-baxter`` (its MLP-GrMPN-GAT and MLP-GrMPN-GN rows) plan Baxter arm motions on 7-D
 PRM* roadmaps (:func:`torchrl_grmpn.planning.plan_arm_motion`).
 """
 from __future__ import annotations

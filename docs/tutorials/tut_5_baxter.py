@@ -46,9 +46,9 @@ print(f"scene: {scene.num_obstacles} obstacles; start {np.round(start, 2)}; goal
 # The planner
 # -----------
 # The best shipped Baxter planner: GrMPN-BF over 7-D roadmaps (value iteration over learned edge costs,
-# :mod:`torchrl_grmpn.modules.bellman`), trained by ``grmpn reproduce table5`` (the row "GrMPN-BF, full policy
-# (ours)": every node of 280 roadmaps of 300 configurations supervised). It runs to its fixed point
-# (``steps="auto"``). ``grmpn-gat-baxter`` is the best GrMPN-GAT row; it plans *anytime*.
+# :mod:`torchrl_grmpn.modules.bellman`), trained by ``grmpn reproduce table5`` (the row "GrMPN-BF (ours)": every
+# node of 280 roadmaps of 300 configurations supervised). It runs to its fixed point
+# (``steps="auto"``). ``grmpn-gat-baxter`` is the MLP-GrMPN-GAT row; it plans *anytime*.
 # ``fallback="dijkstra"`` would return Dijkstra's motion, flagged, if the planner missed.
 
 net = tg.load_pretrained("grmpn-bf-baxter")

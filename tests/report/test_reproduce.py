@@ -78,6 +78,26 @@ def test_table4_and_5_rows_carry_the_papers_numbers_and_test_sets():
     assert t5["GCN-GrMPN-GN"].paper["Baxter (~1200 configurations)"]["acc"] == 67.7
     assert t5["MLP-GrMPN-GAT"].model_params == {"node_inputs": "config", "node_encoder": "mlp", "pos_dim": 7}
     assert t5["MLP-GrMPN-GAT"].hidden == 32
+    # every Table 5 row: every node, soft targets, horizon-masked, tested anytime
+    assert all(r.loss_nodes == "all" for r in t5.values())
+    assert t5["GN-GrMPN-GN"].loss_params == {"horizon_mask": True, "target_temperature": 0.05, "temperature_unit": "edge"}
+    assert t5["GN-GrMPN-GN"].trainer_params["test_anytime"] is True
+
+
+def test_rows_trained_on_graphs_smaller_than_their_test_graphs_take_soft_targets_and_test_anytime():
+    t2, t3, t7 = ({r.label: r for r in rows(t)} for t in ("table2", "table3", "table7"))
+    t4 = {r.label: r for r in rows("table4")}
+    for row in (t2["GrMPN-GAT-10"], t2["GrMPN-GN-10"], t3["GrMPN-GN-10"], t7["GrMPN-GAT"]):
+        assert row.loss_params["target_temperature"] == 0.05 and row.trainer_params["test_anytime"] is True
+    # trained at the first test set's size, or a baseline: as before
+    for row in (t2["GrMPN-GAT-100"], t3["GVIN-10"], t7["GVIN"]):
+        assert "target_temperature" not in row.loss_params and "test_anytime" not in row.trainer_params
+    # Table 7's steps range is kept beside the soft targets
+    assert t7["GrMPN-GN"].loss_params["train_steps"] == [20, 40] and t7["GrMPN-GN"].trainer_params["eval_steps"] == 40
+    # the zero-shot rows evaluate Table 7's models anytime at k = 40 on both sizes; GVIN-T as before
+    assert t4["GrMPN-GAT-T"].test_sets["prm2d_200"] == {"env": "prm2d_200", "split": "test", "steps": 40,
+                                                       "anytime": True}
+    assert t4["GVIN-T"].test_sets["prm2d_200"] == {"env": "prm2d_200", "split": "test", "steps": 200}
 
 
 def test_a_done_row_gains_the_test_sets_added_to_its_preset_without_retraining(tmp_path):

@@ -15,7 +15,7 @@ def test_a_tiny_baxter_run_lowers_the_loss(tmp_path):
     tg.data.generate("baxter", str(tmp_path / "baxter"), splits={"train": 8, "val": 2}, seed=0, num_nodes=40,
                      num_starts=5, resolution=0.05, progress=False)
     ds = tg.data.load(str(tmp_path / "baxter"))
-    cfg = compose(["trainer=t5_mlp_grmpn_gat_baxter_full"])
+    cfg = compose(["trainer=t5_mlp_grmpn_gat_baxter"])
     assert (cfg.model.pos_dim, cfg.model.node_encoder, cfg.loss.nodes) == (7, "mlp", "all")
     train = as_graph_batch(ds.split("train"), "train")
     n = torch.get_num_threads()

@@ -18,7 +18,7 @@ trainer:
   lr_schedule: none
   batch_size: 32
   epochs: 30
-  patience: 10
+  patience: 30
   threshold: 3.0
   exp_name: t1_gppn_1000_maze16
   log_dir: runs/table1/t1_gppn_1000_maze16/logs

@@ -18,7 +18,7 @@ trainer:
   lr_schedule: none
   batch_size: 32
   epochs: 120
-  patience: 10
+  patience: 120
   threshold: 3.0
   exp_name: t1_gppn_200_maze12
   log_dir: runs/table1/t1_gppn_200_maze12/logs

@@ -18,7 +18,7 @@ trainer:
   lr_schedule: none
   batch_size: 32
   epochs: 10
-  patience: 5
+  patience: 10
   threshold: 3.0
   exp_name: t1_gppn_5000_maze16
   log_dir: runs/table1/t1_gppn_5000_maze16/logs

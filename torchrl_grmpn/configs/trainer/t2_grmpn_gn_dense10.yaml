@@ -13,11 +13,14 @@ model:
   readout: q
 loss:
   nodes: all
+  target_temperature: 0.05
+  temperature_unit: edge
 trainer:
   optimizer: rmsprop
   lr: 0.003
   lr_schedule: cosine
   batch_size: 32
+  test_anytime: true
   epochs: 8
   patience: 8
   threshold: 0.1

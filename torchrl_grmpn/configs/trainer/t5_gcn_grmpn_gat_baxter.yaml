@@ -14,8 +14,10 @@ model:
   node_encoder: gcn
   pos_dim: 7
 loss:
-  nodes: demo
+  nodes: all
   horizon_mask: true
+  target_temperature: 0.05
+  temperature_unit: edge
 trainer:
   optimizer: rmsprop
   lr: 0.001

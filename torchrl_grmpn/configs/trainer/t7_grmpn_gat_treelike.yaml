@@ -14,12 +14,15 @@ loss:
   nodes: all
   train_steps: [20, 40]
   horizon_mask: true
+  target_temperature: 0.05
+  temperature_unit: edge
 trainer:
   optimizer: rmsprop
   lr: 0.003
   lr_schedule: cosine
   batch_size: 32
   eval_steps: 40
+  test_anytime: true
   epochs: 8
   patience: 8
   threshold: 0.1

@@ -7,14 +7,13 @@ paper's recipe does not reach in 60 (docs/design.md). On graphs where a neighbou
 the moves (all but the mazes and the basic-PRM forests) their slot logits also see the edge taken
 (:data:`WEIGHTED_GRAPH_RECIPE`). Where at least 1% of the training nodes lie more than k hops from their goal
 along the optimal path (:data:`NODES_BEYOND_K`: Table 1's mazes, Table 7's Tree-like graphs) the GrMPN rows also
-train with k drawn from k..2k and validate and test at 2k (:data:`STEPS_RANGE_FACTOR`); Table 5's train at lr 1e-3,
-clipped, at batch 8 for 30 epochs with k = 12 and horizon-masked steps, and test anytime (:data:`BAXTER_TRAINER`,
-:data:`BAXTER_BUDGET`, :data:`BAXTER_STEPS`, :data:`BAXTER_TEST`), and two rows of ours beside them supervise every
-node of the training roadmaps (labels ending in :data:`~torchrl_grmpn.report.paper.tables.FULL_POLICY`), one of them GrMPN-BF
-(:data:`~torchrl_grmpn.report.paper.tables.BELLMAN_ROW`). Table 4's GrMPN rows trained on PRM* roadmaps supervise
-every node with soft targets for 24 epochs and test anytime at k = 40 (:data:`SOFT_TARGETS`,
-:data:`PRM_STAR_BUDGET`, :data:`PRM_STAR_STEPS`). Tables 2, 3,
-4 and 7 have a GrMPN-BF row of ours too
+train with k drawn from k..2k and validate and test at 2k (:data:`STEPS_RANGE_FACTOR`). Table 4's GrMPN rows trained
+on PRM* roadmaps and Table 5's supervise every node of a training roadmap (Dijkstra labels them all at no extra
+cost) with targets soft over the expert's excess costs (:data:`SOFT_TARGETS`) and test anytime; Table 4's train 24
+epochs and test at k = 40 (:data:`PRM_STAR_BUDGET`, :data:`PRM_STAR_STEPS`), Table 5's train at lr 1e-3, clipped,
+at batch 8 for 30 epochs with k = 12 and horizon-masked steps (:data:`BAXTER_TRAINER`, :data:`BAXTER_BUDGET`,
+:data:`BAXTER_STEPS`, :data:`BAXTER_TEST`). Tables 2, 3,
+4, 5 and 7 have a GrMPN-BF row of ours
 (:data:`~torchrl_grmpn.report.paper.tables.BELLMAN_LABEL`, :data:`BELLMAN_LOSS`). Each row carries its epoch
 budget and patience (:data:`T1_BUDGET` and its neighbours: the paper states none). The baselines keep their papers' settings,
 except that GVIN and VIN clip their gradients and VIN trains at lr 5e-3 on its final step's output
@@ -27,7 +26,7 @@ from torchrl_grmpn.objectives.imitation import BELLMAN_LOSS
 
 __all__ = ["GRMPN_RECIPE", "WEIGHTED_GRAPH_RECIPE", "BASELINE_TRAINER", "BASELINE_LOSS", "PAPER_TRAINER", "T1_BUDGET",
            "IRREGULAR_BUDGET", "ROADMAP_BUDGET", "BAXTER_TRAINER", "BAXTER_TEST", "BAXTER_BUDGET", "BAXTER_STEPS",
-           "BAXTER_LOSS", "BELLMAN_LOSS", "SOFT_TARGETS", "PRM_STAR_BUDGET", "PRM_STAR_STEPS", "STEPS_RANGE_FACTOR",
+           "BAXTER_LOSS", "BELLMAN_LOSS", "SOFT_TARGETS", "SMALL_GRAPH_RECIPE", "PRM_STAR_BUDGET", "PRM_STAR_STEPS", "STEPS_RANGE_FACTOR",
            "NODES_BEYOND_K", "MIN_NODES_BEYOND_K", "steps_range_recipe", "steps_range_entries"]
 
 #: our training recipe for every GrMPN row: preset entries of the model (``"gn"``: GrMPN-GN only) and trainer
@@ -61,19 +60,26 @@ PAPER_TRAINER = {"optimizer": "rmsprop", "lr": 0.001, "lr_schedule": "none", "ba
 #: epoch budget and early-stopping patience of Table 1's rows, by model family and training-set size: fewer
 #: epochs on more mazes (about the same number of updates), the same epochs for every model. The baselines train
 #: at a constant learning rate and stop after 10 (5000 mazes: 5) epochs without a better validation Acc; GrMPN's
-#: patience equals its budget so that early stopping never cuts its cosine schedule short (selection is on
-#: validation Acc either way)
+#: patience equals its budget so that early stopping never cuts its cosine schedule short, and so does GPPN's, as
+#: its code trains every epoch of its budget: it learns in a plateau and then a rise, and patience 10 stopped
+#: GPPN-200 on 20×20 at epoch 46 (docs/history.md). Selection is on validation Acc either way
 T1_BUDGET = {"grmpn": {200: (120, 120), 1000: (30, 30), 5000: (10, 10)},
              "baseline": {200: (120, 10), 1000: (30, 10), 5000: (10, 5)}}
 #: budget of the irregular-graph rows (8571 training graphs; Tables 2, 3, 7) and of Table 4's roadmap rows
 #: (2000 roadmaps of 200 nodes)
 IRREGULAR_BUDGET, ROADMAP_BUDGET = (8, 8), (4, 4)
-#: Table 4's GrMPN rows trained on PRM* roadmaps supervise every node of a training roadmap (Dijkstra labels them all
+#: Table 4's GrMPN rows trained on PRM* roadmaps and Table 5's supervise every node of a training roadmap (Dijkstra labels them all
 #: at no extra cost) with targets soft over the expert's excess costs, :math:`\mathrm{softmax}(-(q_{ik} - d_i)/\tau)`
 #: with :math:`\tau` 0.05 of the mean edge cost (GrMPN-BF's targets, :data:`BELLMAN_LOSS`), so that a near-tied
 #: runner-up is ranked by how much worse it is; on 72.6% of the test nodes the runner-up is within 1%
 #: (``grmpn analysis gaps``; docs/probes.md, issue 37)
 SOFT_TARGETS = {k: BELLMAN_LOSS[k] for k in ("target_temperature", "temperature_unit")}
+#: GrMPN rows trained on graphs smaller than every graph they are tested on (Tables 2 and 3's ``-10`` rows, 10 nodes
+#: to 100 and 150; Table 7's, Tree-like 50 to 150, and so Table 4's zero-shot ``-T`` rows): the same soft targets,
+#: and tested anytime (validation, at the training size, scores them as trained), so that the steps a small graph
+#: never needed cannot make a walk on a larger one worse; the larger graphs also hold near-ties the small ones lack
+#: (Table 7: 25.2% of the test nodes against 5.4% of the validation nodes)
+SMALL_GRAPH_RECIPE = {"loss_params": SOFT_TARGETS, "trainer_params": {"test_anytime": True}}
 #: their budget: 24 epochs of the 2000 roadmaps (cosine over the whole run); 12 leave GrMPN-GN 1.6 Acc short
 PRM_STAR_BUDGET = (24, 24)
 #: their test k on both roadmap sizes, run anytime (:mod:`~torchrl_grmpn.modules.anytime`): each node keeps the move

@@ -22,9 +22,10 @@ from typing import NamedTuple
 
 from torchrl_grmpn.report.paper.recipes import (BAXTER_BUDGET, BAXTER_LOSS, BAXTER_STEPS, BAXTER_TEST, BAXTER_TRAINER,
                                                 BELLMAN_LOSS, IRREGULAR_BUDGET, PRM_STAR_BUDGET, PRM_STAR_STEPS,
-                                                ROADMAP_BUDGET, SOFT_TARGETS, T1_BUDGET, steps_range_entries)
+                                                ROADMAP_BUDGET, SMALL_GRAPH_RECIPE, SOFT_TARGETS, T1_BUDGET,
+                                                steps_range_entries)
 
-__all__ = ["Row", "TABLES", "FULL_POLICY", "BELLMAN_ROW", "BELLMAN_LABEL", "Roadmap", "ROADMAPS", "rows", "columns"]
+__all__ = ["Row", "TABLES", "BELLMAN_LABEL", "Roadmap", "ROADMAPS", "rows", "columns"]
 
 @dataclass(frozen=True)
 class Row:
@@ -131,9 +132,11 @@ def _table4_row(label: str, c200: tuple, c500: tuple | None, roadmap: Roadmap) -
     base = label[:-2] if label.endswith("-T") else label
     # GrMPN trained on PRM* roadmaps: soft targets on every node, tested anytime at k = 40 (recipes.SOFT_TARGETS)
     soft = base.startswith("GrMPN") and not label.endswith("-T") and not roadmap.value_ranks_moves
+    # and the -T rows, Table 7's models trained on smaller graphs (recipes.SMALL_GRAPH_RECIPE): anytime at k = 40
+    anytime = soft or (label.endswith("-T") and base.startswith("GrMPN"))
     k = 200 if base == "GVIN" else 20
-    k200, k500 = (PRM_STAR_STEPS, PRM_STAR_STEPS) if soft else (k, 40)
-    run = {"anytime": True} if soft else {}
+    k200, k500 = (PRM_STAR_STEPS, PRM_STAR_STEPS) if anytime else (k, 40)
+    run = {"anytime": True} if anytime else {}
     e200, e500 = f"prm2d_200{roadmap.env_suffix}", f"prm2d_500{roadmap.env_suffix}"
     # ours only: the nodes of the one expert path per test roadmap (Acc on them, rollouts from them)
     path = {"nodes": "demo", "starts": "demo"}
@@ -168,33 +171,27 @@ _T4_OURS = ("acc_clear",)
 
 
 def _table5() -> list[Row]:
-    """The paper's six rows (demonstration nodes: 20 starts per roadmap), then ours beside the two MLP rows:
-    every node of a training roadmap supervised (Dijkstra labels them all at no extra cost)."""
+    """The paper's six rows, then GrMPN-BF, ours. Every row supervises every node of a training roadmap (Dijkstra
+    labels them all at no extra cost); the paper's rows with targets soft over the expert's excess costs
+    (:data:`~torchrl_grmpn.report.paper.recipes.SOFT_TARGETS`, Table 4's recipe)."""
     out = []
-    for label, c in (*_T5.items(), *((label + FULL_POLICY, _T5[label]) for label in _T5_FULL_POLICY)):
-        enc, core = label.removesuffix(FULL_POLICY).split("-", 1)
-        full = label.endswith(FULL_POLICY)
-        out.append(Row("table5", label, f"t5_{enc.lower()}_{_slug(core)}_baxter" + ("_full" if full else ""), "baxter",
-                       _MODEL[core], BAXTER_STEPS, 32, 0.1, "all" if full else "demo",
-                       {"Baxter (~1200 configurations)": dict(zip(_MET, c))},
+    for label, c in _T5.items():
+        enc, core = label.split("-", 1)
+        out.append(Row("table5", label, f"t5_{enc.lower()}_{_slug(core)}_baxter", "baxter", _MODEL[core], BAXTER_STEPS,
+                       32, 0.1, "all", {"Baxter (~1200 configurations)": dict(zip(_MET, c))},
                        model_params={"node_inputs": "config", "node_encoder": enc.lower(), "pos_dim": 7},
-                       loss_params=BAXTER_LOSS, trainer_params={**BAXTER_TRAINER, **BAXTER_TEST}, epochs=BAXTER_BUDGET[0],
-                       patience=BAXTER_BUDGET[1]))
+                       loss_params={**BAXTER_LOSS, **SOFT_TARGETS}, trainer_params={**BAXTER_TRAINER, **BAXTER_TEST},
+                       epochs=BAXTER_BUDGET[0], patience=BAXTER_BUDGET[1]))
     best = max(_T5, key=lambda label: _T5[label][1])  # the paper's best Succ, the row GrMPN-BF is set against
-    out.append(Row("table5", BELLMAN_ROW, "t5_grmpn_bf_baxter_full", "baxter", "grmpn_bf", "auto", 16, 0.1, "all",
+    out.append(Row("table5", BELLMAN_LABEL, "t5_grmpn_bf_baxter_full", "baxter", "grmpn_bf", "auto", 16, 0.1, "all",
                    {"Baxter (~1200 configurations)": dict(zip(_MET, _T5[best]))}, model_params={"pos_dim": 7},
                    loss_params=BELLMAN_LOSS, trainer_params=BAXTER_TRAINER, epochs=BAXTER_BUDGET[0],
                    patience=BAXTER_BUDGET[1]))
     return out
 
 
-#: the label suffix of Table 5's rows of ours (full-policy supervision), and the paper rows they go beside
-FULL_POLICY = ", full policy (ours)"
-_T5_FULL_POLICY = ("MLP-GrMPN-GAT", "MLP-GrMPN-GN")
-#: Table 5's GrMPN-BF row (ours: value iteration over learned edge costs, :mod:`torchrl_grmpn.modules.bellman`),
-#: full policy, run to its fixed point; its paper cells are those of the paper's row with the best Succ
-BELLMAN_ROW = "GrMPN-BF" + FULL_POLICY
-#: the label of GrMPN-BF's rows in the tables whose GrMPN rows all supervise every node (Tables 2, 3 and 7)
+#: the label of GrMPN-BF's rows (ours: value iteration over learned edge costs, :mod:`torchrl_grmpn.modules.bellman`),
+#: in every graph table; in Table 5 its paper cells are those of the paper's row with the best Succ
 BELLMAN_LABEL = "GrMPN-BF (ours)"
 
 
@@ -209,6 +206,8 @@ def _build() -> dict[str, list[Row]]:
             for (acc, succ), size, k in zip(cols, (12, 16, 20), (10, 15, 20)):
                 baseline = not label.startswith("GrMPN")
                 epochs, patience = T1_BUDGET["baseline" if baseline else "grmpn"][n]
+                if label == "GPPN":  # as its code: every epoch of the budget, the best validation epoch kept
+                    patience = epochs
                 steps_range = steps_range_entries(_MODEL[label], f"maze{size}", k)
                 test_k = steps_range.get("trainer_params", {}).get("eval_steps", k)
                 env = f"maze{size}_{n}"
@@ -227,15 +226,15 @@ def _build() -> dict[str, list[Row]]:
               200 if label == "GVIN" else 20, 16, 0.1, "all",
               {"Dense (100 nodes)": dict(zip(("acc", "succ", "diff"), c[0])),
                "Dense (150 nodes)": dict(zip(("acc", "succ", "diff"), c[1]))}, ("test", "test150"),
-              **steps_range_entries(_MODEL[label], f"dense{n}", 20))
+              **steps_range_entries(_MODEL[label], f"dense{n}", 20), **_small_graph_entries(label, n))
           for label, by_n in _T2.items() for n, c in by_n.items()]
     t3 = [Row("table3", f"{label}-{n}", f"t3_{_slug(label)}_sparse{n}", f"sparse{n}", _MODEL[label],
               200 if label == "GVIN" else 20, 16, 0.1, "all", {"Sparse (100 nodes)": dict(zip(("acc", "succ", "diff"), c))},
-              **steps_range_entries(_MODEL[label], f"sparse{n}", 20))
+              **steps_range_entries(_MODEL[label], f"sparse{n}", 20), **_small_graph_entries(label, n))
           for label, by_n in _T3.items() for n, c in by_n.items()]
     t7 = [Row("table7", label, f"t7_{_slug(label)}_treelike", "treelike50", _MODEL[label],
               200 if label == "GVIN" else 20, 16, 0.1, "all", {"Tree-like (150 nodes)": dict(zip(("acc", "succ", "diff"), c))},
-              **steps_range_entries(_MODEL[label], "treelike50", 20))
+              **_merge(steps_range_entries(_MODEL[label], "treelike50", 20), _small_graph_entries(label, 50)))
           for label, c in _T7.items()]
     t2.append(_bellman_row("t2_grmpn_bf_dense100", "dense100", _T2, 100, ("test", "test150"),
                            ("Dense (100 nodes)", "Dense (150 nodes)")))
@@ -244,6 +243,21 @@ def _build() -> dict[str, list[Row]]:
     t7.append(_bellman_row("t7_grmpn_bf_treelike", "treelike50", {k: {None: [v]} for k, v in _T7.items()}, None,
                            ("test",), ("Tree-like (150 nodes)",)))
     return {"table1": t1, "table2": t2, "table3": t3, "table4": _table4(), "table5": _table5(), "table7": t7}
+
+
+def _small_graph_entries(label: str, n: int | None) -> dict:
+    """Row entries of :data:`~torchrl_grmpn.report.paper.recipes.SMALL_GRAPH_RECIPE` for GrMPN trained on graphs
+    of ``n`` nodes, smaller than every test graph (10: Tables 2 and 3; 50: Table 7), else none."""
+    return SMALL_GRAPH_RECIPE if label.startswith("GrMPN") and n in (10, 50) else {}
+
+
+def _merge(*entries: dict) -> dict:
+    """Row entries merged, their ``loss_params`` / ``trainer_params`` dicts key by key."""
+    out: dict = {}
+    for e in entries:
+        for key, params in e.items():
+            out[key] = {**out.get(key, {}), **params}
+    return out
 
 
 def _bellman_row(preset: str, env: str, paper: dict, n: int | None, splits: tuple, columns: tuple) -> Row:
@@ -264,7 +278,7 @@ def rows(table: str) -> list[Row]:
 
     Examples:
         >>> [len(rows(t)) for t in ("table1", "table2", "table3", "table4", "table5", "table7")]
-        [45, 7, 7, 13, 9, 4]
+        [45, 7, 7, 13, 7, 4]
         >>> r = rows("table4")[1]; r.preset, r.train_from, r.test_sets["prm2d_500"]["steps"]
         ('t4_grmpn_gat_t', 't7_grmpn_gat_treelike', 40)
         >>> r = rows("table1")[-1]; r.preset, r.steps, r.hidden, r.epochs, r.patience
