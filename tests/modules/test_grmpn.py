@@ -28,6 +28,7 @@ GRAPH_MODELS = {
     "grmpn-bf": lambda: tg.modules.BellmanGrMPN(hidden=16, steps=6, cost_init="random"),
     "gvin": lambda: tg.modules.GVIN(steps=6),
     "gvin-degree-kernel": lambda: tg.modules.GVIN(steps=6, kernel_norm="degree"),
+    "gvin-discounted-kernel-q-readout": lambda: tg.modules.GVIN(steps=6, kernel_norm="discounted", readout="q"),
 }
 
 
@@ -317,24 +318,66 @@ def test_gat_slot_contraction_paths_agree():
     torch.testing.assert_close(wide["values"], small["values"], atol=1e-6, rtol=1e-6)
 
 
-def test_gvin_softmax_kernel_keeps_values_bounded_on_large_coordinates():
-    """The default kernel is a transition distribution: |V| <= |R| / (1 - gamma) after any number of steps."""
-    n = 20  # a 20x20 grid with raw (row, col) coordinates, as maze graphs have
-    cell = [(r, c) for r in range(n) for c in range(n)]
+def _grid_with_raw_coordinates(n=20, goal=45):
+    cell = [(r, c) for r in range(n) for c in range(n)]  # raw (row, col) coordinates, as maze graphs have
     edges = [[i, r * n + c + 1] for i, (r, c) in enumerate(cell) if c + 1 < n]
     edges += [[i, (r + 1) * n + c] for i, (r, c) in enumerate(cell) if r + 1 < n]
-    g = tg.graphs.from_edge_list(edges, pos=cell, goal=45, directed=False)
+    return tg.graphs.from_edge_list(edges, pos=cell, goal=goal, directed=False)
+
+
+@pytest.mark.parametrize("kernel_norm", ["softmax", "discounted"])
+def test_gvin_normalised_kernels_keep_values_bounded_on_large_coordinates(kernel_norm):
+    """Both normalised kernels are (sub-)stochastic: |V| <= |R| / (1 - gamma) after any number of steps."""
+    g = _grid_with_raw_coordinates()
     torch.manual_seed(0)
-    net = tg.modules.GVIN(steps=40)
+    net = tg.modules.GVIN(steps=40, kernel_norm=kernel_norm)
     with torch.no_grad():
         net.module.kernel[-1].weight.mul_(50.0)  # large kernel scores
     values = net(g.copy())["values"]
     assert torch.isfinite(values).all() and values.abs().max() <= 1.0 / (1 - 0.99) + 1e-4
+
+def test_gvin_degree_kernel_values_grow_geometrically():
+    g = _grid_with_raw_coordinates()
     torch.manual_seed(0)
     degree = tg.modules.GVIN(steps=40, kernel_norm="degree")(g.copy())["values"]  # already at initialisation
     assert degree.abs().max() > 1e3
     with pytest.raises(ValueError, match="kernel_norm must be one of"):
         tg.modules.GVIN(kernel_norm="sum")
+
+
+def test_gvin_discounted_kernel_discounts_each_edge_by_its_learned_score():
+    """A distribution's values count hops; the discounted kernel can shrink them faster, per edge.
+
+    On a path 0 - 1 - 2 with the goal at 2 and every score ``s``, node 1's one weight towards the goal is
+    ``e^s / (1 + 2 e^s)`` (two neighbours), against 1/2 under the softmax kernel.
+    """
+    g = tg.graphs.from_edge_list([[0, 1], [1, 2]], pos=[[0, 0], [1, 0], [2, 0]], goal=2, directed=False)
+    values = {}
+    for norm in ("softmax", "discounted"):
+        net = tg.modules.GVIN(steps=8, channels=1, kernel_norm=norm)
+        with torch.no_grad():
+            net.module.kernel[-1].weight.zero_()
+            net.module.kernel[-1].bias.fill_(-2.0)
+        values[norm] = net(g.copy())["values"][0]  # [k, N]
+    e = torch.exp(torch.tensor(-2.0))
+    # node 0's one neighbour is node 1, whose reward is 0: V_0 = P_01 * gamma * V_1 of the step before
+    assert torch.isclose(values["discounted"][-1, 0], e / (1 + e) * 0.99 * values["discounted"][-2, 1])
+    assert torch.isclose(values["softmax"][-1, 0], 0.99 * values["softmax"][-2, 1])
+    assert values["discounted"][-1, 0] < values["softmax"][-1, 0]
+
+
+def test_gvin_q_readout_scores_a_move_by_the_edge_share_of_the_backup():
+    g = tg.graphs.from_edge_list([[0, 1], [1, 2]], pos=[[0, 0], [1, 0], [2, 0]], goal=2, directed=False)
+    net = tg.modules.GVIN(steps=8, channels=1, kernel_norm="discounted", readout="q")
+    with torch.no_grad():
+        net.module.kernel[-1].weight.zero_()
+        net.module.kernel[-1].bias.fill_(-2.0)
+    out = net(g.copy())
+    e = torch.exp(torch.tensor(-2.0))
+    # node 0's one move (to node 1): its weight e^-2 / (1 + e^-2) times node 1's backed-up value
+    torch.testing.assert_close(out["logits"][0, 0, 0], e / (1 + e) * 0.99 * out["values"][0, -1, 1])
+    with pytest.raises(ValueError, match="readout must be one of"):
+        tg.modules.GVIN(readout="policy")
 
 
 def test_length_scale_edge_makes_the_planner_blind_to_the_drawing_scale():

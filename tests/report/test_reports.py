@@ -3,7 +3,8 @@ import pytest
 import torchrl_grmpn as tg
 from torchrl_grmpn.report.plots.figures import value_maps
 from torchrl_grmpn.report.paper.presets import preset_text
-from torchrl_grmpn.report.paper.recipes import BASELINE_LOSS, BASELINE_TRAINER, GRMPN_RECIPE, WEIGHTED_GRAPH_RECIPE
+from torchrl_grmpn.report.paper.recipes import (BASELINE_LOSS, BASELINE_TRAINER, GRMPN_RECIPE, GVIN_DENSE_GRAPH_RECIPE,
+                                                WEIGHTED_GRAPH_RECIPE)
 from torchrl_grmpn.report.paper.tables import rows
 from torchrl_grmpn.trainers.config import CONFIG_DIR, compose
 
@@ -26,7 +27,13 @@ def test_preset_composes_with_paper_hyperparameters():
     assert cfg.model.readout == "value"  # unit-cost lattices: a neighbour's value ranks its move
     for preset in ("t2_grmpn_gat_dense10", "t4_grmpn_gn_prm2d", "t5_mlp_grmpn_gat_baxter", "t7_grmpn_gn_treelike"):
         assert compose([f"trainer={preset}"]).model.readout == WEIGHTED_GRAPH_RECIPE["readout"], preset
-    assert compose(["trainer=t2_gvin_dense10"]).model.get("readout") is None  # the baselines keep theirs
+    # GVIN on Dense graphs: a kernel that discounts each edge, and the edge's share of the backup
+    for preset in ("t2_gvin_dense10", "t2_gvin_dense100"):
+        model = compose([f"trainer={preset}"]).model
+        assert {k: model[k] for k in GVIN_DENSE_GRAPH_RECIPE} == GVIN_DENSE_GRAPH_RECIPE, preset
+    for preset in ("t1_gvin_200_maze12", "t3_gvin_sparse10", "t4_gvin_prm2d", "t7_gvin_treelike"):  # GVIN's own
+        model = compose([f"trainer={preset}"]).model
+        assert (model.kernel_norm, model.readout) == ("softmax", "value"), preset
     # a forest has one path per pair: the value readout is exact there (analysis.value_readout_ceiling)
     assert compose(["trainer=t4_grmpn_gat_forest"]).model.readout == "value"
     cfg = compose(["trainer=t1_gppn_200_maze12"])

@@ -6,18 +6,28 @@ kernel score :math:`s^a_{ij} = \mathrm{MLP}^a\big([x_i, x_j, x_i - x_j, x_g]\big
 .. math::
     P^a_{ij} &= \frac{m_{ij} \exp s^a_{ij}}{\sum_{l} m_{il} \exp s^a_{il}}
         \quad (\texttt{kernel_norm="softmax"}), \qquad
-    P^a_{ij} = \frac{m_{ij}}{\max(\deg_i, 1)}\, s^a_{ij} \quad (\texttt{"degree"}) \\
+    P^a_{ij} = \frac{m_{ij} \exp s^a_{ij}}{1 + \sum_{l} m_{il} \exp s^a_{il}}
+        \quad (\texttt{"discounted"}), \\
+    P^a_{ij} &= \frac{m_{ij}}{\max(\deg_i, 1)}\, s^a_{ij} \quad (\texttt{"degree"}) \\
     Q^{a,(t)}_i &= \sum_j P^a_{ij}\big(\bar R_j + \gamma V^{(t-1)}_j\big), \qquad
     V^{(t)}_i = \max_a Q^{a,(t)}_i, \qquad V^{(0)} = 0 \\
-    \ell^{(t)}_{ik} &= \bar R_j + \gamma V^{(t)}_j \quad (j = \mathrm{nbr}(i, k))
+    \ell^{(t)}_{ik} &= \bar R_j + \gamma V^{(t)}_j \quad (\texttt{readout="value"}), \qquad
+    \ell^{(t)}_{ik} = \max_a P^a_{ij}\big(\bar R_j + \gamma V^{(t)}_j\big) \quad (\texttt{"q"})
 
-with :math:`\bar R_i = w\, \mathbb 1_g(i) + b` (GVIN's reward is the goal indicator) and
-:math:`m_{ij}` the real-edge mask. With ``"softmax"`` (the default) each channel's kernel is a
-transition distribution over the out-neighbours, so the backup is a :math:`\gamma`-contraction and
-:math:`|V| \le |\bar R| / (1 - \gamma)` whatever the positions' scale. The ``"degree"`` kernel (an
-unbounded score on the degree-normalised adjacency) lets :math:`V` grow geometrically over the
-k = 40 steps: on maze coordinates its first losses reach 7e9 (12x12) to 2e21 (20x20), and on 20x20
-mazes it never recovers (docs/design.md).
+with :math:`j = \mathrm{nbr}(i, k)`, :math:`\bar R_i = w\, \mathbb 1_g(i) + b` (GVIN's reward is the goal
+indicator) and :math:`m_{ij}` the real-edge mask. With ``"softmax"`` (the default) each channel's kernel
+is a transition distribution over the out-neighbours, so the backup is a :math:`\gamma`-contraction and
+:math:`|V| \le |\bar R| / (1 - \gamma)` whatever the positions' scale. A distribution cannot discount one
+edge more than another, so its values count hops, not lengths. ``"discounted"`` keeps the bound (each
+row sums to less than one) and lets the kernel discount each edge by what it learns from the positions,
+as the unbounded kernel of GVIN's code can: :math:`P_{ij} \approx e^{-c\, d_{ij}}` on the best neighbour
+(:math:`d_{ij}` the edge's length) makes :math:`V` fall with the path length. The ``"q"`` readout then
+scores a move by the edge's share of the backup, so that its own discount counts; with the neighbour's
+value alone even the exact cost-to-go picks an optimal move on under half of the Dense test nodes
+(docs/results.md, "The Q readout"). The ``"degree"`` kernel (an unbounded score on the
+degree-normalised adjacency) lets :math:`V` grow geometrically over the k = 40 steps: on maze
+coordinates its first losses reach 7e9 (12x12) to 2e21 (20x20), and on 20x20 mazes it never recovers
+(docs/design.md).
 """
 from __future__ import annotations
 
@@ -29,10 +39,12 @@ from torchrl_grmpn.modules.discount import Discount
 from torchrl_grmpn.modules.mlp import MLP
 from torchrl_grmpn.modules.ops import flat_index, gather_goal, gather_nodes, goal_flag, masked_softmax, slot_logits
 
-__all__ = ["GVINCore", "GVIN", "KERNEL_NORMS"]
+__all__ = ["GVINCore", "GVIN", "KERNEL_NORMS", "READOUTS"]
 
 #: how the embedding kernel's scores become transition weights (see the module docstring)
-KERNEL_NORMS = ("softmax", "degree")
+KERNEL_NORMS = ("softmax", "discounted", "degree")
+#: how a move is scored: the neighbour's backed-up value, or the edge's share of the backup
+READOUTS = ("value", "q")
 
 
 class GVINCore(PlannerCore):
@@ -40,14 +52,17 @@ class GVINCore(PlannerCore):
 
     def __init__(
         self, steps: int = 20, channels: int = 8, hidden: int = 32, pos_dim: int = 2, gamma: float = 0.99,
-        learn_gamma: bool = False, activation: str = "relu", kernel_norm: str = "softmax",
+        learn_gamma: bool = False, activation: str = "relu", kernel_norm: str = "softmax", readout: str = "value",
     ) -> None:
         super().__init__(steps)
         if channels < 1:
             raise ValueError(f"channels must be >= 1, got {channels}")
         if kernel_norm not in KERNEL_NORMS:
             raise ValueError(f"kernel_norm must be one of {KERNEL_NORMS}, got {kernel_norm!r}")
+        if readout not in READOUTS:
+            raise ValueError(f"readout must be one of {READOUTS}, got {readout!r}")
         self.kernel_norm = kernel_norm
+        self.readout = readout
         self.pos_dim = pos_dim
         self.kernel = MLP(4 * pos_dim, channels, hidden, 2, activation, layer_norm=False)
         self.reward = nn.Linear(1, 1)
@@ -66,8 +81,8 @@ class GVINCore(PlannerCore):
         xj = gather_nodes(pos, index, nbr.shape)
         xg = gather_goal(pos, goal).unsqueeze(2).expand(B, N, Kk, -1)
         score = self.kernel(torch.cat([xi, xj, xi - xj, xg], -1))  # [B, N, K, A]
-        if self.kernel_norm == "softmax":
-            P = masked_softmax(score, nbr_mask.unsqueeze(-1), dim=2)
+        if self.kernel_norm in ("softmax", "discounted"):
+            P = masked_softmax(score, nbr_mask.unsqueeze(-1), dim=2, sink=self.kernel_norm == "discounted")
         else:
             m = nbr_mask.to(pos.dtype)
             P = score * (m / m.sum(-1, keepdim=True).clamp(min=1.0)).unsqueeze(-1)
@@ -75,12 +90,18 @@ class GVINCore(PlannerCore):
         gamma = self.gamma()
         node = node_mask.to(pos.dtype)
 
+        def backup(v):  # each edge's share of every channel's backup, [B, N, K, A]
+            return P * gather_nodes(r + gamma * v, index, nbr.shape).unsqueeze(-1)
+
         def iterate():
-            v = torch.zeros_like(r)
+            share = backup(torch.zeros_like(r))
             while True:
-                q = (P * gather_nodes(r + gamma * v, index, nbr.shape).unsqueeze(-1)).sum(2)  # [B, N, A]
-                v = q.amax(-1) * node
-                yield v, slot_logits(r + gamma * v, nbr, nbr_mask)
+                v = share.sum(2).amax(-1) * node
+                share = backup(v)
+                if self.readout == "q":
+                    yield v, share.amax(-1).masked_fill(~nbr_mask, float("-inf"))
+                else:
+                    yield v, slot_logits(r + gamma * v, nbr, nbr_mask)
 
         return iterate()
 
@@ -95,8 +116,11 @@ class GVIN(PlannerModule):
         pos_dim: width of ``("graph", "pos")``.
         gamma: discount; ``learn_gamma=True`` learns it.
         activation: the kernel MLP's activation.
-        kernel_norm: ``"softmax"`` (a transition distribution per channel, bounded values) or
-            ``"degree"`` (the unbounded score on the degree-normalised adjacency).
+        kernel_norm: ``"softmax"`` (a transition distribution per channel, bounded values),
+            ``"discounted"`` (the same with a dropped entry of score 0, so each edge can be discounted)
+            or ``"degree"`` (the unbounded score on the degree-normalised adjacency).
+        readout: ``"value"`` (a move scores its neighbour's backed-up value) or ``"q"`` (the edge's
+            largest share of a channel's backup).
 
     Shapes:
         - **input**: graph batch (design.md §3)
@@ -112,6 +136,7 @@ class GVIN(PlannerModule):
 
     def __init__(
         self, steps: int = 20, channels: int = 8, hidden: int = 32, pos_dim: int = 2, gamma: float = 0.99,
-        learn_gamma: bool = False, activation: str = "relu", kernel_norm: str = "softmax",
+        learn_gamma: bool = False, activation: str = "relu", kernel_norm: str = "softmax", readout: str = "value",
     ) -> None:
-        super().__init__(GVINCore(steps, channels, hidden, pos_dim, gamma, learn_gamma, activation, kernel_norm))
+        super().__init__(GVINCore(steps, channels, hidden, pos_dim, gamma, learn_gamma, activation, kernel_norm,
+                                  readout))

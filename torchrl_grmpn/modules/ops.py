@@ -49,8 +49,11 @@ def gather_nodes(x: torch.Tensor, index: torch.Tensor, nbr_shape: torch.Size) ->
     return x.reshape(B * N, *feat).index_select(0, index).view(B, N, K, *feat)
 
 
-def masked_softmax(scores: torch.Tensor, mask: torch.Tensor, dim: int = 2) -> torch.Tensor:
-    """Softmax over ``dim`` restricted to ``mask``; rows without a real entry give all zeros (not NaN).
+def masked_softmax(scores: torch.Tensor, mask: torch.Tensor, dim: int = 2, sink: bool = False) -> torch.Tensor:
+    r"""Softmax over ``dim`` restricted to ``mask``; rows without a real entry give all zeros (not NaN).
+
+    With ``sink=True`` the row also holds an implicit entry of score 0 whose mass is dropped,
+    :math:`p_j = m_j e^{s_j} / (1 + \sum_l m_l e^{s_l})`: the weights sum to less than one.
 
     Shapes:
         - **scores**: ``[B, N, K, ...]``; **mask**: broadcastable to ``scores``
@@ -61,9 +64,16 @@ def masked_softmax(scores: torch.Tensor, mask: torch.Tensor, dim: int = 2) -> to
         >>> m = torch.tensor([[[True, True, False], [False, False, False]]])
         >>> masked_softmax(s, m).tolist()
         [[[0.5, 0.5, 0.0], [0.0, 0.0, 0.0]]]
+        >>> [round(v, 4) for v in masked_softmax(s, m, sink=True)[0, 0].tolist()]
+        [0.3333, 0.3333, 0.0]
     """
     low = torch.finfo(scores.dtype).min
-    p = torch.softmax(scores.masked_fill(~mask, low), dim=dim)
+    masked = scores.masked_fill(~mask, low)
+    if sink:
+        null = torch.zeros_like(masked.narrow(dim, 0, 1))
+        p = torch.softmax(torch.cat([masked, null], dim=dim), dim=dim).narrow(dim, 0, scores.shape[dim])
+    else:
+        p = torch.softmax(masked, dim=dim)
     return p * mask.to(p.dtype)
 
 

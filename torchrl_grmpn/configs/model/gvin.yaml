@@ -10,3 +10,4 @@ gamma: 0.99
 learn_gamma: false
 activation: relu
 kernel_norm: softmax
+readout: value

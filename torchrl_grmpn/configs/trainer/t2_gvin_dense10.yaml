@@ -7,6 +7,8 @@ defaults:
   - _self_
 model:
   steps: 200
+  kernel_norm: discounted
+  readout: q
 loss:
   nodes: all
 trainer:

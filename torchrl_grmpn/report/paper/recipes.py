@@ -24,7 +24,7 @@ from __future__ import annotations
 
 from torchrl_grmpn.objectives.imitation import BELLMAN_LOSS
 
-__all__ = ["GRMPN_RECIPE", "WEIGHTED_GRAPH_RECIPE", "BASELINE_TRAINER", "BASELINE_LOSS", "PAPER_TRAINER", "T1_BUDGET",
+__all__ = ["GRMPN_RECIPE", "WEIGHTED_GRAPH_RECIPE", "GVIN_DENSE_GRAPH_RECIPE", "BASELINE_TRAINER", "BASELINE_LOSS", "PAPER_TRAINER", "T1_BUDGET",
            "IRREGULAR_BUDGET", "ROADMAP_BUDGET", "BAXTER_TRAINER", "BAXTER_TEST", "BAXTER_BUDGET", "BAXTER_STEPS",
            "BAXTER_LOSS", "BELLMAN_LOSS", "SOFT_TARGETS", "SMALL_GRAPH_RECIPE", "PRM_STAR_BUDGET", "PRM_STAR_STEPS", "STEPS_RANGE_FACTOR",
            "NODES_BEYOND_K", "MIN_NODES_BEYOND_K", "steps_range_recipe", "steps_range_entries"]
@@ -38,6 +38,14 @@ GRMPN_RECIPE = {"model": {"state_update": "residual"}, "gn": {"aggregate": "max"
 #: cost-to-go picks an optimal move on only 48% of the Dense test nodes and 42% of the PRM* roadmap nodes, and
 #: on every node of a maze or a forest (``grmpn analysis readout``; docs/design.md)
 WEIGHTED_GRAPH_RECIPE = {"readout": "q"}
+#: model entries of Table 2's GVIN rows (Dense graphs): a kernel that can discount each edge (a softmax with a
+#: dropped entry, so that the values fall with the path length, not the hop count) and the edge's share of the
+#: backup as the move's score. Chosen per family on 200 validation graphs of the test size that no split holds
+#: (GVIN-10, Acc / Succ): on Dense 44.56 / 91.84 with the discounted kernel alone and 46.71 / 96.21 with the Q
+#: readout as well; on Sparse, whose 10-node training graphs are mostly trees, 68.97 / 75.13 against the softmax
+#: kernel's 73.40 / 83.49, so Table 3 keeps GVIN's own. Tree-like graphs and roadmaps were not compared
+#: (docs/probes.md)
+GVIN_DENSE_GRAPH_RECIPE = {"kernel_norm": "discounted", "readout": "q"}
 #: GrMPN rows whose training graphs have nodes more than k hops from their goal (:data:`NODES_BEYOND_K`) also train
 #: with k drawn from k..2k per batch and validate and test at 2k (k the paper's: 10/15/20 by maze size, 20 on
 #: irregular graphs), so that those nodes receive value information and the shared step learns an update that

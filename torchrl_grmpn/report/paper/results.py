@@ -83,6 +83,8 @@ def _recipe(res: dict) -> str:
         text += ", any optimal move"
     if "GVIN" in str(m.get("_target_", "")):
         text += f"; {m.get('kernel_norm', 'degree')} kernel"  # runs before the option had the degree kernel
+        if m.get("readout") == "q":
+            text += ", Q readout"
     if "BellmanGrMPN" in str(m.get("_target_", "")):
         text += "; value iteration over learned edge costs, to its fixed point"
     elif "GrMPN" in str(m.get("_target_", "")):

@@ -21,7 +21,7 @@ from dataclasses import dataclass, field
 from typing import NamedTuple
 
 from torchrl_grmpn.report.paper.recipes import (BAXTER_BUDGET, BAXTER_LOSS, BAXTER_STEPS, BAXTER_TEST, BAXTER_TRAINER,
-                                                BELLMAN_LOSS, IRREGULAR_BUDGET, PRM_STAR_BUDGET, PRM_STAR_STEPS,
+                                                BELLMAN_LOSS, GVIN_DENSE_GRAPH_RECIPE, IRREGULAR_BUDGET, PRM_STAR_BUDGET, PRM_STAR_STEPS,
                                                 ROADMAP_BUDGET, SMALL_GRAPH_RECIPE, SOFT_TARGETS, T1_BUDGET,
                                                 steps_range_entries)
 
@@ -226,7 +226,8 @@ def _build() -> dict[str, list[Row]]:
               200 if label == "GVIN" else 20, 16, 0.1, "all",
               {"Dense (100 nodes)": dict(zip(("acc", "succ", "diff"), c[0])),
                "Dense (150 nodes)": dict(zip(("acc", "succ", "diff"), c[1]))}, ("test", "test150"),
-              **steps_range_entries(_MODEL[label], f"dense{n}", 20), **_small_graph_entries(label, n))
+              **steps_range_entries(_MODEL[label], f"dense{n}", 20), **_small_graph_entries(label, n),
+              model_params=GVIN_DENSE_GRAPH_RECIPE if label == "GVIN" else {})
           for label, by_n in _T2.items() for n, c in by_n.items()]
     t3 = [Row("table3", f"{label}-{n}", f"t3_{_slug(label)}_sparse{n}", f"sparse{n}", _MODEL[label],
               200 if label == "GVIN" else 20, 16, 0.1, "all", {"Sparse (100 nodes)": dict(zip(("acc", "succ", "diff"), c))},
