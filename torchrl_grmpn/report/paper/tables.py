@@ -226,12 +226,12 @@ def _build() -> dict[str, list[Row]]:
               200 if label == "GVIN" else 20, 16, 0.1, "all",
               {"Dense (100 nodes)": dict(zip(("acc", "succ", "diff"), c[0])),
                "Dense (150 nodes)": dict(zip(("acc", "succ", "diff"), c[1]))}, ("test", "test150"),
-              **steps_range_entries(_MODEL[label], f"dense{n}", 20), **_small_graph_entries(label, n),
+              **_merge(steps_range_entries(_MODEL[label], f"dense{n}", 20), _small_graph_entries(label, n)),
               model_params=GVIN_DENSE_GRAPH_RECIPE if label == "GVIN" else {})
           for label, by_n in _T2.items() for n, c in by_n.items()]
     t3 = [Row("table3", f"{label}-{n}", f"t3_{_slug(label)}_sparse{n}", f"sparse{n}", _MODEL[label],
               200 if label == "GVIN" else 20, 16, 0.1, "all", {"Sparse (100 nodes)": dict(zip(("acc", "succ", "diff"), c))},
-              **steps_range_entries(_MODEL[label], f"sparse{n}", 20), **_small_graph_entries(label, n))
+              **_merge(steps_range_entries(_MODEL[label], f"sparse{n}", 20), _small_graph_entries(label, n)))
           for label, by_n in _T3.items() for n, c in by_n.items()]
     t7 = [Row("table7", label, f"t7_{_slug(label)}_treelike", "treelike50", _MODEL[label],
               200 if label == "GVIN" else 20, 16, 0.1, "all", {"Tree-like (150 nodes)": dict(zip(("acc", "succ", "diff"), c))},
