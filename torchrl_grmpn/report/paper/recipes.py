@@ -44,8 +44,8 @@ WEIGHTED_GRAPH_RECIPE = {"readout": "q"}
 #: (GVIN-10, Acc / Succ): on Dense 44.56 / 91.84 with the discounted kernel alone and 46.71 / 96.21 with the Q
 #: readout as well; on Sparse, whose 10-node training graphs are mostly trees, 68.97 / 75.13 against the softmax
 #: kernel's 73.40 / 83.49, so Table 3 keeps GVIN's own; on PRM* roadmaps (Table 4, one demonstration per roadmap)
-#: 18.81 / 17.04 against 32.06 / 70.01 on the validation roadmaps, so Table 4 keeps it too. Tree-like graphs were
-#: not compared (docs/probes.md)
+#: 18.81 / 17.04 against 32.06 / 70.01 on the validation roadmaps, and on Tree-like graphs (Table 7) 68.32 / 52.29
+#: against 80.28 / 88.92 on 200 validation graphs of the test size, so Tables 4 and 7 keep it too (docs/probes.md)
 GVIN_DENSE_GRAPH_RECIPE = {"kernel_norm": "discounted", "readout": "q"}
 #: GrMPN rows whose training graphs have nodes more than k hops from their goal (:data:`NODES_BEYOND_K`) also train
 #: with k drawn from k..2k per batch and validate and test at 2k (k the paper's: 10/15/20 by maze size, 20 on
