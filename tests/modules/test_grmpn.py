@@ -336,6 +336,7 @@ def test_gvin_normalised_kernels_keep_values_bounded_on_large_coordinates(kernel
     values = net(g.copy())["values"]
     assert torch.isfinite(values).all() and values.abs().max() <= 1.0 / (1 - 0.99) + 1e-4
 
+
 def test_gvin_degree_kernel_values_grow_geometrically():
     g = _grid_with_raw_coordinates()
     torch.manual_seed(0)

@@ -21,7 +21,8 @@ from dataclasses import dataclass, field
 from typing import NamedTuple
 
 from torchrl_grmpn.report.paper.recipes import (BAXTER_BUDGET, BAXTER_LOSS, BAXTER_STEPS, BAXTER_TEST, BAXTER_TRAINER,
-                                                BELLMAN_LOSS, GVIN_DENSE_GRAPH_RECIPE, IRREGULAR_BUDGET, PRM_STAR_BUDGET, PRM_STAR_STEPS,
+                                                BELLMAN_LOSS, GVIN_DENSE_GRAPH_RECIPE, IRREGULAR_BUDGET, PRM_STAR_BUDGET,
+                                                PRM_STAR_STEPS,
                                                 ROADMAP_BUDGET, SMALL_GRAPH_RECIPE, SOFT_TARGETS, T1_BUDGET,
                                                 steps_range_entries)
 
