@@ -74,6 +74,11 @@ def test_table4_and_5_rows_carry_the_papers_numbers_and_test_sets():
     assert t4["GrMPN-GN"].test_sets["prm2d_500"]["steps"] == 40
     assert t4["GrMPN-GN"].test_sets["prm2d_500_auto"]["steps"] == "auto"
     assert "500 configurations" not in t4["GVIN-T"].paper  # the paper reports no 500-node GVIN numbers
+    # the third roadmap kind, OMPL PRM's 10 nearest: the same rows, the same paper numbers, its own test sets
+    k10 = t4["GrMPN-GAT-T (PRM, 10 nearest)"]
+    assert k10.train_from == "t7_grmpn_gat_treelike" and k10.paper == t4["GrMPN-GAT-T"].paper
+    assert k10.test_splits == ("prm2d_200_k10", "prm2d_500_k10") and k10.test_sets["prm2d_500_k10"]["anytime"]
+    assert t4["GrMPN-GN (PRM, 10 nearest)"].loss_nodes == "all" and t4["GrMPN-GN (PRM, 10 nearest)"].env == "prm2d_200_k10"
     t5 = {r.label: r for r in rows("table5")}
     assert t5["GCN-GrMPN-GN"].paper["Baxter (~1200 configurations)"]["acc"] == 67.7
     assert t5["MLP-GrMPN-GAT"].model_params == {"node_inputs": "config", "node_encoder": "mlp", "pos_dim": 7}

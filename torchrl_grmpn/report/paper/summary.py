@@ -29,15 +29,18 @@ class SummaryLine(NamedTuple):
     paper_label: str = ""  # a suffix the paper's row names lack (ours only: the roadmap kind)
 
 
-#: one line per table of the paper (Table 4 twice: our two roadmap kinds, each against the paper's one);
+#: one line per table of the paper (Table 4 three times: our three roadmap kinds, each against the paper's one);
 #: each on the column a newcomer asks about first (the largest maze; the 100-node or 200-configuration test)
 SUMMARY = (
     SummaryLine("table1", "20x20", "2D mazes, 20×20"),
     SummaryLine("table2", "Dense (100 nodes)", "Dense irregular graphs, 100 nodes"),
     SummaryLine("table3", "Sparse (100 nodes)", "Sparse irregular graphs, 100 nodes"),
-    SummaryLine("table4", "200 configurations", "2D PRM* roadmaps, 200 configurations", exclude=r"\(basic PRM\)"),
+    SummaryLine("table4", "200 configurations", "2D PRM* roadmaps, 200 configurations",
+                exclude=r"\((basic PRM|PRM, 10 nearest)\)"),
     SummaryLine("table4", "200 configurations", "2D basic-PRM roadmaps (forests), 200 configurations",
                 include=r"\(basic PRM\)", paper_label=" (basic PRM)"),
+    SummaryLine("table4", "200 configurations", "2D PRM roadmaps, 10 nearest (OMPL's default), 200 configurations",
+                include=r"\(PRM, 10 nearest\)", paper_label=" (PRM, 10 nearest)"),
     SummaryLine("table5", "Baxter (~1200 configurations)", "7-DoF Baxter arm, ~1200 configurations"),
     SummaryLine("table7", "Tree-like (150 nodes)", "Tree-like graphs, 150 nodes (trained on 50)"),
 )
@@ -107,8 +110,8 @@ def summary_markdown(results_text: str) -> str:
     lines = ["Rates in %. Acc: the planner's move is optimal, over every reachable node of every test graph. "
              "Succ: its greedy walk reaches the goal within the excess-cost threshold. Per table of the paper, "
              "the best GrMPN row (highest Acc) in one column, the paper's beside ours of the same architectures "
-             "(GrMPN-GAT, GrMPN-GN), then GrMPN-BF (ours: value iteration over learned edge costs); Table 4 twice, "
-             "our two roadmap kinds, each against the paper's one. Written by `grmpn reproduce --collect` from the "
+             "(GrMPN-GAT, GrMPN-GN), then GrMPN-BF (ours: value iteration over learned edge costs); Table 4 three "
+             "times, our three roadmap kinds, each against the paper's one. Written by `grmpn reproduce --collect` from the "
              "tables of docs/results.md.", "",
              "| paper | task (test graphs) | paper's best GrMPN | Acc | Succ | our best GrMPN | Acc | Succ "
              "| GrMPN-BF (ours) Acc | Succ |",

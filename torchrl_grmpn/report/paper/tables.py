@@ -2,8 +2,8 @@
 
 Table 4 (2D navigation on PRM roadmaps) evaluates every model on the 200- and 500-configuration
 test sets (``test_sets`` of the preset; k = 20 and k = 40), scoring every reachable node as in the
-other tables, once on PRM* roadmaps and once on LaValle's basic PRM (forest roadmaps, rows labelled
-"(basic PRM)"; :data:`ROADMAPS`). Ours-only columns score the nodes of the one Dijkstra path between a
+other tables, on PRM* roadmaps, on LaValle's basic PRM (forest roadmaps, rows labelled "(basic PRM)") and
+on OMPL PRM's default of 10 nearest neighbours (rows labelled "(PRM, 10 nearest)"; :data:`ROADMAPS`). Ours-only columns score the nodes of the one Dijkstra path between a
 random start and goal that labels each roadmap (Acc on them, Succ and Diff rolled out from them), and
 on 500 nodes choose k per test set (:func:`torchrl_grmpn.modules.steps.suggest_steps`). Its ``-T`` rows are
 Table 7's Tree-like models (``train_from``) evaluated zero-shot. Table 5 (Baxter) varies GrMPN's
@@ -101,10 +101,12 @@ class Roadmap(NamedTuple):
 
 
 #: Table 4's roadmaps. The paper's "standard PRM" has no stated connection rule; every row runs on PRM* (every
-#: free edge to the k nearest) and on LaValle's basic PRM (joins across components only: forest roadmaps, one
-#: path per pair, so a value readout is exact), the same scenes and milestones (docs/design.md)
+#: free edge to the k nearest), on LaValle's basic PRM (joins across components only: forest roadmaps, one
+#: path per pair, so a value readout is exact) and on OMPL PRM's default rule (every free edge to the 10
+#: nearest), the same scenes and milestones (docs/design.md)
 ROADMAPS = (Roadmap("", "", "_prm2d", "_t", value_ranks_moves=False),
-            Roadmap(" (basic PRM)", "_forest", "_forest", "_t_forest", value_ranks_moves=True))
+            Roadmap(" (basic PRM)", "_forest", "_forest", "_t_forest", value_ranks_moves=True),
+            Roadmap(" (PRM, 10 nearest)", "_k10", "_k10", "_t_k10", value_ranks_moves=False))
 
 
 def _table4() -> list[Row]:
@@ -280,7 +282,7 @@ def rows(table: str) -> list[Row]:
 
     Examples:
         >>> [len(rows(t)) for t in ("table1", "table2", "table3", "table4", "table5", "table7")]
-        [45, 7, 7, 13, 7, 4]
+        [45, 7, 7, 19, 7, 4]
         >>> r = rows("table4")[1]; r.preset, r.train_from, r.test_sets["prm2d_500"]["steps"]
         ('t4_grmpn_gat_t', 't7_grmpn_gat_treelike', 40)
         >>> r = rows("table1")[-1]; r.preset, r.steps, r.hidden, r.epochs, r.patience
