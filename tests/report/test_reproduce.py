@@ -78,7 +78,8 @@ def test_table4_and_5_rows_carry_the_papers_numbers_and_test_sets():
     k10 = t4["GrMPN-GAT-T (PRM, 10 nearest)"]
     assert k10.train_from == "t7_grmpn_gat_treelike" and k10.paper == t4["GrMPN-GAT-T"].paper
     assert k10.test_splits == ("prm2d_200_k10", "prm2d_500_k10") and k10.test_sets["prm2d_500_k10"]["anytime"]
-    assert t4["GrMPN-GN (PRM, 10 nearest)"].loss_nodes == "all" and t4["GrMPN-GN (PRM, 10 nearest)"].env == "prm2d_200_k10"
+    gn_k10 = t4["GrMPN-GN (PRM, 10 nearest)"]
+    assert gn_k10.loss_nodes == "all" and gn_k10.env == "prm2d_200_k10"
     t5 = {r.label: r for r in rows("table5")}
     assert t5["GCN-GrMPN-GN"].paper["Baxter (~1200 configurations)"]["acc"] == 67.7
     assert t5["MLP-GrMPN-GAT"].model_params == {"node_inputs": "config", "node_encoder": "mlp", "pos_dim": 7}

@@ -111,8 +111,8 @@ def summary_markdown(results_text: str) -> str:
              "Succ: its greedy walk reaches the goal within the excess-cost threshold. Per table of the paper, "
              "the best GrMPN row (highest Acc) in one column, the paper's beside ours of the same architectures "
              "(GrMPN-GAT, GrMPN-GN), then GrMPN-BF (ours: value iteration over learned edge costs); Table 4 three "
-             "times, our three roadmap kinds, each against the paper's one. Written by `grmpn reproduce --collect` from the "
-             "tables of docs/results.md.", "",
+             "times, our three roadmap kinds, each against the paper's one. Written by `grmpn reproduce --collect` "
+             "from the tables of docs/results.md.", "",
              "| paper | task (test graphs) | paper's best GrMPN | Acc | Succ | our best GrMPN | Acc | Succ "
              "| GrMPN-BF (ours) Acc | Succ |",
              "|---|---|---|---|---|---|---|---|---|---|"]

@@ -3,10 +3,11 @@
 Table 4 (2D navigation on PRM roadmaps) evaluates every model on the 200- and 500-configuration
 test sets (``test_sets`` of the preset; k = 20 and k = 40), scoring every reachable node as in the
 other tables, on PRM* roadmaps, on LaValle's basic PRM (forest roadmaps, rows labelled "(basic PRM)") and
-on OMPL PRM's default of 10 nearest neighbours (rows labelled "(PRM, 10 nearest)"; :data:`ROADMAPS`). Ours-only columns score the nodes of the one Dijkstra path between a
-random start and goal that labels each roadmap (Acc on them, Succ and Diff rolled out from them), and
-on 500 nodes choose k per test set (:func:`torchrl_grmpn.modules.steps.suggest_steps`). Its ``-T`` rows are
-Table 7's Tree-like models (``train_from``) evaluated zero-shot. Table 5 (Baxter) varies GrMPN's
+on OMPL PRM's default of 10 nearest neighbours (rows labelled "(PRM, 10 nearest)"; :data:`ROADMAPS`).
+Ours-only columns score the nodes of the one Dijkstra path between a random start and goal that labels
+each roadmap (Acc on them, Succ and Diff rolled out from them), and on 500 nodes choose k per test set
+(:func:`torchrl_grmpn.modules.steps.suggest_steps`). Its ``-T`` rows are Table 7's Tree-like models
+(``train_from``) evaluated zero-shot. Table 5 (Baxter) varies GrMPN's
 node encoder over the 7-joint chain (MLP, GCN, GN). The paper prints "GCN-GrMPN-GAT" twice in Table 5; the second is
 the GN-core row and is labelled ``GCN-GrMPN-GN`` here.
 
