@@ -9,6 +9,7 @@ from typing import NamedTuple
 
 from torchrl_grmpn.data.atomic import write_text_atomic
 from torchrl_grmpn.report.paper.results import results_markdown, table_cells
+from torchrl_grmpn.report.paper.tables import ROADMAPS
 
 __all__ = ["summary_markdown", "summary_block", "write_summary", "read_summary_block", "SUMMARY", "SUMMARY_MARKER",
            "SummaryLine"]
@@ -29,18 +30,23 @@ class SummaryLine(NamedTuple):
     paper_label: str = ""  # a suffix the paper's row names lack (ours only: the roadmap kind)
 
 
-#: one line per table of the paper (Table 4 three times: our three roadmap kinds, each against the paper's one);
-#: each on the column a newcomer asks about first (the largest maze; the 100-node or 200-configuration test)
+def _roadmap_line(suffix: str, task: str) -> SummaryLine:
+    """Table 4's line for one roadmap kind (:data:`~torchrl_grmpn.report.paper.tables.ROADMAPS`): its rows are those
+    labelled with its suffix; the kind without one takes the rows no other kind's suffix labels."""
+    others = "|".join(re.escape(r.label_suffix) for r in ROADMAPS if r.label_suffix)
+    if suffix:
+        return SummaryLine("table4", "200 configurations", f"{task}, 200 configurations", include=re.escape(suffix),
+                           paper_label=suffix)
+    return SummaryLine("table4", "200 configurations", f"{task}, 200 configurations", exclude=others or None)
+
+
+#: one line per table of the paper (Table 4 once per roadmap kind, each against the paper's one); each on the
+#: column a newcomer asks about first (the largest maze; the 100-node or 200-configuration test)
 SUMMARY = (
     SummaryLine("table1", "20x20", "2D mazes, 20×20"),
     SummaryLine("table2", "Dense (100 nodes)", "Dense irregular graphs, 100 nodes"),
     SummaryLine("table3", "Sparse (100 nodes)", "Sparse irregular graphs, 100 nodes"),
-    SummaryLine("table4", "200 configurations", "2D PRM* roadmaps, 200 configurations",
-                exclude=r"\((basic PRM|PRM, 10 nearest)\)"),
-    SummaryLine("table4", "200 configurations", "2D basic-PRM roadmaps (forests), 200 configurations",
-                include=r"\(basic PRM\)", paper_label=" (basic PRM)"),
-    SummaryLine("table4", "200 configurations", "2D PRM roadmaps, 10 nearest (OMPL's default), 200 configurations",
-                include=r"\(PRM, 10 nearest\)", paper_label=" (PRM, 10 nearest)"),
+    *(_roadmap_line(r.label_suffix, r.task) for r in ROADMAPS),
     SummaryLine("table5", "Baxter (~1200 configurations)", "7-DoF Baxter arm, ~1200 configurations"),
     SummaryLine("table7", "Tree-like (150 nodes)", "Tree-like graphs, 150 nodes (trained on 50)"),
 )
@@ -110,8 +116,8 @@ def summary_markdown(results_text: str) -> str:
     lines = ["Rates in %. Acc: the planner's move is optimal, over every reachable node of every test graph. "
              "Succ: its greedy walk reaches the goal within the excess-cost threshold. Per table of the paper, "
              "the best GrMPN row (highest Acc) in one column, the paper's beside ours of the same architectures "
-             "(GrMPN-GAT, GrMPN-GN), then GrMPN-BF (ours: value iteration over learned edge costs); Table 4 three "
-             "times, our three roadmap kinds, each against the paper's one. Written by `grmpn reproduce --collect` "
+             "(GrMPN-GAT, GrMPN-GN), then GrMPN-BF (ours: value iteration over learned edge costs); Table 4 once per "
+             "roadmap kind of ours, each against the paper's one. Written by `grmpn reproduce --collect` "
              "from the tables of docs/results.md.", "",
              "| paper | task (test graphs) | paper's best GrMPN | Acc | Succ | our best GrMPN | Acc | Succ "
              "| GrMPN-BF (ours) Acc | Succ |",

@@ -99,15 +99,18 @@ class Roadmap(NamedTuple):
     trained_suffix: str  # preset suffix of a row trained on these roadmaps
     zero_shot_suffix: str  # preset suffix of a -T row (Table 7's model evaluated on these roadmaps)
     value_ranks_moves: bool  # Row.value_ranks_moves of the rows trained on these roadmaps
+    task: str  # what these roadmaps are, for a reader (the summary table's line)
 
 
 #: Table 4's roadmaps. The paper's "standard PRM" has no stated connection rule; every row runs on PRM* (every
 #: free edge to the k nearest), on LaValle's basic PRM (joins across components only: forest roadmaps, one
 #: path per pair, so a value readout is exact) and on OMPL PRM's default rule (every free edge to the 10
 #: nearest), the same scenes and milestones (docs/design.md)
-ROADMAPS = (Roadmap("", "", "_prm2d", "_t", value_ranks_moves=False),
-            Roadmap(" (basic PRM)", "_forest", "_forest", "_t_forest", value_ranks_moves=True),
-            Roadmap(" (PRM, 10 nearest)", "_k10", "_k10", "_t_k10", value_ranks_moves=False))
+ROADMAPS = (Roadmap("", "", "_prm2d", "_t", value_ranks_moves=False, task="2D PRM* roadmaps"),
+            Roadmap(" (basic PRM)", "_forest", "_forest", "_t_forest", value_ranks_moves=True,
+                    task="2D basic-PRM roadmaps (forests)"),
+            Roadmap(" (PRM, 10 nearest)", "_k10", "_k10", "_t_k10", value_ranks_moves=False,
+                    task="2D PRM roadmaps, 10 nearest (OMPL's default)"))
 
 
 def _table4() -> list[Row]:
