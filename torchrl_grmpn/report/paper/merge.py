@@ -5,6 +5,7 @@ replaces the section between its markers, atomically.
 from __future__ import annotations
 
 import pathlib
+from collections.abc import Sequence
 
 from torchrl_grmpn.data.atomic import write_text_atomic
 from torchrl_grmpn.report.paper.results import results_markdown, table_cells
@@ -14,13 +15,13 @@ __all__ = ["previous_results", "write_results"]
 
 def write_results(
     results: str | pathlib.Path, table: str, done: dict, *, quick: bool = False, only_done: bool = False,
-    root: str = "runs", keep_previous: bool = True, figure: str | None = None,
+    root: str = "runs", keep_previous: bool = True, figures: Sequence[tuple[str, str]] = (),
 ) -> pathlib.Path:
     """Replace (or append) ``table``'s section of the markdown file ``results``, atomically.
 
     With ``keep_previous``, a row that has no result in ``done`` keeps the cells and protocol line that
-    the section being replaced shows for it (see :func:`previous_results`). ``figure`` (a path relative to
-    ``results``) is the rows' learning curves, shown after the protocol table.
+    the section being replaced shows for it (see :func:`previous_results`). ``figures`` (``(caption, path
+    relative to results)`` pairs) are the rows' learning curves, shown after the protocol table.
     """
     path = pathlib.Path(results)
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -29,7 +30,7 @@ def write_results(
     parts = old.split(marker)
     previous = previous_results(parts[1]) if keep_previous and len(parts) > 2 else None
     section = results_markdown(table, done, quick=quick, only_done=only_done, root=root, previous=previous,
-                               figure=figure)
+                               figures=figures)
     text = parts[0].rstrip() + "\n\n" + marker + "\n" + section + "\n" + marker + (parts[2] if len(parts) > 2 else "\n")
     return write_text_atomic(path, text)
 

@@ -30,18 +30,18 @@ from __future__ import annotations
 
 import json
 import logging
-import os
 import pathlib
 import re
 
 from omegaconf import OmegaConf
 
 from torchrl_grmpn.data.manifest import sha256_file
+from torchrl_grmpn.report.paper.curves import CURVES_TABLES, curves_figures
 from torchrl_grmpn.report.paper.merge import write_results
 from torchrl_grmpn.report.paper.runs import find_row, finished_run, row_config, selected_checkpoint, selected_model
 from torchrl_grmpn.report.paper.summary import write_summary
 from torchrl_grmpn.report.paper.tables import Row, rows
-from torchrl_grmpn.report.plots.figures import rows_learning_curves, write_run_curves
+from torchrl_grmpn.report.plots.figures import write_run_curves
 from torchrl_grmpn.trainers.run import run_training, write_json
 from torchrl_grmpn.trainers.testsets import evaluate_test_sets
 
@@ -153,34 +153,12 @@ def reproduce(
             log.warning("row %s failed: %s", row.preset, e)
             done[row.preset] = {"error": f"{type(e).__name__}: {e}"}
     if results:
-        figure = _curves_figure(table, done, kw, results) if table in CURVES_TABLES else None
+        figures = curves_figures(table, done, kw, results) if table in CURVES_TABLES else []
         write_results(results, table, done, quick=quick, only_done=only_done, root=root,
-                      keep_previous=keep_previous, figure=figure)
+                      keep_previous=keep_previous, figures=figures)
         readme = default_readme(results) if readme == "auto" else readme
         write_summary(results, *([readme] if readme else []))
     return done
-
-
-#: tables whose section shows the learning curves of its rows run here (``<results dir>/figures/<table>_curves.png``)
-CURVES_TABLES = ("table4", "table5")
-
-
-def _curves_figure(table: str, done: dict, kw: dict, results: str | pathlib.Path) -> str | None:
-    """Draw the learning curves of ``done``'s rows that have a CSV log here; the figure's path relative to
-    ``results`` (``None`` when no row has one)."""
-
-    logs = {}
-    for row in rows(table):
-        if row.preset in done and "error" not in done[row.preset]:
-            t = row_config(row, **kw).trainer
-            log_dir = pathlib.Path(str(t.log_dir)) / str(t.exp_name)
-            if log_dir.is_dir():
-                logs[row.label] = log_dir
-    if not logs:
-        return None
-    out = pathlib.Path(results).parent / "figures" / f"{table}{'_quick' if kw.get('quick') else ''}_curves.png"
-    rows_learning_curves(logs, out)
-    return os.path.relpath(out, pathlib.Path(results).parent)
 
 
 def default_readme(results: str | pathlib.Path) -> pathlib.Path | None:

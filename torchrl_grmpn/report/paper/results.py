@@ -7,6 +7,8 @@ sections back into the summary table of README.md.
 """
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 from torchrl_grmpn.report.paper.runs import find_row, row_config, run_changes
 from torchrl_grmpn.report.paper.tables import Row, columns, rows
 
@@ -194,15 +196,16 @@ def _below_paper(table_lines: list[str]) -> str:
 
 def results_markdown(
     table: str, done: dict, *, quick: bool = False, only_done: bool = False, root: str = "runs",
-    previous: dict | None = None, figure: str | None = None,
+    previous: dict | None = None, figures: Sequence[tuple[str, str]] = (),
 ) -> str:
     """The markdown section of ``table``: every row, the paper's numbers beside ours, and the protocol.
 
     ``previous`` (from :func:`previous_results`) fills in the rows that have no result in ``done``. Their
     status is the one written then; it is not checked against the presets again. ``root`` is where the
     runs are, for the status column (which presets changed since a run, which zero-shot sources were
-    retrained). ``figure``: the path of the rows' learning curves (validation Acc and training loss against
-    optimizer updates), linked after the protocol table.
+    retrained). ``figures``: ``(caption, path)`` of each figure of the rows' learning curves (validation Acc and
+    training loss against optimizer updates; :func:`~torchrl_grmpn.report.paper.curves.curves_figures`), linked
+    after the protocol table.
 
     Rates are percentages; "ours Diff" uses the GrMPN convention (total excess over successes,
     the original code's), and a column gives ours under GVIN's (mean excess over successes); another
@@ -304,7 +307,10 @@ def results_markdown(
             f"{k} | {p.get('seed', '-')} | {wall} |"
         )
     lines += ["", "Model selection: the best validation Acc; the test sets are never used for selection."]
-    if figure:
-        lines += ["", "Learning curves of the rows run on this machine (validation Acc and training loss against "
-                  "optimizer updates):", "", f"![{table} learning curves]({figure})"]
+    if figures:
+        lines += ["", "Learning curves of the rows trained for this table (validation Acc and training loss against "
+                  "optimizer updates):"]
+        for caption, figure in figures:
+            lines += ["", *([f"{caption}:", ""] if caption else []),
+                      f"![{table} learning curves{', ' + caption if caption else ''}]({figure})"]
     return "\n".join(lines)

@@ -27,7 +27,7 @@ from torchrl_grmpn.report.paper.recipes import (BAXTER_BUDGET, BAXTER_LOSS, BAXT
                                                 ROADMAP_BUDGET, SMALL_GRAPH_RECIPE, SOFT_TARGETS, T1_BUDGET,
                                                 steps_range_entries)
 
-__all__ = ["Row", "TABLES", "BELLMAN_LABEL", "Roadmap", "ROADMAPS", "rows", "columns"]
+__all__ = ["Row", "TABLES", "BELLMAN_LABEL", "Roadmap", "ROADMAPS", "roadmap_of", "rows", "columns"]
 
 @dataclass(frozen=True)
 class Row:
@@ -111,6 +111,19 @@ ROADMAPS = (Roadmap("", "", "_prm2d", "_t", value_ranks_moves=False, task="2D PR
                     task="2D basic-PRM roadmaps (forests)"),
             Roadmap(" (PRM, 10 nearest)", "_k10", "_k10", "_t_k10", value_ranks_moves=False,
                     task="2D PRM roadmaps, 10 nearest (OMPL's default)"))
+
+
+def roadmap_of(row: Row) -> Roadmap:
+    """The roadmap kind of a Table 4 row: the kind whose label suffix ends the row's label, PRM* for the others.
+
+    Examples:
+        >>> [roadmap_of(r).env_suffix for r in rows("table4") if r.label.startswith("GrMPN-GAT-T")]
+        ['', '_forest', '_k10']
+    """
+    if row.table != "table4":
+        raise ValueError(f"row must be a Table 4 row, got one of {row.table!r} ({row.label!r})")
+    labelled = [kind for kind in ROADMAPS if kind.label_suffix and row.label.endswith(kind.label_suffix)]
+    return labelled[0] if labelled else next(kind for kind in ROADMAPS if not kind.label_suffix)
 
 
 def _table4() -> list[Row]:
