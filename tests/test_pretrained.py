@@ -20,7 +20,8 @@ def test_index_lists_every_shipped_checkpoint():
     index = json.loads((PRETRAINED_DIR / "index.json").read_text()) if names else {}
     assert sorted(index) == names
     for entry in index.values():
-        assert entry["trained_by"].startswith(("grmpn train trainer=", "python -m torchrl_grmpn.trainers.generalist", "grmpn generalist"))
+        assert entry["trained_by"].startswith(("grmpn train trainer=", "python -m torchrl_grmpn.trainers.generalist",
+                                               "grmpn generalist"))
 
 
 @pytest.mark.parametrize("name", [n for n in tg.list_pretrained() if "maze" in n])

@@ -237,7 +237,9 @@ def build_model(model: Mapping[str, Any]) -> nn.Module:
     return instantiate(dict(model), _convert_="all")
 
 
-def load_model(path: str | os.PathLike, *, strict: bool = True, expected: type | tuple[type, ...] | None = None) -> nn.Module:
+def load_model(
+    path: str | os.PathLike, *, strict: bool = True, expected: type | tuple[type, ...] | None = None
+) -> nn.Module:
     """Rebuild the model stored at ``path``, load its weights, and return it in eval mode.
 
     Args:
@@ -255,13 +257,15 @@ def load_model(path: str | os.PathLike, *, strict: bool = True, expected: type |
     payload = read_model_file(path)
     spec = payload["model"]
     if not spec:
-        raise CheckpointError(f"{str(path)!r} stores weights without a model config; build the model and load 'state_dict'")
+        raise CheckpointError(f"{str(path)!r} stores weights without a model config; "
+                              "build the model and load 'state_dict'")
     if not isinstance(spec, Mapping) or "_target_" not in spec:
         raise CheckpointError(f"{str(path)!r} stores a model config without '_target_'")
     try:
         net = build_model(spec)
     except Exception as err:
-        raise CheckpointError(f"{str(path)!r}: cannot build the model it names ({spec.get('_target_')}): {err}") from err
+        raise CheckpointError(f"{str(path)!r}: cannot build the model it names "
+                              f"({spec.get('_target_')}): {err}") from err
     if expected is not None and not isinstance(net, expected):
         names = [c.__name__ for c in (expected if isinstance(expected, tuple) else (expected,))]
         raise CheckpointError(

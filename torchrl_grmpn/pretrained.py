@@ -3,8 +3,8 @@
 Each checkpoint is a small :func:`~torchrl_grmpn.checkpoints.save_model` file
 ``torchrl_grmpn/pretrained/<name>.pt`` (weights + the model config), loaded with
 ``torch.load(weights_only=True)``, which carries the checksum of its content: a damaged copy is
-refused with a :class:`~torchrl_grmpn.checkpoints.CheckpointError` that names it. ``grmpn reproduce`` writes the rows' best models, and
-``grmpn ship NAME PRESET`` ships one: it copies the model here and writes its
+refused with a :class:`~torchrl_grmpn.checkpoints.CheckpointError` that names it. ``grmpn reproduce`` writes the
+rows' best models, and ``grmpn ship NAME PRESET`` ships one: it copies the model here and writes its
 entry in ``pretrained/index.json``, refusing a run that its preset no longer matches. The index says
 where each checkpoint came from. Its ``steps`` entry, when present, is the number of processing steps
 the model was validated and tested at (a model trained over a range of k, see

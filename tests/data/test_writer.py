@@ -46,7 +46,8 @@ def test_manifest_and_layout(tmp_path):
 
 def test_train_unique_against_val_and_test(tmp_path):
     # tiny mazes without decimation freedom collide often: 5x5 with decimation 0 -> few distinct mazes
-    path = tg.data.generate("maze", tmp_path / "u", splits={"train": 30, "test": 5}, size=5, decimation=0.0, progress=False)
+    path = tg.data.generate("maze", tmp_path / "u", splits={"train": 30, "test": 5}, size=5, decimation=0.0,
+                            progress=False)
     ds = tg.data.load(path)
     test = {bytes(x.numpy().tobytes()) for x in ds.split("test")[:]["lattice", "free"]}
     train = [bytes(x.numpy().tobytes()) for x in ds.split("train")[:]["lattice", "free"]]

@@ -82,7 +82,8 @@ def test_range_readings_are_exact_and_capped():
 
 def test_rays_hit_a_disc_and_a_rotated_box_by_hand():
     disc = _scene([[0.5, 0.5, 0.1, 0.1, 0.0]], [DISC])
-    np.testing.assert_allclose(range_readings(np.array([[0.2, 0.5]]), disc, 4, 1.0)[0], [0.2, 1.0, 1.0, 1.0], atol=1e-12)
+    np.testing.assert_allclose(range_readings(np.array([[0.2, 0.5]]), disc, 4, 1.0)[0], [0.2, 1.0, 1.0, 1.0],
+                               atol=1e-12)
     diamond = _scene([[0.5, 0.5, 0.1, 0.1, math.pi / 4]], [BOX])  # a square turned 45 degrees
     got = range_readings(np.array([[0.1, 0.5]]), diamond, 4, 1.0)[0]
     np.testing.assert_allclose(got, [0.4 - 0.1 * math.sqrt(2), 1.0, 1.0, 1.0], atol=1e-12)

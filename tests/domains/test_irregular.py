@@ -42,7 +42,8 @@ def test_edges_symmetric_with_euclidean_cost():
 
 
 def test_expert_agrees_with_networkx():
-    samples = [irregular(np.random.default_rng(i), num_nodes=n, kind=k) for i, (n, k) in enumerate([(30, "dense"), (50, "sparse"), (40, "tree")])]
+    samples = [irregular(np.random.default_rng(i), num_nodes=n, kind=k)
+               for i, (n, k) in enumerate([(30, "dense"), (50, "sparse"), (40, "tree")])]
     td = collate(samples)
     for b, s in enumerate(samples):
         G = nx.Graph()

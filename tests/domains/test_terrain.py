@@ -177,7 +177,8 @@ def test_map_figure_of_a_labelled_batch_scores_each_route_in_hiking_time():
     labels = [t.get_text() for t in ax.get_legend().get_texts()]
     assert any(lab.startswith("naive") for lab in labels) and any(lab.startswith("learned") for lab in labels)
     routes = draw_routes(ax, np.zeros((25, 2)), terrain_sample(z, 10.0, goal=14), 10, learned=[10, 11, 12, 13, 14])
-    assert routes["learned_cost"] == pytest.approx(routes["naive_cost"]) and routes["optimal_cost"] < routes["naive_cost"]
+    assert (routes["learned_cost"] == pytest.approx(routes["naive_cost"])
+            and routes["optimal_cost"] < routes["naive_cost"])
     plt.close(ax.figure)
 
 
@@ -189,7 +190,8 @@ def test_terrain_routes_refuse_a_start_off_the_map():
 
 
 @pytest.mark.parametrize("name, params, features", [("terrain", {"size": 6}, 1), ("terrain_types", {"size": 6}, 3),
-                                                    ("prm2d_clearance", {"num_nodes": 30}, 8), ("swamp", {"num_nodes": 12}, 0)])
+                                                    ("prm2d_clearance", {"num_nodes": 30}, 8),
+                                                    ("swamp", {"num_nodes": 12}, 0)])
 def test_every_hidden_cost_generator_writes_a_dataset_with_its_expert_cost(tmp_path, name, params, features):
     import torchrl_grmpn as tg
 

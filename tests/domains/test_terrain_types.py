@@ -83,7 +83,8 @@ def test_a_patch_range_draws_each_maps_patch_size():
     counts = [len(np.unique(type_map(np.random.default_rng(seed), 30, patch_area=(4, 400)))) for seed in range(40)]
     assert min(counts) <= 2 and max(counts) == 5
     same = type_map(np.random.default_rng(3), 12, patch_area=(24, 24))
-    np.testing.assert_array_equal(same, type_map(np.random.default_rng(3), 12, patch_area=24))   # a point range is the number
+    # a point range is the number
+    np.testing.assert_array_equal(same, type_map(np.random.default_rng(3), 12, patch_area=24))
     np.testing.assert_array_equal(type_map(np.random.default_rng(3), 12, patch_area=(8, 96)),
                                   type_map(np.random.default_rng(3), 12, patch_area=[8, 96]))
 

@@ -46,7 +46,8 @@ def test_hide_expert_removes_labels_and_keeps_specs():
 
 
 def test_planner_transform_specs_and_outputs():
-    env = TransformedEnv(_env(), Compose(ActionMask(), StepCounter(8), tg.envs.PlannerTransform(_goal_distance_planner())))
+    env = TransformedEnv(_env(), Compose(ActionMask(), StepCounter(8),
+                                         tg.envs.PlannerTransform(_goal_distance_planner())))
     check_env_specs(env)
     td = env.reset()
     value, logits = td["planner", "value"], td["planner", "logits"]

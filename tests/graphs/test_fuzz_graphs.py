@@ -296,8 +296,10 @@ def _builder_cases(spec):
         ("G", lambda: tg.graphs.from_networkx({0: [1]}, goal=0)),
         ("adjacency", lambda: tg.graphs.from_scipy(A.toarray(), goal=0)),
         ("adjacency", lambda: tg.graphs.from_scipy(sp.coo_matrix((n, n + 1)), goal=0)),
-        ("adjacency", lambda: tg.graphs.from_scipy(sp.coo_matrix((-A.data - 1.0, (A.row, A.col)), shape=A.shape), goal=0)),
-        ("adjacency", lambda: tg.graphs.from_scipy(sp.coo_matrix((A.data * np.nan, (A.row, A.col)), shape=A.shape), goal=0)),
+        ("adjacency", lambda: tg.graphs.from_scipy(
+            sp.coo_matrix((-A.data - 1.0, (A.row, A.col)), shape=A.shape), goal=0)),
+        ("adjacency", lambda: tg.graphs.from_scipy(
+            sp.coo_matrix((A.data * np.nan, (A.row, A.col)), shape=A.shape), goal=0)),
         ("pos", lambda: tg.graphs.from_scipy(A, goal=0, use_weights=False)),
         ("goal", lambda: tg.graphs.from_scipy(A, goal=n)),
     ]

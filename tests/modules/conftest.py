@@ -25,7 +25,8 @@ def random_graph(rng: np.random.Generator, n: int, k: int = 3):
 
 def random_batch(seed: int, num: int, n: int = 12, k: int = 3):
     rng = np.random.default_rng(seed)
-    return tg.graphs.with_expert(tg.graphs.stack([random_graph(rng, n + int(rng.integers(0, 4)), k) for _ in range(num)]))
+    return tg.graphs.with_expert(tg.graphs.stack([random_graph(rng, n + int(rng.integers(0, 4)), k)
+                                                  for _ in range(num)]))
 
 
 def lattice_graph(free: np.ndarray, goal_cell: tuple[int, int] | None = None, rng=None):

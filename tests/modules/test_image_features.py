@@ -65,11 +65,12 @@ def test_features_change_the_forward_exactly_when_given(name):
     gb = _with_x(lattice_batch(1, 3), 2)
     first, first_plain = getattr(feat.module, FIRST[name]), getattr(plain.module, FIRST[name])
     with torch.no_grad():  # the same weights on [free, goal], none on the features: the same planner
-        feat.module.load_state_dict({k: v for k, v in plain.module.state_dict().items() if not k.startswith(FIRST[name] + ".weight")},
-                                    strict=False)
+        feat.module.load_state_dict({k: v for k, v in plain.module.state_dict().items()
+                                     if not k.startswith(FIRST[name] + ".weight")}, strict=False)
         first.weight.zero_()
         first.weight[:, :2] = first_plain.weight
-        torch.testing.assert_close(feat(gb.clone())["step_logits"], plain(gb.clone())["step_logits"], rtol=1e-5, atol=1e-5)
+        torch.testing.assert_close(feat(gb.clone())["step_logits"], plain(gb.clone())["step_logits"],
+                                   rtol=1e-5, atol=1e-5)
         first.weight[:, 2:] = torch.randn_like(first.weight[:, 2:])
         out = feat(gb.clone())["logits"]
         assert not torch.allclose(out, plain(gb.clone())["logits"])

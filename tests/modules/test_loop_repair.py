@@ -112,7 +112,8 @@ def test_planners_repair_on_request_with_and_without_anytime_and_the_repair_is_a
         assert torch.equal(out[K.LOGITS], out[K.STEP_LOGITS][:, -1])
     # a post-process: the same steps, and the unrepaired outputs wherever the walk arrived
     with torch.no_grad():
-        out, plain = net(gb.clone(), steps="auto", anytime=True, repair_loops=True), net(gb.clone(), steps="auto", anytime=True)
+        out, plain = (net(gb.clone(), steps="auto", anytime=True, repair_loops=True),
+                      net(gb.clone(), steps="auto", anytime=True))
     arrived = _arrives(gb, plain[K.LOGITS])
     assert out[K.STEP_LOGITS].shape == plain[K.STEP_LOGITS].shape and not arrived[reach].all()
     assert torch.equal(out[K.LOGITS][arrived], plain[K.LOGITS][arrived])

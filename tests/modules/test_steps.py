@@ -68,7 +68,8 @@ def test_warmup_returns_the_steps_after_it_without_gradient_through_it(name, gra
     late_trained, full_trained = trained(late), trained(full)
     assert late_trained <= full_trained
     assert all(n.startswith(("module.h0.", "module.c0.")) for n in full_trained - late_trained)
-    assert any(n.startswith(("module.encode_node.", "module.kernel.", "module.h.", "module.eta.")) for n in late_trained)
+    assert any(n.startswith(("module.encode_node.", "module.kernel.", "module.h.", "module.eta."))
+               for n in late_trained)
 
 
 def test_auto_steps_cover_the_hop_count_of_a_path():

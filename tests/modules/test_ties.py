@@ -51,7 +51,8 @@ def test_the_hand_built_case_loops_under_the_lowest_slot_rule_and_not_under_grmp
     old = _lowest_slot_logits(gb)
     assert greedy_loops(old, gb)[0, [1, 2]].all()  # 1 -> 2 -> 1: both moves optimal
     m_old = tg.metrics.evaluate(old, gb, threshold=0.1)
-    assert _plain_acc(old, gb) == 1.0 and m_old["acc"] == pytest.approx(1 / 3) and m_old["loops"] == 1.0  # 0 walks into it
+    assert (_plain_acc(old, gb) == 1.0 and m_old["acc"] == pytest.approx(1 / 3)
+            and m_old["loops"] == 1.0)  # 0 walks into it
     for net in (tg.modules.BellmanGrMPN(), tg.load_pretrained("grmpn-bf-general")):
         m = tg.metrics.evaluate(net, gb, threshold=0.1, steps="auto")
         assert m["succ"] == 1.0 and m["loops"] == 0.0 and m["acc"] == 1.0, m
@@ -63,7 +64,8 @@ def test_grmpn_bf_reaches_the_goal_from_every_node_on_tie_graphs(name):
     assert bool((gb.get(K.EDGE_COST)[gb.get(K.NBR_MASK)] == 0).any())
     assert bool(greedy_loops(_lowest_slot_logits(gb), gb).any())  # the old rule circles on these graphs
     torch.manual_seed(0)
-    nets = {"given": tg.modules.BellmanGrMPN(pos_dim=2), "random": tg.modules.BellmanGrMPN(pos_dim=2, cost_init="random"),
+    nets = {"given": tg.modules.BellmanGrMPN(pos_dim=2),
+            "random": tg.modules.BellmanGrMPN(pos_dim=2, cost_init="random"),
             "shipped": tg.load_pretrained("grmpn-bf-general")}
     for label, net in nets.items():
         with torch.no_grad():
@@ -103,9 +105,10 @@ def test_the_keeper_keeps_progress_when_a_merge_closes_a_zero_cost_cycle():
 
 
 def test_units_survive_zero_and_denormal_mean_costs():
-    tiny = tg.graphs.from_edge_list([[0, 0], [0, 2], [1, 3]], 4, cost=[0.0, 1.2e-38, 0.0], pos=[[0.0], [0.0], [1.0], [1.0]],
-                                    goal=0, directed=False)
-    zero = tg.graphs.from_edge_list([[0, 1], [1, 2]], cost=[0.0, 0.0], pos=[[0.0], [0.0], [0.0]], goal=2, directed=False)
+    tiny = tg.graphs.from_edge_list([[0, 0], [0, 2], [1, 3]], 4, cost=[0.0, 1.2e-38, 0.0],
+                                    pos=[[0.0], [0.0], [1.0], [1.0]], goal=0, directed=False)
+    zero = tg.graphs.from_edge_list([[0, 1], [1, 2]], cost=[0.0, 0.0], pos=[[0.0], [0.0], [0.0]], goal=2,
+                                    directed=False)
     for gb in (tiny, zero):
         unit = tg.modules.ops.mean_edge_cost(gb.get(K.EDGE_COST), gb.get(K.NBR_MASK))
         assert torch.isfinite(unit).all() and (unit >= tg.modules.ops.MIN_UNIT).all()
@@ -125,7 +128,8 @@ def test_grmpn_bf_greedy_policy_is_acyclic_at_its_fixed_point(examples):
     never circles and reaches the goal from every node that can reach it; so does, after t steps, the walk
     from every node that a path of at most t hops joins to the goal (the nodes Bellman-Ford has reached)."""
     torch.manual_seed(0)
-    nets = {d: {init: tg.modules.BellmanGrMPN(hidden=8, pos_dim=d, cost_init=init).eval() for init in ("given", "random")}
+    nets = {d: {init: tg.modules.BellmanGrMPN(hidden=8, pos_dim=d, cost_init=init).eval()
+                for init in ("given", "random")}
             for d in (1, 2)}
 
     @fuzz_settings(examples)
@@ -150,7 +154,8 @@ def test_grmpn_bf_greedy_policy_is_acyclic_at_its_fixed_point(examples):
 
 def test_plan_never_returns_a_circling_walk_and_falls_back_only_when_asked(caplog):
     g = nx.Graph()
-    g.add_nodes_from([(0, {"pos": (0.0, 0.0)}), (1, {"pos": (1.0, 0.0)}), (2, {"pos": (1.0, 0.0)}), (3, {"pos": (2.0, 0.0)})])
+    g.add_nodes_from([(0, {"pos": (0.0, 0.0)}), (1, {"pos": (1.0, 0.0)}), (2, {"pos": (1.0, 0.0)}),
+                      (3, {"pos": (2.0, 0.0)})])
     g.add_weighted_edges_from([(0, 1, 1.0), (1, 2, 0.0), (1, 3, 1.0), (2, 3, 1.0), (0, 2, 1.0)])
 
     def circling(td, **_):  # a planner whose moves are optimal and tie into 1 -> 2 -> 1

@@ -81,7 +81,8 @@ def test_horizon_mask_supervises_step_t_only_within_t_expert_hops():
     last = td[K.STEP_LOGITS][:, -1].detach().requires_grad_(True)
     probe = TensorDictModule(lambda a, b: (b, torch.stack([a, a, a, b], 1)), in_keys=["a", "b"],
                              out_keys=[K.LOGITS, K.STEP_LOGITS])
-    GrMPNImitationLoss(probe, nodes="all", horizon_mask=True)(gb.set("a", early).set("b", last))["loss_imitation"].backward()
+    probe_loss = GrMPNImitationLoss(probe, nodes="all", horizon_mask=True)
+    probe_loss(gb.set("a", early).set("b", last))["loss_imitation"].backward()
     early_grad, last_grad = early.grad.abs().sum(-1), last.grad.abs().sum(-1)
     assert (early_grad[mask & (hops <= 3)] > 0).all() and (early_grad[mask & (hops > 3)] == 0).all()
     assert (last_grad[mask & (hops <= 4)] > 0).all() and (last_grad[mask & (hops > 4)] == 0).all()
@@ -155,7 +156,8 @@ def test_train_steps_draws_each_calls_number_of_steps_from_the_range():
     assert net.steps == 3  # the planner's own k is left as it was
 
 
-@pytest.mark.parametrize("bad, err", [((0, 3), ValueError), ((4, 2), ValueError), (5, TypeError), (("a", 2), TypeError)])
+@pytest.mark.parametrize("bad, err", [((0, 3), ValueError), ((4, 2), ValueError), (5, TypeError),
+                                      (("a", 2), TypeError)])
 def test_train_steps_rejects_bad_ranges(bad, err):
     with pytest.raises(err, match="train_steps"):
         GrMPNImitationLoss(_net(), train_steps=bad)

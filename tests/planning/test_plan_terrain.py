@@ -1,4 +1,5 @@
-"""Planning a hike over a user's elevation map: the shipped terrain planner, its errors, and ``grmpn plan --elevation``."""
+"""Planning a hike over a user's elevation map: the shipped terrain planner, its errors, and
+``grmpn plan --elevation``."""
 from __future__ import annotations
 
 import subprocess
@@ -15,7 +16,8 @@ def _dem(size: int = 40, seed: int = 3) -> np.ndarray:
     """Two smooth hills and a valley: a map no generator of the package makes."""
     r, c = np.mgrid[0:size, 0:size] / size
     rng = np.random.default_rng(seed)
-    return (70 * np.exp(-((r - 0.35) ** 2 + (c - 0.5) ** 2) / 0.02) + 45 * np.exp(-((r - 0.7) ** 2 + (c - 0.3) ** 2) / 0.03)
+    return (70 * np.exp(-((r - 0.35) ** 2 + (c - 0.5) ** 2) / 0.02)
+            + 45 * np.exp(-((r - 0.7) ** 2 + (c - 0.3) ** 2) / 0.03)
             + 3 * rng.standard_normal((size, size)))
 
 

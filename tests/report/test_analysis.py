@@ -5,8 +5,8 @@ import pytest
 import torch
 
 import torchrl_grmpn as tg
-from torchrl_grmpn.report.experiments.analysis import (accuracy_by_gap, accuracy_by_hops, accuracy_under_scaling, hop_profile,
-                                          neighbour_gaps)
+from torchrl_grmpn.report.experiments.analysis import (accuracy_by_gap, accuracy_by_hops, accuracy_under_scaling,
+                                                       hop_profile, neighbour_gaps)
 
 
 def _path(n=8):

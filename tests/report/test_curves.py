@@ -39,7 +39,8 @@ def test_curves_are_stored_beside_the_figure_and_redrawn_without_the_run(tmp_pat
     (tmp_path / "docs" / "figures" / "table4_k10_curves.png").unlink()
     (tmp_path / "docs" / "figures" / "table4_curves.png").write_bytes(b"drawn earlier")  # a group never stored
     figures = curves_figures("table4", {}, kw, results)
-    assert figures == [(ROADMAPS[0].task, "figures/table4_curves.png"), (ROADMAPS[2].task, "figures/table4_k10_curves.png")]
+    assert figures == [(ROADMAPS[0].task, "figures/table4_curves.png"),
+                       (ROADMAPS[2].task, "figures/table4_k10_curves.png")]
     assert (tmp_path / "docs" / "figures" / "table4_k10_curves.png").stat().st_size > 1000
     # a run here replaces its stored curves; a failed row stores nothing
     _log(tmp_path, k10, kw, 0.7)

@@ -1,4 +1,5 @@
-"""The VIN and GPPN rows of the hidden-cost table: scored at the fixed k they were trained with, on test sets that exist."""
+"""The VIN and GPPN rows of the hidden-cost table: scored at the fixed k they were trained with, on test sets that
+exist."""
 from __future__ import annotations
 
 import pytest

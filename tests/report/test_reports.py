@@ -53,7 +53,7 @@ def test_value_maps_on_a_lattice(tmp_path):
 def test_table4_and_table5_presets_compose():
     cfg = compose(["trainer=t4_grmpn_gat_t"])
     assert cfg.env.name == "treelike50" and cfg.paper.train_from == "t7_grmpn_gat_treelike"
-    assert cfg.test_sets.prm2d_500.env == "prm2d_500" and cfg.test_sets.prm2d_500.steps == 40
+    assert cfg.test_sets.prm2d_500.env == "prm2d_500" and cfg.test_sets.prm2d_500.steps == 80
     cfg = compose(["trainer=t5_gn_grmpn_gn_baxter"])
     assert (cfg.env.name, cfg.model.variant, cfg.model.node_encoder, cfg.model.pos_dim, cfg.model.hidden) == (
         "baxter", "gn", "gn", 7, 32)

@@ -26,7 +26,8 @@ def test_quick_table1_writes_every_row_with_paper_beside_ours(tmp_path, capsys):
     assert lines["VIN-200"].startswith("| VIN-200 | 81.0 | not run | 86.9 | not run |")
     gat = lines["GrMPN-GAT-200"].split(" | ")
     assert gat[1] == "94.9" and gat[2] not in ("not run", "-") and 0 <= float(gat[2]) <= 100
-    metrics = json.loads((tmp_path / "runs" / "quick" / "table1" / "t1_grmpn_gat_200_maze12" / "metrics.json").read_text())
+    metrics = json.loads(
+        (tmp_path / "runs" / "quick" / "table1" / "t1_grmpn_gat_200_maze12" / "metrics.json").read_text())
     proto = metrics["protocol"]
     assert proto["epochs_run"] == 1 and proto["train_size"] == 8 and proto["supervision"].startswith("demonstration")
     assert "| t1_grmpn_gat_200_maze12 | done | 1 / 1 |" in text
@@ -86,7 +87,8 @@ def test_table4_and_5_rows_carry_the_papers_numbers_and_test_sets():
     assert t5["MLP-GrMPN-GAT"].hidden == 32
     # every Table 5 row: every node, soft targets, horizon-masked, tested anytime
     assert all(r.loss_nodes == "all" for r in t5.values())
-    assert t5["GN-GrMPN-GN"].loss_params == {"horizon_mask": True, "target_temperature": 0.05, "temperature_unit": "edge"}
+    assert t5["GN-GrMPN-GN"].loss_params == {"horizon_mask": True, "target_temperature": 0.05,
+                                             "temperature_unit": "edge"}
     assert t5["GN-GrMPN-GN"].trainer_params["test_anytime"] is True
 
 
@@ -100,8 +102,8 @@ def test_rows_trained_on_graphs_smaller_than_their_test_graphs_take_soft_targets
         assert "target_temperature" not in row.loss_params and "test_anytime" not in row.trainer_params
     # Table 7's steps range is kept beside the soft targets
     assert t7["GrMPN-GN"].loss_params["train_steps"] == [20, 40] and t7["GrMPN-GN"].trainer_params["eval_steps"] == 40
-    # the zero-shot rows evaluate Table 7's models anytime at k = 40 on both sizes; GVIN-T as before
-    assert t4["GrMPN-GAT-T"].test_sets["prm2d_200"] == {"env": "prm2d_200", "split": "test", "steps": 40,
+    # the zero-shot rows evaluate Table 7's models anytime at k = 80 on both sizes; GVIN-T as before
+    assert t4["GrMPN-GAT-T"].test_sets["prm2d_200"] == {"env": "prm2d_200", "split": "test", "steps": 80,
                                                        "anytime": True}
     assert t4["GVIN-T"].test_sets["prm2d_200"] == {"env": "prm2d_200", "split": "test", "steps": 200}
 

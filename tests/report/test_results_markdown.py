@@ -18,8 +18,8 @@ def test_results_markdown_both_diff_conventions_and_missing_rows():
     line = next(ln for ln in text.splitlines() if ln.startswith("| GrMPN-GAT |"))
     # Diff under both conventions, Succ under the GrMPN code's rule, Acc on the nodes without a near-tie ('-': a run
     # that did not record it)
-    assert line.startswith("| GrMPN-GAT | 82.2 | 90.00 | 84.4 | 80.00 | 0.164 | 0.2000 | 0.0500 | 85.00 | 95.00 | 62.3 |"
-                           " 70.00 |")
+    assert line.startswith("| GrMPN-GAT | 82.2 | 90.00 | 84.4 | 80.00 | 0.164 | 0.2000 | 0.0500 | 85.00 | 95.00 |"
+                           " 62.3 | 70.00 |")
     assert line.endswith("| 0.1000 | - | - |")
     assert "200 configurations Acc, no near-tie (ours)" in text
     assert "GrMPN-GAT, 200 configurations Succ 80.00 (paper 84.4; 85.00 under the GrMPN code's rule)" in text
@@ -50,12 +50,15 @@ def test_rows_without_a_run_keep_what_the_results_file_shows(tmp_path):
     results = tmp_path / "results.md"
     gat12, gat16 = "t1_grmpn_gat_200_maze12", "t1_grmpn_gat_200_maze16"
     proto = {"epochs_run": 3, "epochs_budget": 120, "patience": 120, "seed": 0}
-    write_results(results, "table1", {gat12: {"test": {"acc": 0.9, "succ": 0.8}, "protocol": proto}}, root=str(tmp_path))
+    write_results(results, "table1", {gat12: {"test": {"acc": 0.9, "succ": 0.8}, "protocol": proto}},
+                  root=str(tmp_path))
     # another machine, another row: the 12x12 cells and protocol line stay, the 16x16 ones are new
-    write_results(results, "table1", {gat16: {"test": {"acc": 0.7, "succ": 0.6}, "protocol": proto}}, root=str(tmp_path))
+    write_results(results, "table1", {gat16: {"test": {"acc": 0.7, "succ": 0.6}, "protocol": proto}},
+                  root=str(tmp_path))
     text = results.read_text()
     line = next(ln for ln in text.splitlines() if ln.startswith("| GrMPN-GAT-200 |"))
-    assert line.startswith("| GrMPN-GAT-200 | 94.9 | 90.00 | 94.92 | 80.00 | 95.72 | 70.00 | 95.74 | 60.00 | 95.67 | not run |")
+    assert line.startswith("| GrMPN-GAT-200 | 94.9 | 90.00 | 94.92 | 80.00 | 95.72 | 70.00 | 95.74 | 60.00 "
+                           "| 95.67 | not run |")
     assert f"| {gat12} | done | 3 / 120 |" in text and f"| {gat16} | done | 3 / 120 |" in text
     assert "1 of the 45 rows were kept" in text and text.count("<!-- table1 -->") == 2
     write_results(results, "table1", {}, root=str(tmp_path))  # both kept, the note written once

@@ -67,7 +67,8 @@ def test_targets_judge_each_checkpoint_as_it_is_shipped(monkeypatch):
                "converges": {"sets": {"knn2000": row((0.5, 1.0, 1.0, 1.0), (0.5, 1.0, 1.0, 1.0))}}}
     monkeypatch.setattr(scale, "_shipped_modes", lambda: {"drifts": "anytime", "converges": "raw"})
     lines = scale.targets_markdown(results).splitlines()
-    assert "as the planner is: largest drop 40.0 (`drifts`" in lines[-3] and lines[-3].endswith("missed by 39.5 points.")
+    assert ("as the planner is: largest drop 40.0 (`drifts`" in lines[-3]
+            and lines[-3].endswith("missed by 39.5 points."))
     assert "anytime: largest drop 0.0" in lines[-2] and lines[-2].endswith("met.")
     assert "as shipped" in lines[-1] and "largest drop 0.0" in lines[-1] and lines[-1].endswith("met.")
 

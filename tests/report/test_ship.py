@@ -77,6 +77,7 @@ def test_ship_takes_a_trainer_preset_of_no_table(tmp_path):
     entry = ship_pretrained("grmpn-bf-maze16", "scale_grmpn_bf_maze16", root=str(tmp_path / "runs"),
                             target=tmp_path / "pretrained")
     assert entry["anytime"] is False and entry["steps"] == "auto" and entry["env"] == "maze16_1000"
-    assert entry["test"]["test_demo"]["acc"] == 0.9999 and entry["trained_by"] == "grmpn train trainer=scale_grmpn_bf_maze16"
+    assert (entry["test"]["test_demo"]["acc"] == 0.9999
+            and entry["trained_by"] == "grmpn train trainer=scale_grmpn_bf_maze16")
     with pytest.raises(ValueError, match="no table row or trainer preset"):
         ship_pretrained("grmpn-x", "no_such_preset", root=str(tmp_path / "runs"))

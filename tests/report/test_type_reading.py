@@ -35,7 +35,8 @@ def test_belief_propagation_reads_far_better_than_a_cell_alone_and_checks_its_ar
     alone = (classify_cells(x).reshape(t.shape) != t).mean()
     read = tr.potts_belief_propagation(x, t.shape, noise=0.125)
     assert alone > 0.05 and (read != t).mean() < alone / 3
-    assert (tr.potts_belief_propagation(observe(np.random.default_rng(2), t, noise=1e-3), t.shape, noise=0.05) == t).all()
+    clean = observe(np.random.default_rng(2), t, noise=1e-3)
+    assert (tr.potts_belief_propagation(clean, t.shape, noise=0.05) == t).all()
     with pytest.raises(ValueError, match=r"x must have shape \[256, 3\]"):
         tr.potts_belief_propagation(x[:10], t.shape)
     with pytest.raises(ValueError, match="beta"):

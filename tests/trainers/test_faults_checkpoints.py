@@ -163,7 +163,8 @@ def test_format_1_files_without_a_checksum_still_load_and_upgrade(tmp_path):
     with zipfile.ZipFile(tmp_path / "v1.pt") as zf:
         info = next(i for i in zf.infolist() if i.filename.endswith("data/0"))
     off = info.header_offset  # the member's bytes start after its local header (name and padding)
-    start = off + 30 + int.from_bytes(data[off + 26:off + 28], "little") + int.from_bytes(data[off + 28:off + 30], "little")
+    start = (off + 30 + int.from_bytes(data[off + 26:off + 28], "little")
+             + int.from_bytes(data[off + 28:off + 30], "little"))
     data[start + 1] ^= 0x10
     (tmp_path / "v1-flipped.pt").write_bytes(bytes(data))
     with pytest.raises(CheckpointError, match="CRC-32"):

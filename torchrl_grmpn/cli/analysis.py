@@ -17,8 +17,9 @@ from torchrl_grmpn.trainers.imitation import as_graph_batch
 __all__ = ["main"]
 
 DESCRIPTION = ("Where a planner's Acc comes from: Acc by hops to the goal (hops), how close the runner-up moves are "
-               "(gaps), the Acc a value readout can reach (readout), Acc under a uniform length scaling (scale), and on "
-               "terrain-types maps how well the cells' types are read and what each reading costs a route (types).")
+               "(gaps), the Acc a value readout can reach (readout), Acc under a uniform length scaling (scale), "
+               "and on terrain-types maps how well the cells' types are read and what each reading costs a route "
+               "(types).")
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -31,7 +31,8 @@ def _profiled(root: str) -> dict:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """``grmpn reproduce deep [--only KEY ...] [--root runs] [--out JSON] [--results MD] [--figure PNG] [--collect]``."""
+    """``grmpn reproduce deep [--only KEY ...] [--root runs] [--out JSON] [--results MD] [--figure PNG]
+    [--collect]``."""
     p = command_parser("grmpn reproduce deep", "Train the remedies of the learned updates past their training size "
                        "that have no finished run (16x16 mazes, selected on 32x32 ones), score each zero-shot on "
                        "mazes up to 128x128 and Sparse graphs of 5,000 nodes at 0.5x to 4x the hop eccentricity and "

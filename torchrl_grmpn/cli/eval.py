@@ -15,7 +15,8 @@ __all__ = ["main"]
 
 def main(argv: Sequence[str]) -> int:
     """``grmpn eval --checkpoint model.pt --data data/maze16 [--split test]``: the metrics table."""
-    p = command_parser("grmpn eval", "Evaluate a model file (or a shipped checkpoint) on a dataset split: Acc, Succ, Diff.",
+    p = command_parser("grmpn eval", "Evaluate a model file (or a shipped checkpoint) on a dataset split: "
+                "Acc, Succ, Diff.",
                 ["grmpn eval --checkpoint grmpn-gat-maze16 --data data/maze16",
                  "grmpn eval --checkpoint runs/table1/t1_grmpn_gat_200_maze16/best.pt --data data/maze16 --steps 30",
                  "grmpn eval --checkpoint grmpn-gat-irregular-dense --data data/dense10 --threshold 0.1 --json"])

@@ -14,7 +14,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     """``grmpn generalist [--out DIR] [--recipe gat|bf] [--ship]``: train a generalist, or ship its selected model."""
     p = command_parser("grmpn generalist", "Train the generalist planner of a recipe on a mix of graph families "
                        "and sizes (resumable), or with --ship copy its selected model into the package.",
-                       ["grmpn generalist --out runs/generalist", "grmpn generalist --recipe bf --out runs/generalist_bf",
+                       ["grmpn generalist --out runs/generalist",
+                        "grmpn generalist --recipe bf --out runs/generalist_bf",
                         "grmpn generalist --recipe bf --out runs/generalist_bf --ship"])
     p.add_argument("--out", default="runs/generalist")
     p.add_argument("--seed", type=int, default=0)

@@ -1,4 +1,5 @@
-"""``grmpn reproduce hidden``: learning costs the graph does not give (:mod:`torchrl_grmpn.report.experiments.hidden`)."""
+"""``grmpn reproduce hidden``: learning costs the graph does not give
+(:mod:`torchrl_grmpn.report.experiments.hidden`)."""
 from __future__ import annotations
 
 import os
@@ -6,8 +7,8 @@ import pathlib
 from typing import Sequence
 
 from torchrl_grmpn.cli.common import command_parser, section_arguments, section_results
-from torchrl_grmpn.report.experiments.hidden import (HIDDEN_ROWS, cost_figure, hidden_markdown, route_figure, run_hidden,
-                                                     write_section)
+from torchrl_grmpn.report.experiments.hidden import (HIDDEN_ROWS, cost_figure, hidden_markdown, route_figure,
+                                                     run_hidden, write_section)
 
 __all__ = ["main"]
 
@@ -21,11 +22,13 @@ def main(argv: Sequence[str] | None = None) -> int:
                        ["grmpn reproduce hidden", "grmpn reproduce hidden --only hidden_grmpn_bf_terrain",
                         "grmpn reproduce hidden --collect     # rewrite the section from docs/hidden.json only"])
     section_arguments(p, "docs/hidden.json")
-    p.add_argument("--figures", default="docs/figures", help="folder of hidden_costs.png and hidden_routes.png (\"\": none)")
+    p.add_argument("--figures", default="docs/figures",
+                   help="folder of hidden_costs.png and hidden_routes.png (\"\": none)")
     a = p.parse_args(argv)
     results = section_results(a, lambda: run_hidden(a.out, root=a.root, only=a.only, workers=a.workers))
     rows = [r for r in HIDDEN_ROWS if r.key in results and r.planner == "GrMPN-BF"]  # the figures: one per domain
-    figures = {"costs": pathlib.Path(a.figures, "hidden_costs.png"), "routes": pathlib.Path(a.figures, "hidden_routes.png")}
+    figures = {"costs": pathlib.Path(a.figures, "hidden_costs.png"),
+               "routes": pathlib.Path(a.figures, "hidden_routes.png")}
     if rows and a.figures and not a.collect:
         cost_figure(rows, figures["costs"], root=a.root)
         route_figure(rows, figures["routes"], root=a.root)

@@ -1,9 +1,9 @@
 """The ``grmpn`` command line: ``grmpn [--quiet | --debug] <command> [args...]``.
 
 Each command is one thin file of this package (``cli/<command>.py``: parse, call the library, print),
-imported only when called, so that ``grmpn --help`` stays fast. A command's error (an unknown checkpoint, an unreadable file, a node
-that is not in the graph, a goal the start cannot reach) is one line on stderr and exit status 2;
-``--debug`` shows the traceback instead.
+imported only when called, so that ``grmpn --help`` stays fast. A command's error (an unknown checkpoint, an
+unreadable file, a node that is not in the graph, a goal the start cannot reach) is one line on stderr and
+exit status 2; ``--debug`` shows the traceback instead.
 """
 from __future__ import annotations
 
@@ -24,8 +24,8 @@ __all__ = ["main", "COMMANDS", "MAINTAINER_COMMANDS", "USER_ERRORS"]
 
 #: command -> (entry point ``module:function(argv) -> int``, one-line summary, example)
 COMMANDS = {
-    "demo": ("torchrl_grmpn.cli.demo:main", "generate 16x16 mazes, train GrMPN-GAT, evaluate, write a table and a figure",
-             "grmpn demo --out demo_out"),
+    "demo": ("torchrl_grmpn.cli.demo:main", "generate 16x16 mazes, train GrMPN-GAT, evaluate, write a table "
+             "and a figure", "grmpn demo --out demo_out"),
     "generate": ("torchrl_grmpn.cli.generate:main", "generate a dataset from a generator or an env preset",
                  "grmpn generate maze --size 16 --num 1000 --out data/maze16"),
     "train": ("torchrl_grmpn.cli.train:main", "train a planner (Hydra overrides)",
@@ -55,8 +55,8 @@ MAINTAINER_COMMANDS = {
                "the graph does not give)", "grmpn hidden --only hidden_grmpn_bf_terrain"),
     "deep": ("torchrl_grmpn.cli.deep:main", "train and score the remedies of the learned updates past their training "
              "size (docs/results.md)", "grmpn deep --only deep_gn"),
-    "analysis": ("torchrl_grmpn.cli.analysis:main", "measurements of a dataset or a planner: hops, gaps, readout, scale",
-                 "grmpn analysis hops --data data/maze16"),
+    "analysis": ("torchrl_grmpn.cli.analysis:main", "measurements of a dataset or a planner: hops, gaps, readout, "
+                 "scale", "grmpn analysis hops --data data/maze16"),
 }
 _ALL = {**COMMANDS, **MAINTAINER_COMMANDS}
 

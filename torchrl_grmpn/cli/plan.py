@@ -51,7 +51,8 @@ def _cell(text: str, arg: str) -> tuple[int, int]:
 def _read_elevation(path: str) -> np.ndarray:
     """A 2-D elevation array from a ``.npy`` file or a whitespace/comma-separated text grid."""
     try:
-        z = np.load(path, allow_pickle=False) if path.endswith(".npy") else np.loadtxt(path, delimiter=None if not path.endswith(".csv") else ",")
+        z = (np.load(path, allow_pickle=False) if path.endswith(".npy")
+             else np.loadtxt(path, delimiter=None if not path.endswith(".csv") else ","))
     except (OSError, ValueError) as err:
         raise ValueError(f"--elevation {path!r}: cannot read it ({command_error(err)})") from err
     return np.asarray(z, dtype=np.float64)
@@ -78,9 +79,9 @@ def _plan_terrain(a) -> int:
 
 def main(argv: Sequence[str]) -> int:
     """``grmpn plan --checkpoint m.pt --graph g.graphml --start 0 --goal 7``: path and cost beside Dijkstra's."""
-    p = command_parser("grmpn plan", "Plan from --start to --goal on a graph file with a trained planner; print its path "
-                "and cost beside Dijkstra's. Exit status 0: goal reached, 1: the planner missed it, 2: an error "
-                "(no path from start to goal, unknown node, unreadable file or checkpoint).",
+    p = command_parser("grmpn plan", "Plan from --start to --goal on a graph file with a trained planner; "
+                "print its path and cost beside Dijkstra's. Exit status 0: goal reached, 1: the planner missed it, "
+                "2: an error (no path from start to goal, unknown node, unreadable file or checkpoint).",
                 ["grmpn plan --checkpoint grmpn-gat-irregular-dense --graph g.graphml --start 0 --goal 7",
                  "grmpn plan --checkpoint grmpn-bf-terrain --elevation dem.npy --cell-size 30 --start 0,0 --goal 99,80 "
                  "--figure hike.png",

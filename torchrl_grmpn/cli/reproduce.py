@@ -33,8 +33,10 @@ def main(argv: Sequence[str]) -> int:
                         "grmpn reproduce table1 --rows 'GrMPN-GAT-200' --epochs 20",
                         "grmpn reproduce table4 --collect",
                         "grmpn reproduce scale            # planning at scale: see grmpn reproduce scale --help",
-                        "grmpn reproduce hidden           # costs the graph does not give: see grmpn reproduce hidden --help",
-                        "grmpn reproduce deep             # learned updates past their training size: see --help there"])
+                        "grmpn reproduce hidden           # costs the graph does not give: "
+                        "see grmpn reproduce hidden --help",
+                        "grmpn reproduce deep             # learned updates past their training size: "
+                        "see --help there"])
     p.add_argument("table", choices=sorted(TABLES))
     p.add_argument("--quick", action="store_true", help="tiny splits, one epoch, GrMPN rows only")
     p.add_argument("--rows", default=None, metavar="REGEX", help="only rows whose label or preset matches")

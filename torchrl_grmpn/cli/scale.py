@@ -1,4 +1,5 @@
-"""``grmpn scale`` (also ``grmpn reproduce scale``): planning at scale (:mod:`torchrl_grmpn.report.experiments.scale`)."""
+"""``grmpn scale`` (also ``grmpn reproduce scale``): planning at scale
+(:mod:`torchrl_grmpn.report.experiments.scale`)."""
 from __future__ import annotations
 
 import os

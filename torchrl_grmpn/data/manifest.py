@@ -13,7 +13,8 @@ from pathlib import Path
 
 from torchrl_grmpn.data.atomic import write_json_atomic
 
-__all__ = ["ManifestError", "MANIFEST", "FORMAT", "FORMAT_VERSION", "sha256_file", "file_digests", "write_json_atomic", "read_manifest", "verify"]
+__all__ = ["ManifestError", "MANIFEST", "FORMAT", "FORMAT_VERSION", "sha256_file", "file_digests", "write_json_atomic",
+           "read_manifest", "verify"]
 
 MANIFEST = "manifest.json"
 FORMAT = "torchrl_grmpn.graph-dataset"

@@ -68,7 +68,8 @@ class GraphSplit:
         return int(self.info.get("count", 0))
 
     def __repr__(self) -> str:
-        return f"GraphSplit({self.name!r}, len={len(self)}, N={self.info.get('num_nodes')}, K={self.info.get('num_slots')})"
+        return (f"GraphSplit({self.name!r}, len={len(self)}, N={self.info.get('num_nodes')}, "
+                f"K={self.info.get('num_slots')})")
 
     def get(self, index, trim: bool = False) -> TensorDictBase:
         """Rows ``index`` (int, slice, list or long/bool tensor) as an in-memory graph batch."""
@@ -111,7 +112,8 @@ class GraphSplit:
         return float(len(n) * self.storage.get(K.NODE_MASK).shape[1] / max(int(n.sum()), 1))
 
     def batches(
-        self, batch_size: int, *, shuffle: bool = False, seed: int = 0, bucket: bool | None = None, drop_last: bool = False
+        self, batch_size: int, *, shuffle: bool = False, seed: int = 0, bucket: bool | None = None,
+        drop_last: bool = False,
     ) -> Iterator[TensorDictBase]:
         """Iterate over trimmed batches; size-bucketed when ``bucket`` (default: waste > 1.5).
 

@@ -132,7 +132,9 @@ class GrMPNExperienceReplay(BaseDatasetExperienceReplay):
         return (self._path / MANIFEST).is_file()
 
 
-def replay_buffer(path: str, batch_size: int | None = None, split: str = "train", sampler=None, **kwargs) -> GrMPNExperienceReplay:
+def replay_buffer(
+    path: str, batch_size: int | None = None, split: str = "train", sampler=None, **kwargs
+) -> GrMPNExperienceReplay:
     """Shortcut for :class:`GrMPNExperienceReplay` (``path`` a dataset directory or preset name)."""
     return GrMPNExperienceReplay(str(path), batch_size, split=split, sampler=sampler, **kwargs)
 

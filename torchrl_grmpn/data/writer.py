@@ -300,7 +300,8 @@ def _generate_locked(out, config, counts, per_split, generator, seed, workers, s
             log.info("%s already holds this dataset; keeping it", out)
             return out
         if not overwrite:
-            raise FileExistsError(f"out={str(out)!r} exists and holds something else; pass overwrite=True to replace it")
+            raise FileExistsError(f"out={str(out)!r} exists and holds something else; "
+                                  "pass overwrite=True to replace it")
     out.parent.mkdir(parents=True, exist_ok=True)
     _clean_stale(out.parent, out.name)
     tmp = Path(tempfile.mkdtemp(dir=out.parent, prefix=f".{out.name}.tmp-{os.getpid()}-"))

@@ -193,7 +193,8 @@ def dfs_maze(rng: np.random.Generator, size: int | Sequence[int], decimation: fl
 
 
 def vin_gridworld(
-    rng: np.random.Generator, size: int | Sequence[int], max_obstacles: int | None = None, max_obstacle_size: int | None = None
+    rng: np.random.Generator, size: int | Sequence[int],
+    max_obstacles: int | None = None, max_obstacle_size: int | None = None,
 ) -> np.ndarray:
     r"""A VIN gridworld image: a border wall and up to ``max_obstacles`` random rectangles.
 
@@ -234,7 +235,9 @@ def _component(free: np.ndarray, cell: tuple[int, int]) -> np.ndarray:
     return lab == lab[cell]
 
 
-def _finish(rng: np.random.Generator, free: np.ndarray, cost: str, num_demos: int, reach: np.ndarray | None) -> GraphSample:
+def _finish(
+    rng: np.random.Generator, free: np.ndarray, cost: str, num_demos: int, reach: np.ndarray | None
+) -> GraphSample:
     if not isinstance(num_demos, (int, np.integer)) or num_demos < 0:
         raise ValueError(f"num_demos must be an int >= 0, got {num_demos!r}")
     idx = cell_index(free)

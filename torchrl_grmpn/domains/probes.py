@@ -35,7 +35,9 @@ def swamp(rng: np.random.Generator, num_nodes: int = 15, k: int = 3, factor: flo
     Examples:
         >>> s = swamp(np.random.default_rng(0), num_nodes=20)
         >>> into = s.pos[s.edges[:, 1], 0] > 0.5
-        >>> bool(np.allclose(s.expert_cost[into], 4 * s.cost[into])), bool(np.array_equal(s.expert_cost[~into], s.cost[~into]))
+        >>> scaled = np.allclose(s.expert_cost[into], 4 * s.cost[into])
+        >>> kept = np.array_equal(s.expert_cost[~into], s.cost[~into])
+        >>> bool(scaled), bool(kept)
         (True, True)
     """
     n = _count(num_nodes, "num_nodes", 2)

@@ -73,7 +73,8 @@ def register_generator(name: str) -> Callable[[GeneratorFn], GeneratorFn]:
     return deco
 
 
-_BUILTIN = ("maze", "irregular", "prm2d", "baxter", "families", "terrain", "terrain_types", "prm2d.clearance_expert", "baxter.clearance_expert", "probes")
+_BUILTIN = ("maze", "irregular", "prm2d", "baxter", "families", "terrain", "terrain_types", "prm2d.clearance_expert",
+            "baxter.clearance_expert", "probes")
 
 
 def _load_builtin() -> None:

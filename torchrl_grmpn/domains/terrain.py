@@ -40,7 +40,8 @@ from torchrl_grmpn.domains.routes import naive_and_optimal_routes
 from torchrl_grmpn.domains.validation import check_number
 from torchrl_grmpn.graphs import from_edge_list, keys as K, with_expert
 
-__all__ = ["tobler_speed", "tobler_time", "value_noise", "terrain_sample", "terrain", "from_elevation", "terrain_routes"]
+__all__ = ["tobler_speed", "tobler_time", "value_noise", "terrain_sample", "terrain", "from_elevation",
+           "terrain_routes"]
 
 
 def tobler_speed(slope: np.ndarray | float) -> np.ndarray:
@@ -89,7 +90,11 @@ def _octave(rng: np.random.Generator, H: int, W: int, period: float) -> np.ndarr
 
 
 def value_noise(
-    rng: np.random.Generator, size: int | Sequence[int], wavelength: float = 16.0, octaves: int = 4, persistence: float = 0.5
+    rng: np.random.Generator,
+    size: int | Sequence[int],
+    wavelength: float = 16.0,
+    octaves: int = 4,
+    persistence: float = 0.5,
 ) -> np.ndarray:
     r"""Fractal value noise in :math:`[-1, 1]` on an ``[H, W]`` grid (module docstring for the sum).
 
@@ -106,7 +111,8 @@ def value_noise(
 
     Examples:
         >>> n = value_noise(np.random.default_rng(0), (8, 12))
-        >>> n.shape, bool(np.abs(n).max() <= 1.0), bool(np.array_equal(n, value_noise(np.random.default_rng(0), (8, 12))))
+        >>> again = value_noise(np.random.default_rng(0), (8, 12))
+        >>> n.shape, bool(np.abs(n).max() <= 1.0), bool(np.array_equal(n, again))
         ((8, 12), True, True)
     """
     H, W = _size(size)
@@ -115,7 +121,8 @@ def value_noise(
     if not isinstance(wavelength, (int, float)) or isinstance(wavelength, bool) or not np.isfinite(wavelength):
         raise ValueError(f"wavelength must be a number of cells, got {wavelength!r}")
     if wavelength / 2 ** (octaves - 1) < 1.0:
-        raise ValueError(f"wavelength / 2**(octaves - 1) must be >= 1 cell, got wavelength={wavelength}, octaves={octaves}")
+        raise ValueError(f"wavelength / 2**(octaves - 1) must be >= 1 cell, got wavelength={wavelength}, "
+                         f"octaves={octaves}")
     if not isinstance(persistence, (int, float)) or isinstance(persistence, bool) or not 0.0 < persistence <= 1.0:
         raise ValueError(f"persistence must be in (0, 1], got {persistence!r}")
     total = np.zeros((H, W))
@@ -238,7 +245,8 @@ def from_elevation(elevation: np.ndarray, cell_size: float = 1.0, goal: int | Se
 
     Examples:
         >>> g = from_elevation(np.array([[0.0, 0.0], [0.0, 5.0]]), cell_size=10.0, goal=3)
-        >>> g["graph", "x"].shape, g["graph", "nbr"].shape, round(float(g["expert", "dist"][0, 0]), 2)  # the diagonal, 34.8 s
+        >>> diagonal = round(float(g["expert", "dist"][0, 0]), 2)  # seconds
+        >>> g["graph", "x"].shape, g["graph", "nbr"].shape, diagonal
         (torch.Size([1, 4, 1]), torch.Size([1, 4, 3]), 34.84)
     """
     s = terrain_sample(elevation, cell_size, goal)
@@ -247,7 +255,9 @@ def from_elevation(elevation: np.ndarray, cell_size: float = 1.0, goal: int | Se
     return with_expert(g)
 
 
-def terrain_routes(elevation: np.ndarray, start: int | Sequence[int], goal: int | Sequence[int], cell_size: float = 1.0) -> dict:
+def terrain_routes(
+    elevation: np.ndarray, start: int | Sequence[int], goal: int | Sequence[int], cell_size: float = 1.0
+) -> dict:
     r"""The naive (shortest horizontal) and the Tobler-optimal (fastest) routes over ``elevation``.
 
     ``start`` and ``goal`` are nodes ``r * W + c`` or cells ``(row, col)``. Returns

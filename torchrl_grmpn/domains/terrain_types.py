@@ -198,7 +198,8 @@ def terrain_types(
     n = types.size
     goal = int(rng.integers(n))
     starts = rng.choice(np.delete(np.arange(n), goal), size=min(int(num_demos), n - 1), replace=False)
-    g = grid_to_graph(np.ones(types.shape, dtype=bool), goal, cost="vin", demo_starts=np.asarray(starts, dtype=np.int64))
+    g = grid_to_graph(np.ones(types.shape, dtype=bool), goal, cost="vin",
+                      demo_starts=np.asarray(starts, dtype=np.int64))
     expert = w[types.reshape(-1)[g.edges[:, 1]]] * g.cost
     return GraphSample(g.edges, g.cost, g.pos, g.goal, g.demo_starts, extra={**g.extra, "cell_type": types},
                        x=x, expert_cost=expert)

@@ -121,7 +121,8 @@ class GraphPlanningEnv(EnvBase):
         if isinstance(graphs, TensorDictBase) and graphs.batch_dims == 0:
             graphs = graphs.unsqueeze(0)  # a single graph (``gb[0]``): a bank of one
         if not hasattr(graphs, "__len__") or not hasattr(graphs, "__getitem__"):
-            raise TypeError(f"graphs must be a graph batch TensorDict or an indexable bank, got {type(graphs).__name__}")
+            raise TypeError("graphs must be a graph batch TensorDict or an indexable bank, "
+                            f"got {type(graphs).__name__}")
         if len(graphs) == 0:
             raise ValueError("graphs must hold at least one graph")
         super().__init__(device=device, batch_size=torch.Size(batch_size))
@@ -425,7 +426,8 @@ def reset_request(
         if value is not None:
             t = torch.as_tensor(value, dtype=torch.long)
             if t.shape != env.batch_size:
-                raise ValueError(f"{name} must have shape {list(env.batch_size)} (the env batch size), got {list(t.shape)}")
+                raise ValueError(f"{name} must have shape {list(env.batch_size)} (the env batch size), "
+                                 f"got {list(t.shape)}")
             fields[name] = t
     if not fields:
         raise ValueError("give at least one of graph, goal, start")

@@ -52,7 +52,8 @@ class NodeFeatures(Transform):
         >>> import torchrl_grmpn as tg
         >>> from torchrl.envs import TransformedEnv
         >>> g = tg.graphs.from_edge_list([[0, 1], [1, 2]], cost=[1.0, 1.0], goal=2, pos=[[0.0], [1.0], [2.0]])
-        >>> env = TransformedEnv(tg.envs.GraphPlanningEnv(g, batch_size=[1], seed=0), NodeFeatures(("goal", "goal_offset")))
+        >>> base = tg.envs.GraphPlanningEnv(g, batch_size=[1], seed=0)
+        >>> env = TransformedEnv(base, NodeFeatures(("goal", "goal_offset")))
         >>> env.reset()["graph", "x"][0].tolist()
         [[0.0, -2.0], [0.0, -1.0], [1.0, 0.0]]
     """
@@ -211,7 +212,8 @@ class PlannerTransform(ModuleTransform):
         super().__init__(module=module, no_grad=no_grad)
         self.value_key, self.logits_key, self.action_logits_key = value_key, logits_key, action_logits_key
         self.every_step = bool(every_step)
-        if steps is not None and steps != "auto" and (isinstance(steps, bool) or not isinstance(steps, int) or steps < 1):
+        if (steps is not None and steps != "auto"
+                and (isinstance(steps, bool) or not isinstance(steps, int) or steps < 1)):
             raise ValueError(f"steps must be None, a positive int or 'auto', got {steps!r}")
         self.call_kwargs = {} if steps is None else {"steps": steps, "history": False}
 

@@ -1,4 +1,5 @@
-"""Build graph batches from edge lists and scipy sparse matrices, and back (networkx: :mod:`~torchrl_grmpn.graphs.networkx_conversion`).
+"""Build graph batches from edge lists and scipy sparse matrices, and back
+(networkx: :mod:`~torchrl_grmpn.graphs.networkx_conversion`).
 
 Every builder funnels into :func:`from_edge_list`, which fixes the conventions once:
 

@@ -58,7 +58,8 @@ def _labels(td: TensorDictBase, b: int, routes: list[list], index, name: str) ->
                 raise ValueError(f"{name}[{r}][{t}] = {node!r} is not a node of the graph")
             ids.append(i)
         if ids[-1] != goal:
-            raise ValueError(f"{name}[{r}] ends at {route[-1]!r}, not at the goal (node index {goal}); a route must end at the goal")
+            raise ValueError(f"{name}[{r}] ends at {route[-1]!r}, not at the goal (node index {goal}); "
+                             "a route must end at the goal")
         if goal in ids[:-1]:
             raise ValueError(f"{name}[{r}] passes the goal at position {ids.index(goal)} before its end")
         for t, (i, j) in enumerate(zip(ids[:-1], ids[1:])):
@@ -155,7 +156,8 @@ def from_paths(
 
     else:
         raise TypeError(f"graph must be a networkx graph or a graph batch TensorDict, got {type(graph).__name__}")
-    rows = [_labels(td, b, p, index, "paths" if len(per_graph) == 1 else f"paths[{b}]") for b, p in enumerate(per_graph)]
+    rows = [_labels(td, b, p, index, "paths" if len(per_graph) == 1 else f"paths[{b}]")
+            for b, p in enumerate(per_graph)]
     nxt = torch.tensor(rows, dtype=torch.long)
     td.set(K.DEMO_NEXT, nxt)
     td.set(K.DEMO_MASK, nxt >= 0)

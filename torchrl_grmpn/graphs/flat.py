@@ -173,7 +173,8 @@ def from_flat(
         if key in sub.keys():
             v = sub.get(key)
             if v.dtype != torch.long or v.dim() != 1:
-                raise TypeError(f"flat[({name!r}, {key!r})] must be a long tensor [{name[0].upper()}], got {v.dtype} {list(v.shape)}")
+                raise TypeError(f"flat[({name!r}, {key!r})] must be a long tensor [{name[0].upper()}], "
+                                f"got {v.dtype} {list(v.shape)}")
             if v.numel() and int(v.min()) < 0:
                 raise ValueError(f"flat[({name!r}, {key!r})] holds a negative index {int(v.min())}")
     pos = nodes.get("pos")
@@ -182,7 +183,8 @@ def from_flat(
     if not edges.get("cost").is_floating_point():
         raise TypeError(f"flat[('edges','cost')] must be a float tensor, got {edges.get('cost').dtype}")
     if edge_index.dim() != 2 or edge_index.shape[0] != 2 or edge_index.dtype != torch.long:
-        raise ValueError(f"flat['edge_index'] must be a long tensor [2, E], got {edge_index.dtype} {list(edge_index.shape)}")
+        raise ValueError("flat['edge_index'] must be a long tensor [2, E], "
+                         f"got {edge_index.dtype} {list(edge_index.shape)}")
     B = graphs.batch_size[0]
     V, E = nodes.batch_size[0], edges.batch_size[0]
     if ptr.shape != (B + 1,) or int(ptr[0]) != 0 or int(ptr[-1]) != V or (ptr[1:] < ptr[:-1]).any():

@@ -151,7 +151,8 @@ def from_pyg(data: Any, goal: int | None = None, *, with_expert: bool = False) -
         ei = getattr(d, "edge_index", None)
         if ei is None:
             ei = torch.zeros(2, 0, dtype=torch.long)
-        if not torch.is_tensor(ei) or ei.dim() != 2 or ei.shape[0] != 2 or ei.is_floating_point() or ei.dtype == torch.bool:
+        if (not torch.is_tensor(ei) or ei.dim() != 2 or ei.shape[0] != 2 or ei.is_floating_point()
+                or ei.dtype == torch.bool):
             raise ValueError(
                 f"data[{idx}].edge_index must be an integer tensor [2, E], got "
                 f"{getattr(ei, 'dtype', type(ei).__name__)} {list(getattr(ei, 'shape', []))}"

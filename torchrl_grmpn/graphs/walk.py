@@ -53,7 +53,8 @@ def greedy_walk(logits: torch.Tensor, td: TensorDictBase, start: int, index: int
     """
     nbr = td.get(K.NBR)
     if not isinstance(logits, torch.Tensor) or logits.shape != nbr.shape:
-        raise ValueError(f"logits must have the slots' shape {list(nbr.shape)}, got {list(getattr(logits, 'shape', []))}")
+        raise ValueError(f"logits must have the slots' shape {list(nbr.shape)}, "
+                         f"got {list(getattr(logits, 'shape', []))}")
     B, N, _ = nbr.shape
     if not 0 <= index < B:
         raise ValueError(f"index={index} is outside [0, {B})")

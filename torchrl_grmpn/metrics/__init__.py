@@ -1,7 +1,8 @@
 r"""Planning metrics on a model's neighbour-slot logits: Acc, Succ, Diff (two conventions), %Opt, route match.
 
 - :mod:`~torchrl_grmpn.metrics.scores`: :func:`evaluate` (the definitions, in math), :func:`parse_threshold`;
-- :mod:`~torchrl_grmpn.metrics.moves`: a policy's slot logits, the nodes that count, its optimal moves (Acc), the runner-up gap (near-ties);
+- :mod:`~torchrl_grmpn.metrics.moves`: a policy's slot logits, the nodes that count, its optimal moves (Acc), the
+  runner-up gap (near-ties);
 - :mod:`~torchrl_grmpn.metrics.rollout`: greedy rollouts from every node at once (Succ, Diff, %Opt, loops);
 - :mod:`~torchrl_grmpn.metrics.routes`: :func:`route_match`, against held-out recorded routes.
 

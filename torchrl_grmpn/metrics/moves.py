@@ -42,7 +42,8 @@ def values_to_logits(values: torch.Tensor, gb: TensorDictBase) -> torch.Tensor:
     gb = check_graph_batch(gb, "gb")
     nbr, mask = gb.get(K.NBR), gb.get(K.NBR_MASK)
     if not isinstance(values, torch.Tensor) or values.shape != nbr.shape[:2]:
-        raise ValueError(f"values must be a tensor of shape {list(nbr.shape[:2])}, got {getattr(values, 'shape', values)}")
+        raise ValueError(f"values must be a tensor of shape {list(nbr.shape[:2])}, "
+                         f"got {getattr(values, 'shape', values)}")
     logits = torch.gather(values, 1, nbr.flatten(1)).view_as(nbr)
     return logits.masked_fill(~mask, float("-inf"))
 
@@ -120,7 +121,8 @@ def _hits(logits: torch.Tensor, optimal: torch.Tensor) -> torch.Tensor:
 
 def without_tie_cycles(logits: torch.Tensor, optimal: torch.Tensor, gb: TensorDictBase) -> torch.Tensor:
     """``optimal`` without the greedy slot of the nodes on a cycle of optimal greedy moves: a tied move that
-    closes a cycle of tied moves never reaches the goal, so Acc does not count it (:mod:`~torchrl_grmpn.metrics.scores`)."""
+    closes a cycle of tied moves never reaches the goal, so Acc does not count it
+    (:mod:`~torchrl_grmpn.metrics.scores`)."""
     pred = logits.argmax(-1, keepdim=True)
     hit = _hits(logits, optimal)
     action = torch.where(hit, pred.squeeze(-1), torch.full_like(hit, -1, dtype=torch.long))

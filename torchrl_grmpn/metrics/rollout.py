@@ -1,4 +1,5 @@
-r"""Greedy rollouts from every node at once: the walks Succ, Diff and %Opt score (:mod:`~torchrl_grmpn.metrics.scores`)."""
+r"""Greedy rollouts from every node at once: the walks Succ, Diff and %Opt score
+(:mod:`~torchrl_grmpn.metrics.scores`)."""
 from __future__ import annotations
 
 import math

@@ -157,9 +157,11 @@ class PlannerCore(nn.Module):
 
     @staticmethod
     def _check_anytime_cost(cost, nbr_mask: torch.Tensor, flat_mask: torch.Tensor) -> torch.Tensor:
-        """``anytime_cost`` flattened like the graph tensors, checked: the shape of ``nbr``, finite and >= 0 on real slots."""
+        """``anytime_cost`` flattened like the graph tensors, checked: the shape of ``nbr``, finite and >= 0 on
+        real slots."""
         if not isinstance(cost, torch.Tensor) or not cost.is_floating_point():
-            raise TypeError(f"anytime_cost must be a float tensor shaped like ('graph', 'nbr'), got {type(cost).__name__}"
+            raise TypeError("anytime_cost must be a float tensor shaped like ('graph', 'nbr'), "
+                            f"got {type(cost).__name__}"
                             + (f" of {cost.dtype}" if isinstance(cost, torch.Tensor) else ""))
         if cost.shape != nbr_mask.shape:
             raise ValueError(f"anytime_cost must have the shape of ('graph', 'nbr') {tuple(nbr_mask.shape)}, "

@@ -46,8 +46,8 @@ predecessor, the best slot of the last step at which its value *strictly* rose,
     p^{(t)}_i = \begin{cases} \arg\max_k q^{(t)}_{ik} & V^{(t)}_i > V^{(t-1)}_i \\
     p^{(t-1)}_i & \text{otherwise,} \end{cases}
 
-and its logit is raised by one ulp (:func:`~torchrl_grmpn.modules.fixed_point.prefer_slot`), which decides exact ties and nothing
-else: :math:`q_{ip_i}` is always a largest :math:`q_{ik}` (the values only rise), so the arg-max is the
+and its logit is raised by one ulp (:func:`~torchrl_grmpn.modules.fixed_point.prefer_slot`), which decides exact ties
+and nothing else: :math:`q_{ip_i}` is always a largest :math:`q_{ik}` (the values only rise), so the arg-max is the
 predecessor, the values and the loss are those without the raise. The predecessor graph has no cycle at
 any step :math:`t`: along a kept move :math:`i \to j`, set at step :math:`t_i`,
 :math:`V^{(t)}_i = V^{(t_i-1)}_j - \hat c_{ij} \le V^{(t_i-1)}_j \le V^{(t)}_j` (rounding is monotone),
@@ -159,7 +159,9 @@ class BellmanGrMPNCore(PlannerCore):
         coordinates, of any dimension (``node_inputs="goal"`` with ``edge_inputs="cost"`` or ``"ones"``)."""
         return self.node_mode != "goal" or self.edge_mode not in ("cost", "ones")
 
-    def edge_costs(self, pos, node_mask, nbr, nbr_mask, edge_cost, goal, *observed) -> tuple[torch.Tensor, torch.Tensor]:
+    def edge_costs(
+        self, pos, node_mask, nbr, nbr_mask, edge_cost, goal, *observed
+    ) -> tuple[torch.Tensor, torch.Tensor]:
         """The learned costs :math:`\\hat c` ``[B, N, K]`` (in units of :math:`\\bar c`) and :math:`\\bar c` ``[B]``.
 
         ``observed`` holds ``("graph", "x")`` when the model has ``node_features``, then ``("graph", "edge_attr")``
@@ -179,7 +181,8 @@ class BellmanGrMPNCore(PlannerCore):
         w = edge_inputs(self.edge_mode, scaled, cost, index)
         if self.node_features or self.edge_features:
             given = edge_cost.to(pos.dtype)
-            w = torch.cat([w, feature_edge_inputs(self.feature_modes, x, edge_attr, given, unit, index, pos).to(w.dtype)], -1)
+            feat = feature_edge_inputs(self.feature_modes, x, edge_attr, given, unit, index, pos)
+            w = torch.cat([w, feat.to(w.dtype)], -1)
         h = self.perception(self.encode_node(u), nbr, nbr_mask, index, w)
         # f_c runs on the real slots only, its first layer split as W [w, h_i, h_j] = W_w w + W_i h_i + W_j h_j:
         # the node terms are computed per node (N rows, not N K) and gathered
@@ -206,7 +209,8 @@ class BellmanGrMPNCore(PlannerCore):
             return -(node_mask.sum(1).to(costs.dtype) * costs.flatten(1).amax(1) + 1.0).view(-1, 1)
 
     def _solve(self, pos, node_mask, nbr, nbr_mask, edge_cost, goal, *observed):
-        """The fixed point by Dijkstra on :math:`\\hat c` (:func:`~torchrl_grmpn.modules.fixed_point.bellman_fixed_point`).
+        """The fixed point by Dijkstra on :math:`\\hat c`
+        (:func:`~torchrl_grmpn.modules.fixed_point.bellman_fixed_point`).
 
         Values are those of the iteration to float rounding; the slot of Dijkstra's acyclic optimal move is
         lifted just above the node's largest logit (:func:`~torchrl_grmpn.modules.fixed_point.prefer_slot`), so

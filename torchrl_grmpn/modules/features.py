@@ -52,7 +52,8 @@ from torchrl_grmpn.modules.mlp import MLP
 from torchrl_grmpn.modules.ops import gather_nodes
 
 __all__ = ["FEATURE_MODES", "parse_feature_inputs", "feature_count", "observed_keys", "observed_trailing",
-           "split_observed", "feature_edge_dim", "feature_edge_inputs", "check_scan_positions", "scan_in_edge_frame", "PERCEPTION_AGGREGATES", "Perception"]
+           "split_observed", "feature_edge_dim", "feature_edge_inputs", "check_scan_positions", "scan_in_edge_frame",
+           "PERCEPTION_AGGREGATES", "Perception"]
 
 FEATURE_MODES = ("node", "diff", "rate", "scan")
 
@@ -107,7 +108,9 @@ def observed_trailing(node_features: int, edge_features: int) -> tuple[int, ...]
     return (2,) * bool(node_features) + (3,) * bool(edge_features)
 
 
-def split_observed(observed, node_features: int, edge_features: int, nbr_shape) -> tuple[torch.Tensor | None, torch.Tensor | None]:
+def split_observed(
+    observed, node_features: int, edge_features: int, nbr_shape
+) -> tuple[torch.Tensor | None, torch.Tensor | None]:
     """``("graph", "x")`` and ``("graph", "edge_attr")`` from a core's extra inputs (``None`` where not read), checked.
 
     Examples:
@@ -119,7 +122,8 @@ def split_observed(observed, node_features: int, edge_features: int, nbr_shape) 
     x = observed.pop(0).float() if node_features else None
     edge_attr = observed.pop(0).float() if edge_features else None
     if x is not None and (x.dim() != 3 or x.shape[-1] != node_features or x.shape[:2] != nbr_shape[:2]):
-        raise ValueError(f"('graph', 'x') must have shape [B, N, {node_features}] (node_features), got {tuple(x.shape)}")
+        raise ValueError(f"('graph', 'x') must have shape [B, N, {node_features}] (node_features), "
+                         f"got {tuple(x.shape)}")
     if edge_attr is not None and (edge_attr.dim() != 4 or edge_attr.shape[-1] != edge_features
                                   or edge_attr.shape[:3] != nbr_shape):
         raise ValueError(f"('graph', 'edge_attr') must have shape [B, N, K, {edge_features}] (edge_features), "
@@ -175,7 +179,8 @@ def feature_edge_inputs(modes: frozenset[str], x: torch.Tensor | None, edge_attr
         >>> from torchrl_grmpn.modules.ops import flat_index
         >>> x = torch.tensor([[[0.0], [2.0]]])                       # elevations
         >>> nbr = torch.tensor([[[1], [0]]]); cost = torch.tensor([[[4.0], [4.0]]])
-        >>> feature_edge_inputs(frozenset({"rate"}), x, None, cost, torch.tensor([4.0]), flat_index(nbr)).flatten().tolist()
+        >>> rate = feature_edge_inputs(frozenset({"rate"}), x, None, cost, torch.tensor([4.0]), flat_index(nbr))
+        >>> rate.flatten().tolist()
         [0.5, -0.5]
     """
     parts = []
@@ -260,7 +265,8 @@ class Perception(nn.Module):
 
     def _pool(self, l: int, h: torch.Tensor, nbr: torch.Tensor, nbr_mask: torch.Tensor, index: torch.Tensor,
               edge: torch.Tensor | None, weight: torch.Tensor, degree: torch.Tensor) -> torch.Tensor:
-        """Round ``l``'s pooled neighbourhood ``[B, N, hidden]``: a mean, an attention-weighted sum or a mean of messages."""
+        """Round ``l``'s pooled neighbourhood ``[B, N, hidden]``: a mean, an attention-weighted sum or a mean of
+        messages."""
         if self.aggregate == "message":
             return (self._message(l, h, index, nbr.shape, edge) * weight).sum(2) / degree
         nb = gather_nodes(h, index, nbr.shape)
@@ -273,7 +279,8 @@ class Perception(nn.Module):
 
     def _message(self, l: int, h: torch.Tensor, index: torch.Tensor, nbr_shape: torch.Size,
                  edge: torch.Tensor) -> torch.Tensor:
-        """:math:`g_l([h_i, h_j, w_{ij}])` ``[B, N, K, hidden]``, its first layer split into a node term and an edge term."""
+        """:math:`g_l([h_i, h_j, w_{ij}])` ``[B, N, K, hidden]``, its first layer split into a node term and an edge
+        term."""
         net, H = self.messages[l], h.shape[-1]
         first = net[0]
         z = (nn.functional.linear(h, first.weight[:, :H], first.bias).unsqueeze(2)

@@ -59,9 +59,11 @@ def bellman_fixed_point(costs: torch.Tensor, nbr: torch.Tensor, nbr_mask: torch.
           counts them (the last step changes nothing)
 
     Examples:
-        >>> nbr = torch.tensor([[[1, 2], [2, 2], [2, 2]]]); mask = torch.tensor([[[True, True], [True, False], [False, False]]])
+        >>> nbr = torch.tensor([[[1, 2], [2, 2], [2, 2]]])
+        >>> mask = torch.tensor([[[True, True], [True, False], [False, False]]])
         >>> costs = torch.tensor([[[1.0, 5.0], [1.0, 0.0], [0.0, 0.0]]])
-        >>> dist, action, steps = bellman_fixed_point(costs, nbr, mask, torch.ones(1, 3, dtype=torch.bool), torch.tensor([2]))
+        >>> node_mask, goal = torch.ones(1, 3, dtype=torch.bool), torch.tensor([2])
+        >>> dist, action, steps = bellman_fixed_point(costs, nbr, mask, node_mask, goal)
         >>> dist.tolist(), action.tolist(), steps
         ([[2.0, 1.0, 0.0]], [[0, 0, -1]], 3)
     """

@@ -73,7 +73,8 @@ class GVINCore(PlannerCore):
 
     def _iterate(self, pos, node_mask, nbr, nbr_mask, edge_cost, goal):
         if pos.shape[-1] != self.pos_dim:
-            raise ValueError(f"('graph', 'pos') has {pos.shape[-1]} coordinates but GVIN was built with pos_dim={self.pos_dim}")
+            raise ValueError(f"('graph', 'pos') has {pos.shape[-1]} coordinates but GVIN was built with "
+                             f"pos_dim={self.pos_dim}")
         B, N, Kk = nbr.shape
         pos = pos if pos.is_floating_point() else pos.float()
         index = flat_index(nbr)

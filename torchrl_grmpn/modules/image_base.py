@@ -124,4 +124,5 @@ class ImagePlannerCore(PlannerCore):
         if x is not None:
             x = scale_features(x.to(pos.dtype), node_mask, spacing, self.feature_scale)
         steps = self._image_steps(lattice.images(free, pos, node_mask, goal, x))
-        return ((lattice.node_values(v, cell, node_mask), lattice.slot_logits_from_q(q, cell, actions)) for q, v in steps)
+        return ((lattice.node_values(v, cell, node_mask), lattice.slot_logits_from_q(q, cell, actions))
+                for q, v in steps)

@@ -34,7 +34,8 @@ def resolve_activation(activation: str | type[nn.Module] | Callable[[], nn.Modul
     """
     if isinstance(activation, str):
         if activation.lower() not in _ACTIVATIONS:
-            raise ValueError(f"activation must be one of {sorted(_ACTIVATIONS)} or an nn.Module class, got {activation!r}")
+            raise ValueError(f"activation must be one of {sorted(_ACTIVATIONS)} or an nn.Module class, "
+                             f"got {activation!r}")
         return _ACTIVATIONS[activation.lower()]
     if callable(activation):
         return activation

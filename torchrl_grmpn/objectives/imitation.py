@@ -259,7 +259,8 @@ class GrMPNImitationLoss(LossModule):
         if target == "demo" and horizon_mask:
             raise ValueError("horizon_mask counts expert hops; target='demo' has no expert labels")
         if horizon_mask and not deep_supervision:
-            raise ValueError("horizon_mask=True masks the step outputs of deep supervision; it needs deep_supervision=True")
+            raise ValueError("horizon_mask=True masks the step outputs of deep supervision; "
+                             "it needs deep_supervision=True")
         train_steps = _step_range("train_steps", train_steps, 1)
         warmup_steps = _step_range("warmup_steps", warmup_steps, 0)
         if target_temperature is not None:
@@ -441,7 +442,8 @@ class GrMPNImitationLoss(LossModule):
             optimal = tensordict.get(self.tensor_keys.expert_optimal, default=None) if self.target != "demo" else None
             hit = pred == action if optimal is None else optimal.gather(-1, pred.unsqueeze(-1)).squeeze(-1)
             acc = (hit & mask).sum().to(logits.dtype) / denom
-        out = TensorDict({"loss_imitation": loss, "accuracy": acc.detach(), "num_targets": count.detach()}, batch_size=[])
+        out = TensorDict({"loss_imitation": loss, "accuracy": acc.detach(), "num_targets": count.detach()},
+                         batch_size=[])
         if self.value_weight:
             out.set("loss_value", value_loss)
         self._clear_weakrefs(tensordict, out, "actor_network_params")

@@ -83,7 +83,8 @@ def free_scale_cost_to_go_loss(values: torch.Tensor, dist: torch.Tensor, goal: t
     to_go = values.gather(2, index) - values  # the planner's cost-to-go, in its own units
     keep = mask & (torch.isfinite(dist) & (dist > 0)).unsqueeze(1) & (to_go > 0)
     ratio = torch.where(keep, torch.log(torch.where(keep, to_go, torch.ones_like(to_go)))
-                        - torch.log(torch.where(keep, dist.unsqueeze(1), torch.ones_like(to_go))), torch.zeros_like(to_go))
+                        - torch.log(torch.where(keep, dist.unsqueeze(1), torch.ones_like(to_go))),
+                        torch.zeros_like(to_go))
     count = keep.sum((1, 2), keepdim=True).clamp_min(1).to(values.dtype)
     centred = ratio - (ratio * keep).sum((1, 2), keepdim=True) / count
     err = nn.functional.smooth_l1_loss(centred, torch.zeros_like(centred), reduction="none")
@@ -105,7 +106,8 @@ def check_value_weight(value_weight, target: str) -> float:
         >>> check_value_weight(1, "expert")
         1.0
     """
-    if isinstance(value_weight, bool) or not isinstance(value_weight, (int, float)) or not 0 <= value_weight < float("inf"):
+    if (isinstance(value_weight, bool) or not isinstance(value_weight, (int, float))
+            or not 0 <= value_weight < float("inf")):
         raise ValueError(f"value_weight must be a finite number >= 0, got {value_weight!r}")
     if value_weight and target == "demo":
         raise ValueError("value_weight > 0 teaches the expert's cost-to-go: it needs expert labels (target != 'demo')")

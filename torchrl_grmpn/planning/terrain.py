@@ -1,6 +1,7 @@
 r"""Plan a hike over a user's own elevation map with a planner that learned the cost of walking.
 
-The planner sees what a map shows: horizontal lengths and elevations (:func:`~torchrl_grmpn.domains.terrain.from_elevation`).
+The planner sees what a map shows: horizontal lengths and elevations
+(:func:`~torchrl_grmpn.domains.terrain.from_elevation`).
 The cost that matters, the time a hiker needs, is hidden from it; it is used here only to score the routes:
 the planner's greedy route, the shortest route in horizontal length (what a planner on the given cost walks),
 and the fastest route under Tobler's hiking function (the optimum),

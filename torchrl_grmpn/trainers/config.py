@@ -118,14 +118,16 @@ def model_config(cls: type, doc: str) -> type:
     return make_dataclass(f"{cls.__name__}Config", fields, namespace={"__doc__": doc, "__module__": __name__})
 
 
-GrMPNConfig = model_config(GrMPN, ":class:`torchrl_grmpn.modules.GrMPN` (paper: 16 hidden, 32 on 20x20; k = 10/15/20/20).")
+GrMPNConfig = model_config(
+    GrMPN, ":class:`torchrl_grmpn.modules.GrMPN` (paper: 16 hidden, 32 on 20x20; k = 10/15/20/20).")
 BellmanGrMPNConfig = model_config(
     BellmanGrMPN, ":class:`torchrl_grmpn.modules.BellmanGrMPN` (GrMPN-BF, ours): value iteration over learned edge "
     "costs; ``steps=\"auto\"`` runs to the fixed point.")
 VINConfig = model_config(
     VIN, ":class:`torchrl_grmpn.modules.VIN` on lattice graphs (VIN's recurrence k = 40 on mazes): ``l_h`` hidden "
     "channels of the reward CNN, ``l_q`` Q channels, ``kernel`` the transition kernel.")
-GPPNConfig = model_config(GPPN, ":class:`torchrl_grmpn.modules.GPPN` on lattice graphs (LSTM planner, kernel 7 as in GPPN).")
+GPPNConfig = model_config(
+    GPPN, ":class:`torchrl_grmpn.modules.GPPN` on lattice graphs (LSTM planner, kernel 7 as in GPPN).")
 GVINConfig = model_config(
     GVIN, ":class:`torchrl_grmpn.modules.GVIN` (graph VIN; k = 40 on mazes, 200 in GVIN's irregular setting).")
 
@@ -189,9 +191,10 @@ class TrainConfig:
     """The primary config of ``grmpn train``: one env, one model, the loss and the trainer.
 
     TorchRL's own groups may be added with ``+replay_buffer=tensordict +storage=lazy_tensor
-    +sampler=without_replacement +logger=csv`` (Hydra's ``+``: they are not in the defaults list); when set they are instantiated instead of the
-    trainer's defaults. ``paper`` holds a preset's reference numbers (used by ``grmpn reproduce``);
-    ``paper.test_splits`` names the splits of ``env`` evaluated after training (default ``[test]``).
+    +sampler=without_replacement +logger=csv`` (Hydra's ``+``: they are not in the defaults list); when set they
+    are instantiated instead of the trainer's defaults. ``paper`` holds a preset's reference numbers (used by
+    ``grmpn reproduce``); ``paper.test_splits`` names the splits of ``env`` evaluated after training
+    (default ``[test]``).
 
     ``test_sets`` adds evaluations on other datasets, ``{name: {env, split, steps, threshold, nodes}}``:
     ``env`` is an env preset name (``prm2d_500``) or an inline :class:`GraphDatasetConfig`;

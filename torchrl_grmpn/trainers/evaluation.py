@@ -54,7 +54,8 @@ def planner_logits(
         raise ValueError(f"anytime needs a planner of this package, got {type(net).__name__}")
     if anytime_cost is not None and (not isinstance(anytime_cost, torch.Tensor)
                                      or anytime_cost.shape != graphs.get(K.NBR).shape):
-        raise ValueError(f"anytime_cost must be a tensor shaped like ('graph', 'nbr') {tuple(graphs.get(K.NBR).shape)}, "
+        raise ValueError("anytime_cost must be a tensor shaped like ('graph', 'nbr') "
+                         f"{tuple(graphs.get(K.NBR).shape)}, "
                          f"got {getattr(anytime_cost, 'shape', type(anytime_cost).__name__)}")
     was_training = getattr(net, "training", False)
     if hasattr(net, "eval"):

@@ -96,7 +96,8 @@ def evaluate_test_sets(net, cfg: Any, *, generate: bool = True, workers: int = 1
         for key in ("threshold", "nodes", "starts", "anytime"):
             if spec.get(key) is not None:
                 kw[key] = spec[key]
-        log.info("test set %s: %d graphs, k=%s%s", name, gb.batch_size[0], steps, ", anytime" if kw.get("anytime") else "")
+        log.info("test set %s: %d graphs, k=%s%s", name, gb.batch_size[0], steps,
+                 ", anytime" if kw.get("anytime") else "")
         m = evaluate_planner(net, gb, **kw)
         m["steps"] = float(steps) if isinstance(steps, int) else float("nan")  # None, or "auto" left to the model
         m["num_graphs"] = float(gb.batch_size[0])

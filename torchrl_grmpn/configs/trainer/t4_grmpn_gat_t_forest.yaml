@@ -24,10 +24,10 @@ trainer:
   log_dir: runs/table4/t4_grmpn_gat_t_forest/logs
   checkpoint_dir: runs/table4/t4_grmpn_gat_t_forest
 test_sets:
-  prm2d_200_forest: {env: prm2d_200_forest, split: test, steps: 40, anytime: true}
-  prm2d_200_forest_path: {env: prm2d_200_forest, split: test, steps: 40, nodes: demo, starts: demo, anytime: true}
-  prm2d_500_forest: {env: prm2d_500_forest, split: test, steps: 40, anytime: true}
-  prm2d_500_forest_path: {env: prm2d_500_forest, split: test, steps: 40, nodes: demo, starts: demo, anytime: true}
+  prm2d_200_forest: {env: prm2d_200_forest, split: test, steps: 80, anytime: true}
+  prm2d_200_forest_path: {env: prm2d_200_forest, split: test, steps: 80, nodes: demo, starts: demo, anytime: true}
+  prm2d_500_forest: {env: prm2d_500_forest, split: test, steps: 80, anytime: true}
+  prm2d_500_forest_path: {env: prm2d_500_forest, split: test, steps: 80, nodes: demo, starts: demo, anytime: true}
   prm2d_500_forest_auto: {env: prm2d_500_forest, split: test, steps: auto, anytime: true}
 paper:
   table: table4

@@ -24,10 +24,10 @@ trainer:
   log_dir: runs/table4/t4_grmpn_gat_t_k10/logs
   checkpoint_dir: runs/table4/t4_grmpn_gat_t_k10
 test_sets:
-  prm2d_200_k10: {env: prm2d_200_k10, split: test, steps: 40, anytime: true}
-  prm2d_200_k10_path: {env: prm2d_200_k10, split: test, steps: 40, nodes: demo, starts: demo, anytime: true}
-  prm2d_500_k10: {env: prm2d_500_k10, split: test, steps: 40, anytime: true}
-  prm2d_500_k10_path: {env: prm2d_500_k10, split: test, steps: 40, nodes: demo, starts: demo, anytime: true}
+  prm2d_200_k10: {env: prm2d_200_k10, split: test, steps: 80, anytime: true}
+  prm2d_200_k10_path: {env: prm2d_200_k10, split: test, steps: 80, nodes: demo, starts: demo, anytime: true}
+  prm2d_500_k10: {env: prm2d_500_k10, split: test, steps: 80, anytime: true}
+  prm2d_500_k10_path: {env: prm2d_500_k10, split: test, steps: 80, nodes: demo, starts: demo, anytime: true}
   prm2d_500_k10_auto: {env: prm2d_500_k10, split: test, steps: auto, anytime: true}
 paper:
   table: table4

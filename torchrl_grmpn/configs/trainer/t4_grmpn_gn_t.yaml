@@ -25,10 +25,10 @@ trainer:
   log_dir: runs/table4/t4_grmpn_gn_t/logs
   checkpoint_dir: runs/table4/t4_grmpn_gn_t
 test_sets:
-  prm2d_200: {env: prm2d_200, split: test, steps: 40, anytime: true}
-  prm2d_200_path: {env: prm2d_200, split: test, steps: 40, nodes: demo, starts: demo, anytime: true}
-  prm2d_500: {env: prm2d_500, split: test, steps: 40, anytime: true}
-  prm2d_500_path: {env: prm2d_500, split: test, steps: 40, nodes: demo, starts: demo, anytime: true}
+  prm2d_200: {env: prm2d_200, split: test, steps: 80, anytime: true}
+  prm2d_200_path: {env: prm2d_200, split: test, steps: 80, nodes: demo, starts: demo, anytime: true}
+  prm2d_500: {env: prm2d_500, split: test, steps: 80, anytime: true}
+  prm2d_500_path: {env: prm2d_500, split: test, steps: 80, nodes: demo, starts: demo, anytime: true}
   prm2d_500_auto: {env: prm2d_500, split: test, steps: auto, anytime: true}
 paper:
   table: table4

@@ -60,7 +60,8 @@ def _compute(arm: BaxterArm, sets, spacing: float, res: float) -> DistanceGrid:
     lo = np.min([c - e for c, e in zip(box_c, ext)] + [c - r for c, r in zip(sph_c, sph_r)], 0)
     hi = np.max([c + e for c, e in zip(box_c, ext)] + [c + r for c, r in zip(sph_c, sph_r)], 0)
     f = lambda a: torch.as_tensor(np.asarray(a), dtype=torch.float32)  # noqa: E731
-    bc, bh, bR, sc, sr = f(box_c).reshape(-1, 3), f(box_h).reshape(-1, 3), f(box_R).reshape(-1, 3, 3), f(sph_c).reshape(-1, 3), f(sph_r)
+    bc, bh, bR, sc, sr = (f(box_c).reshape(-1, 3), f(box_h).reshape(-1, 3), f(box_R).reshape(-1, 3, 3),
+                          f(sph_c).reshape(-1, 3), f(sph_r))
     owner = np.asarray(box_owner + sph_owner, dtype=np.int64)
     member = [torch.as_tensor(np.flatnonzero(np.isin(owner, np.asarray(s, dtype=np.int64)))) for s in sets]
 

@@ -9,8 +9,9 @@ The arm's URDF collision geometry (cylinders, boxes) is checked against
 * itself, on the SRDF-enabled pairs whose bounding spheres overlap.
 
 A vectorised numpy broad phase over the whole batch (world AABBs of the arm geometries against the
-obstacles' and body parts' AABBs, bounding spheres for the self pairs) first decides which geometries of which configurations FCL needs to look
-at; only those get a transform and a manager query, and configurations with no candidate are free.
+obstacles' and body parts' AABBs, bounding spheres for the self pairs) first decides which geometries of
+which configurations FCL needs to look at; only those get a transform and a manager query, and
+configurations with no candidate are free.
 
 A configuration :math:`q` is in collision iff
 
@@ -140,7 +141,8 @@ class FCLChecker:
         # per geometry: cylinders (radius, half length) and boxes (half sizes) for exact world AABBs
         self._cyl = np.array([[g.params[0], g.params[1] / 2] if g.kind == "cylinder" else [0.0, 0.0] for g in geoms])
         self._is_cyl = np.array([g.kind == "cylinder" for g in geoms])
-        self._half = np.array([g.params / 2 if g.kind == "box" else np.full(3, g.params[0] if g.kind == "sphere" else 0.0) for g in geoms])
+        self._half = np.array([g.params / 2 if g.kind == "box"
+                               else np.full(3, g.params[0] if g.kind == "sphere" else 0.0) for g in geoms])
         # vectorised pre-filter: arm bounding spheres against each body part's AABB
         boxes = np.stack([_aabb(g) for g in self.arm.body_geoms]) if body_objs else np.zeros((0, 2, 3))
         self._body_lo, self._body_hi = boxes[:, 0], boxes[:, 1]  # [Nb, 3]
@@ -210,7 +212,8 @@ class FCLChecker:
             if len(self._bsph):
                 axis = poses[:, :, :3, 2] * self._cyl[None, :, 1, None]  # half axis (0 for non-cylinders)
                 w = self._bsph_c - ctr[:, :, None]  # [B, G, Ns, 3]
-                s = np.clip((w * axis[:, :, None]).sum(-1) / np.maximum((axis * axis).sum(-1), 1e-12)[:, :, None], -1, 1)
+                s = np.clip((w * axis[:, :, None]).sum(-1) / np.maximum((axis * axis).sum(-1), 1e-12)[:, :, None],
+                            -1, 1)
                 d = np.linalg.norm(w - s[..., None] * axis[:, :, None], axis=-1)
                 body[:, :, self._bsph] &= d <= self._bsph_r + self._cap_r[:, None]
             if len(self._pairs):

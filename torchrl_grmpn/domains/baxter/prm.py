@@ -101,7 +101,9 @@ def _sample_free(checker, n: int, rng: np.random.Generator, max_rounds: int = 20
     raise RuntimeError(f"could not sample {n} free configurations in {max_rounds} rounds (scene too cluttered?)")
 
 
-def _validate_edges(checker, pos: torch.Tensor, pairs: torch.Tensor, resolution: float, joint_range: torch.Tensor) -> torch.Tensor:
+def _validate_edges(
+    checker, pos: torch.Tensor, pairs: torch.Tensor, resolution: float, joint_range: torch.Tensor
+) -> torch.Tensor:
     """Boolean ``[E]``: every checked state of each pair's straight joint-space segment is free.
 
     An edge of ``n`` steps (the largest joint move over ``resolution`` of that joint's range, rounded

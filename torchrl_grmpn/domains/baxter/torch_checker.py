@@ -43,7 +43,8 @@ import torch
 
 from torchrl_grmpn.domains.baxter.body_field import body_fields
 from torchrl_grmpn.domains.baxter.distance_grid import DistanceGrid
-from torchrl_grmpn.domains.baxter.geometry import capsule, cover_mesh_boxes, cover_spheres, obstacle_sq_excess, segment_distance
+from torchrl_grmpn.domains.baxter.geometry import (capsule, cover_mesh_boxes, cover_spheres, obstacle_sq_excess,
+                                                   segment_distance)
 from torchrl_grmpn.domains.baxter.robot import BaxterArm
 from torchrl_grmpn.domains.baxter.scene import Scene
 
@@ -147,7 +148,8 @@ class TorchChecker:
         f = lambda a: torch.as_tensor(np.asarray(a), dtype=torch.float32, device=self.device)  # noqa: E731
         box_c, box_h = f(scene.box_center).reshape(-1, 3), f(scene.box_half).reshape(-1, 3)
         yaw = f(scene.box_yaw).reshape(-1)
-        cyl_c, cyl_r, cyl_h = f(scene.cyl_center).reshape(-1, 3), f(scene.cyl_radius).reshape(-1), f(scene.cyl_half).reshape(-1)
+        cyl_c, cyl_r, cyl_h = (f(scene.cyl_center).reshape(-1, 3), f(scene.cyl_radius).reshape(-1),
+                               f(scene.cyl_half).reshape(-1))
         self._obs_args = (box_c, box_h, torch.cos(yaw), torch.sin(yaw), cyl_c, cyl_r, cyl_h)
         self.scene = scene
         self._obs = None

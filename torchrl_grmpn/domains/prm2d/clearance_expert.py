@@ -155,7 +155,8 @@ def prm2d_clearance(
     """
     s = prm2d(rng, num_nodes, **roadmap)
     scene = Scene.from_extra(s.extra)
-    s.expert_cost = clearance_cost(s.pos, s.edges, scene, weight, scale, float(s.extra["robot_radius"][0]), cost_resolution)
+    s.expert_cost = clearance_cost(s.pos, s.edges, scene, weight, scale, float(s.extra["robot_radius"][0]),
+                                   cost_resolution)
     s.x = range_readings(s.pos, scene, num_rays, max_range)
     # the edge's length in workspace units, as observed: a planner that measures costs in units of each
     # roadmap's mean edge (GrMPN-BF) still knows how far an edge reaches beside the sensors' fixed range

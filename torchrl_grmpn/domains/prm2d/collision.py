@@ -26,7 +26,8 @@ import torch
 
 from torchrl_grmpn.domains.prm2d.scene import BOX, DISC
 
-__all__ = ["clearance", "points_in_collision", "segment_clearance", "segments_in_collision", "motions_in_collision", "as_obstacles", "single_threaded"]
+__all__ = ["clearance", "points_in_collision", "segment_clearance", "segments_in_collision", "motions_in_collision",
+           "as_obstacles", "single_threaded"]
 
 _CHUNK = 1 << 16  # sample points per chunk in the fixed-resolution check
 

@@ -3,9 +3,10 @@ r"""Plan a Baxter right-arm motion with a learned graph planner, checked exactly
 :func:`plan_arm_motion` answers one query ``start -> goal`` (7 joint angles each) in a
 :class:`~torchrl_grmpn.domains.baxter.scene.Scene`:
 
-1. **roadmap** (:mod:`~torchrl_grmpn.planning.arm.roadmap`): a batched PRM* (:func:`~torchrl_grmpn.domains.baxter.prm.batched_prm`, the torch
-   checker) of ``num_nodes`` configurations with the start as node 0 and the goal as node 1; edge costs
-   are joint-space lengths :math:`c_{ij} = \lVert q_j - q_i \rVert_2`;
+1. **roadmap** (:mod:`~torchrl_grmpn.planning.arm.roadmap`): a batched PRM*
+   (:func:`~torchrl_grmpn.domains.baxter.prm.batched_prm`, the torch checker) of ``num_nodes`` configurations
+   with the start as node 0 and the goal as node 1; edge costs are joint-space lengths
+   :math:`c_{ij} = \lVert q_j - q_i \rVert_2`;
 2. **learned plan**: the planner runs once on the roadmap's graph batch (goal node 1; it never sees the
    expert labels) and its greedy policy is followed from node 0,
 
@@ -145,7 +146,8 @@ class ArmPlan:
 
     def summary(self) -> dict[str, Any]:
         """The scalar fields (no paths) as plain Python values, e.g. for JSON."""
-        keys = ("reached", "collision_free", "learned_reached", "learned_collision_free", "cost", "dijkstra_cost", "excess", "plan_time_s", "roadmap_time_s",
+        keys = ("reached", "collision_free", "learned_reached", "learned_collision_free", "cost", "dijkstra_cost",
+                "excess", "plan_time_s", "roadmap_time_s",
                 "dijkstra_time_s", "check_time_s", "ompl_cost", "ompl_time_s", "ompl_milestones", "steps",
                 "num_nodes", "num_edges", "checked_states", "fallback", "learned_looped")
         return {"nodes": list(self.nodes), **{k: getattr(self, k) for k in keys}}

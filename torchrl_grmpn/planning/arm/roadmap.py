@@ -51,7 +51,8 @@ def query_roadmap(scene: Scene, q_start: np.ndarray, q_goal: np.ndarray, num_nod
 
 def _not_connected(chk, pos: np.ndarray, edges: np.ndarray) -> str:
     """Why start (node 0) and goal (node 1) share no roadmap path, and what may help."""
-    text = f"start and goal are not connected in the {len(pos)}-node roadmap (no collision-free roadmap path joins them)"
+    text = (f"start and goal are not connected in the {len(pos)}-node roadmap "
+            "(no collision-free roadmap path joins them)")
     degree = np.bincount(edges[:, 0], minlength=len(pos)) if len(edges) else np.zeros(len(pos), dtype=np.int64)
     flagged = chk.check(torch.as_tensor(pos[:2])).cpu().numpy()
     for i, name in enumerate(("start", "goal")):

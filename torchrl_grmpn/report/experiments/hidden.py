@@ -109,7 +109,8 @@ HIDDEN_ROWS = (
               (("16×16 (train)", "test"), ("32×32 (4×)", "test32"), ("64×64 (16×)", "test64")), figure_split="test64"),
     HiddenRow("Terrain, Tobler hiking time", "GrMPN-GAT, anytime on the given cost", "hidden_grmpn_gat_terrain",
               (("16×16 (train)", "test"), ("32×32 (4×)", "test32")), figure_split="test32", anytime="given"),
-    HiddenRow("Terrain, Tobler hiking time", "GrMPN-GAT, anytime on GrMPN-BF's learned cost", "hidden_grmpn_gat_terrain",
+    HiddenRow("Terrain, Tobler hiking time", "GrMPN-GAT, anytime on GrMPN-BF's learned cost",
+              "hidden_grmpn_gat_terrain",
               (("16×16 (train)", "test"), ("32×32 (4×)", "test32")), figure_split="test32", anytime="learned"),
     HiddenRow("Terrain, Tobler hiking time", "GrMPN-GN", "hidden_grmpn_gn_terrain",
               (("16×16 (train)", "test"), ("32×32 (4×)", "test32"), ("64×64 (16×)", "test64")), figure_split="test64"),
@@ -143,7 +144,8 @@ HIDDEN_ROWS = (
               (("200 nodes (train)", "test"), ("800 nodes (4×)", "test800")), figure_split="test"),
     HiddenRow("Clearance from obstacles, 8 range readings", "GrMPN-GAT", "hidden_grmpn_gat_clearance",
               (("200 nodes (train)", "test"), ("800 nodes (4×)", "test800")), figure_split="test"),
-    HiddenRow("Clearance from obstacles, 8 range readings", "GrMPN-GAT, anytime on the given cost", "hidden_grmpn_gat_clearance",
+    HiddenRow("Clearance from obstacles, 8 range readings", "GrMPN-GAT, anytime on the given cost",
+              "hidden_grmpn_gat_clearance",
               (("200 nodes (train)", "test"), ("800 nodes (4×)", "test800")), figure_split="test", anytime="given"),
     HiddenRow("Clearance from obstacles, 8 range readings", "GrMPN-GAT, anytime on GrMPN-BF's learned cost",
               "hidden_grmpn_gat_clearance", (("200 nodes (train)", "test"), ("800 nodes (4×)", "test800")),
@@ -152,7 +154,8 @@ HIDDEN_ROWS = (
               (("200 nodes (train)", "test"), ("800 nodes (4×)", "test800")), figure_split="test"),
     HiddenRow("Clearance from obstacles, 16 range readings", "GrMPN-BF", "hidden_grmpn_bf_clearance16",
               (("200 nodes (train)", "test"), ("800 nodes (4×)", "test800")), figure_split="test"),
-    HiddenRow("Baxter arm kept clear of the tables, 4 proximity sensors", "GrMPN-BF", "hidden_grmpn_bf_baxter_clearance",
+    HiddenRow("Baxter arm kept clear of the tables, 4 proximity sensors", "GrMPN-BF",
+              "hidden_grmpn_bf_baxter_clearance",
               (("300 nodes (train)", "test"), ("1200 nodes (4×)", "test1200")), figure_split="test"),
     HiddenRow("Swamp probe (4× cost in half the square)", "GrMPN-BF", "hidden_grmpn_bf_swamp",
               (("15 nodes (train)", "test"), ("60 nodes (4×)", "test60")), figure_split="test60"),
@@ -191,7 +194,8 @@ def dijkstra_logits(gb: TensorDictBase, cost: str) -> torch.Tensor:
 
 
 def cost_error(net: BellmanGrMPN, gb: TensorDictBase, batch_size: int = 16) -> dict[str, float]:
-    """Relative error of GrMPN-BF's learned edge costs against the expert's, after a per-graph scale (module docstring)."""
+    """Relative error of GrMPN-BF's learned edge costs against the expert's, after a per-graph scale (module
+    docstring)."""
     errors = []
     with torch.no_grad():
         for start in range(0, gb.batch_size[0], batch_size):
@@ -204,7 +208,10 @@ def cost_error(net: BellmanGrMPN, gb: TensorDictBase, batch_size: int = 16) -> d
                 scaled = learned[b][m] * torch.exp(ratio.median())
                 errors.append(((scaled - true[b][m]).abs() / true[b][m]).float())
     e = torch.cat(errors)
-    sample = e if e.numel() <= _QUANTILE_MAX else e[torch.randperm(e.numel(), generator=torch.Generator().manual_seed(0))[:_QUANTILE_MAX]]
+    if e.numel() <= _QUANTILE_MAX:
+        sample = e
+    else:
+        sample = e[torch.randperm(e.numel(), generator=torch.Generator().manual_seed(0))[:_QUANTILE_MAX]]
     return {"cost_err_mean": float(e.mean()), "cost_err_p90": float(sample.quantile(0.9))}
 
 
@@ -332,7 +339,9 @@ def hidden_markdown(results: Mapping[str, Any]) -> str:
     return "\n".join(lines)
 
 
-def cost_figure(rows: Sequence[HiddenRow], path: str | os.PathLike, *, root: str = "runs", points: int = 4000) -> pathlib.Path:
+def cost_figure(
+    rows: Sequence[HiddenRow], path: str | os.PathLike, *, root: str = "runs", points: int = 4000
+) -> pathlib.Path:
     """Learned against true edge costs on each GrMPN-BF row's training-size test split (log-log scatter)."""
     bf = [(row, row_config(row, root)) for row in rows]
     cols = min(2, len(bf))
@@ -369,8 +378,8 @@ def route_figure(rows: Sequence[HiddenRow], path: str | os.PathLike, *, root: st
     """
     rows = [row for row in rows if row_config(row, root).env.generator in _PLOTS]
     cols = min(2, len(rows))
-    fig, axes = plt.subplots((len(rows) + cols - 1) // cols, cols, figsize=(6.2 * cols, 5.6 * ((len(rows) + cols - 1) // cols)),
-                             squeeze=False)
+    lines = (len(rows) + cols - 1) // cols
+    fig, axes = plt.subplots(lines, cols, figsize=(6.2 * cols, 5.6 * lines), squeeze=False)
     for ax in axes.flat[len(rows):]:
         ax.set_visible(False)
     for ax, row in zip(axes.flat, rows):

@@ -160,8 +160,10 @@ def _available(name: str) -> bool:
     return pathlib.Path(name).suffix == ".pt" and pathlib.Path(name).is_file() or name in tg.list_pretrained()
 
 
-def run_scale(out: str | pathlib.Path = "docs/scale.json", models: Mapping[str, tuple[str, Sequence[str]]] | None = None,
-              *, only: Sequence[str] | None = None) -> dict:
+def run_scale(
+    out: str | pathlib.Path = "docs/scale.json", models: Mapping[str, tuple[str, Sequence[str]]] | None = None,
+    *, only: Sequence[str] | None = None,
+) -> dict:
     """Evaluate every (model, test set) pair not yet in ``out``; save ``out`` after each pair."""
     out = pathlib.Path(out)
     models = SCALE_MODELS if models is None else models
@@ -200,7 +202,8 @@ def drop(row: Mapping[str, Any], mode: str = "raw") -> float:
 
 def scale_markdown(results: Mapping[str, Any]) -> str:
     """The results table: one row per (model, test set)."""
-    head = ("| model | trained on | test set | nodes | hop ecc. | Acc / Succ / Diff at 1× | Succ at 0.5× · 1× · 2× · 4× "
+    head = ("| model | trained on | test set | nodes | hop ecc. | Acc / Succ / Diff at 1× "
+            "| Succ at 0.5× · 1× · 2× · 4× "
             "| drop past 1× | anytime: Succ at 0.5× · 1× · 2× · 4× | auto + anytime: k, Acc / Succ / Diff |\n"
             "|---|---|---|---|---|---|---|---|---|---|")
     lines = [head]

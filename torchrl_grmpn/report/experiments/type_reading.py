@@ -132,7 +132,8 @@ def misread_boundary(types, rate: float, rng: np.random.Generator) -> np.ndarray
 
 
 def planner_types(net: Any, gb: TensorDictBase, types) -> np.ndarray:
-    """The type map ``[H, W]`` a trained GrMPN-BF plans one graph ``gb`` on (module docstring; ``types``: the true map)."""
+    """The type map ``[H, W]`` a trained GrMPN-BF plans one graph ``gb`` on (module docstring; ``types``: the
+    true map)."""
     t = _type_map(types)
     with torch.no_grad():
         learned = bellman.learned_edge_costs(net, gb.exclude(K.EXPERT, "demo"))[0].double()
@@ -183,7 +184,8 @@ def read_errors(read, types) -> dict[str, tuple[int, int]]:
     read, t = _type_map(read), _type_map(types)
     edge = boundary_cells(t)
     wrong = read != t
-    return {"interior": (int(wrong[~edge].sum()), int((~edge).sum())), "boundary": (int(wrong[edge].sum()), int(edge.sum()))}
+    return {"interior": (int(wrong[~edge].sum()), int((~edge).sum())),
+            "boundary": (int(wrong[edge].sum()), int(edge.sum()))}
 
 
 def reading_report(graphs: Sequence[TensorDictBase], *, net: Any = None, betas: Sequence[float] = (1.5,),

@@ -10,7 +10,8 @@ along the optimal path (:data:`NODES_BEYOND_K`: Table 1's mazes, Table 7's Tree-
 train with k drawn from k..2k and validate and test at 2k (:data:`STEPS_RANGE_FACTOR`). Table 4's GrMPN rows trained
 on PRM* roadmaps and Table 5's supervise every node of a training roadmap (Dijkstra labels them all at no extra
 cost) with targets soft over the expert's excess costs (:data:`SOFT_TARGETS`) and test anytime; Table 4's train 24
-epochs and test at k = 40 (:data:`PRM_STAR_BUDGET`, :data:`PRM_STAR_STEPS`), Table 5's train at lr 1e-3, clipped,
+epochs and test at k = 40 (:data:`PRM_STAR_BUDGET`, :data:`PRM_STAR_STEPS`; its zero-shot ``-T`` rows at 80,
+:data:`ZERO_SHOT_STEPS`), Table 5's train at lr 1e-3, clipped,
 at batch 8 for 30 epochs with k = 12 and horizon-masked steps (:data:`BAXTER_TRAINER`, :data:`BAXTER_BUDGET`,
 :data:`BAXTER_STEPS`, :data:`BAXTER_TEST`). Tables 2, 3,
 4, 5 and 7 have a GrMPN-BF row of ours
@@ -27,7 +28,8 @@ from torchrl_grmpn.objectives.imitation import BELLMAN_LOSS
 __all__ = ["GRMPN_RECIPE", "WEIGHTED_GRAPH_RECIPE", "GVIN_DENSE_GRAPH_RECIPE", "BASELINE_TRAINER", "BASELINE_LOSS",
            "PAPER_TRAINER", "T1_BUDGET",
            "IRREGULAR_BUDGET", "ROADMAP_BUDGET", "BAXTER_TRAINER", "BAXTER_TEST", "BAXTER_BUDGET", "BAXTER_STEPS",
-           "BAXTER_LOSS", "BELLMAN_LOSS", "SOFT_TARGETS", "SMALL_GRAPH_RECIPE", "PRM_STAR_BUDGET", "PRM_STAR_STEPS", "STEPS_RANGE_FACTOR",
+           "BAXTER_LOSS", "BELLMAN_LOSS", "SOFT_TARGETS", "SMALL_GRAPH_RECIPE", "PRM_STAR_BUDGET", "PRM_STAR_STEPS",
+           "ZERO_SHOT_STEPS", "STEPS_RANGE_FACTOR",
            "NODES_BEYOND_K", "MIN_NODES_BEYOND_K", "steps_range_recipe", "steps_range_entries"]
 
 #: our training recipe for every GrMPN row: preset entries of the model (``"gn"``: GrMPN-GN only) and trainer
@@ -96,6 +98,11 @@ PRM_STAR_BUDGET = (24, 24)
 #: of the step whose greedy walk reaches the goal cheapest, so the 20 steps more than the paper's k = 20 on 200 nodes
 #: never make a walk worse
 PRM_STAR_STEPS = 40
+#: the test k of Table 4's zero-shot ``-T`` rows (Table 7's Tree-like models on roadmaps), anytime on both roadmap
+#: sizes, chosen on the validation roadmaps of ``prm2d_200`` and ``prm2d_200_k10`` (Table 7's GrMPN-GAT, Acc at
+#: k = 40 / 80 / 160: 62.44 / 63.36 / 63.36 and 80.27 / 81.24 / 81.25): a model trained on graphs a third the
+#: size keeps improving past k = 40 and stops by 80 (docs/probes.md, issue 37)
+ZERO_SHOT_STEPS = 80
 #: Table 5's rows: 30 epochs of the 280 training roadmaps at batch 8 (1,050 optimizer updates, against 72 at the
 #: 8 epochs of batch 32 before), patience equal to the budget so that the cosine schedule runs to its end
 BAXTER_BUDGET = (30, 30)

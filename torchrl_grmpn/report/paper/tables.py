@@ -23,7 +23,7 @@ from typing import NamedTuple
 
 from torchrl_grmpn.report.paper.recipes import (BAXTER_BUDGET, BAXTER_LOSS, BAXTER_STEPS, BAXTER_TEST, BAXTER_TRAINER,
                                                 BELLMAN_LOSS, GVIN_DENSE_GRAPH_RECIPE, IRREGULAR_BUDGET, PRM_STAR_BUDGET,
-                                                PRM_STAR_STEPS,
+                                                PRM_STAR_STEPS, ZERO_SHOT_STEPS,
                                                 ROADMAP_BUDGET, SMALL_GRAPH_RECIPE, SOFT_TARGETS, T1_BUDGET,
                                                 steps_range_entries)
 
@@ -152,10 +152,13 @@ def _table4_row(label: str, c200: tuple, c500: tuple | None, roadmap: Roadmap) -
     base = label[:-2] if label.endswith("-T") else label
     # GrMPN trained on PRM* roadmaps: soft targets on every node, tested anytime at k = 40 (recipes.SOFT_TARGETS)
     soft = base.startswith("GrMPN") and not label.endswith("-T") and not roadmap.value_ranks_moves
-    # and the -T rows, Table 7's models trained on smaller graphs (recipes.SMALL_GRAPH_RECIPE): anytime at k = 40
-    anytime = soft or (label.endswith("-T") and base.startswith("GrMPN"))
+    # and the -T rows, Table 7's models trained on smaller graphs (recipes.SMALL_GRAPH_RECIPE): anytime at k = 80
+    zero_shot = label.endswith("-T") and base.startswith("GrMPN")
+    anytime = soft or zero_shot
     k = 200 if base == "GVIN" else 20
-    k200, k500 = (PRM_STAR_STEPS, PRM_STAR_STEPS) if anytime else (k, 40)
+    k200 = k500 = ZERO_SHOT_STEPS if zero_shot else PRM_STAR_STEPS
+    if not anytime:
+        k200, k500 = k, 40
     run = {"anytime": True} if anytime else {}
     e200, e500 = f"prm2d_200{roadmap.env_suffix}", f"prm2d_500{roadmap.env_suffix}"
     # ours only: the nodes of the one expert path per test roadmap (Acc on them, rollouts from them)
@@ -301,7 +304,7 @@ def rows(table: str) -> list[Row]:
         >>> [len(rows(t)) for t in ("table1", "table2", "table3", "table4", "table5", "table7")]
         [45, 7, 7, 19, 7, 4]
         >>> r = rows("table4")[1]; r.preset, r.train_from, r.test_sets["prm2d_500"]["steps"]
-        ('t4_grmpn_gat_t', 't7_grmpn_gat_treelike', 40)
+        ('t4_grmpn_gat_t', 't7_grmpn_gat_treelike', 80)
         >>> r = rows("table1")[-1]; r.preset, r.steps, r.hidden, r.epochs, r.patience
         ('t1_grmpn_gn_5000_maze20', 20, 32, 10, 10)
     """

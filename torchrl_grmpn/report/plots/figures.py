@@ -22,8 +22,8 @@ from torchrl_grmpn.graphs.expert import shortest_path
 from torchrl_grmpn.graphs.expert import with_expert
 from torchrl_grmpn.planning import greedy_path
 
-__all__ = ["value_maps", "plot_graph_paths", "learning_curves", "rows_learning_curves", "save_figure", "draw_paths", "farthest_start", "STYLE",
-           "write_learning_curves", "write_run_curves"]
+__all__ = ["value_maps", "plot_graph_paths", "learning_curves", "rows_learning_curves", "save_figure", "draw_paths",
+           "farthest_start", "STYLE", "write_learning_curves", "write_run_curves"]
 
 log = logging.getLogger(__name__)
 

@@ -28,7 +28,8 @@ from torchrl_grmpn.graphs import keys as K
 from torchrl_grmpn.report.plots.figures import STYLE
 from torchrl_grmpn.report.plots.prm2d_plot import draw_obstacles, draw_roadmap
 
-__all__ = ["ROUTE_STYLE", "as_sample", "draw_routes", "plot_terrain", "plot_terrain_types", "plot_clearance", "plot_swamp"]
+__all__ = ["ROUTE_STYLE", "as_sample", "draw_routes", "plot_terrain", "plot_terrain_types", "plot_clearance",
+           "plot_swamp"]
 
 ROUTE_STYLE = {
     "naive": {"color": "tab:red", "linestyle": "--", "linewidth": 2.0, "label": "naive (given cost)"},
@@ -67,8 +68,8 @@ def as_sample(graph: GraphSample | TensorDictBase, index: int = 0) -> GraphSampl
     edges = np.stack([i, nbr[i, k]], 1).astype(np.int64)
     x = _np(g.get(("graph", "x")))[:n].astype(np.float64) if ("graph", "x") in keys else None
     extra = {k[1]: _np(g.get(k)) for k in keys if isinstance(k, tuple) and k[0] == "extra"}
-    return GraphSample(edges, _np(g.get(K.EDGE_COST))[:n][i, k].astype(np.float64), _np(g.get(K.POS))[:n].astype(np.float64),
-                       int(_np(g.get(K.GOAL))), extra=extra, x=x,
+    return GraphSample(edges, _np(g.get(K.EDGE_COST))[:n][i, k].astype(np.float64),
+                       _np(g.get(K.POS))[:n].astype(np.float64), int(_np(g.get(K.GOAL))), extra=extra, x=x,
                        expert_cost=_np(g.get(("expert", "cost")))[:n][i, k].astype(np.float64))
 
 

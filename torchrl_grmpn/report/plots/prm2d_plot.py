@@ -77,7 +77,8 @@ def draw_path(ax, pos, path: Sequence[int] | None, label: str | None = None, **s
 
 def draw_values(ax, pos, values, mask=None, cmap: str = "viridis", node_size: float = 16.0, colorbar: bool = True,
                 label: str = "value V(i)"):
-    """Colour nodes by ``values [N]`` (non-finite values drawn black, as unreached nodes in Fig. 7), with a colour bar."""
+    """Colour nodes by ``values [N]`` (non-finite values drawn black, as unreached nodes in Fig. 7), with a
+    colour bar."""
     pos, v = _np(pos), _np(values).astype(np.float64).reshape(-1)
     keep = np.ones(len(v), bool) if mask is None else _np(mask).astype(bool).reshape(-1)
     fin = keep & np.isfinite(v)
