@@ -156,8 +156,11 @@ def _table4_row(label: str, c200: tuple, c500: tuple | None, roadmap: Roadmap) -
     zero_shot = label.endswith("-T") and base.startswith("GrMPN")
     anytime = soft or zero_shot
     k = 200 if base == "GVIN" else 20
-    k200 = k500 = ZERO_SHOT_STEPS if zero_shot else PRM_STAR_STEPS
-    if not anytime:
+    if zero_shot:
+        k200 = k500 = ZERO_SHOT_STEPS
+    elif soft:
+        k200 = k500 = PRM_STAR_STEPS
+    else:
         k200, k500 = k, 40
     run = {"anytime": True} if anytime else {}
     e200, e500 = f"prm2d_200{roadmap.env_suffix}", f"prm2d_500{roadmap.env_suffix}"
